@@ -1,0 +1,191 @@
+"""The two onboard constant sets, selected by name: ``r695`` and ``luminary099``.
+
+``r695``        the values R-695 (Klumpp, June 1971) states; where the report is silent, the
+                later flight program it describes (Luminary 1D/1E, Luminary 210 listing).
+``luminary099`` Apollo 11's flight program (Luminary 099) and its flown erasable load.
+
+Sources (see ../shared/spec): [R695] report text; [L099] Luminary 099 listing; [L210] Luminary 210;
+[PAD11] flown Apollo 11 erasable load (spec/reference_values.md §2); [NASSP] community pad loads.
+Every field is a float so the set crosses into compiled code as a NamedTuple (boolean switches are
+0.0/1.0). SI units throughout; thrusts that R-695 gives in percent of rated thrust are in percent.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import NamedTuple
+
+DEG = math.pi / 180.0
+F_RATED = 46706.0  # N, [R695] rated DPS thrust 46 706 N
+PULSE_N = 1.0 / 0.0797959872  # N per DECA pulse = 12.532 N, [L099 SCALEFAC]; R-695 "about 12.5 N"
+GM_SITE_P66 = 1.62292  # m/s^2, lunar gravity used by P66, [L210 GHZ]
+
+
+class LGCConstants(NamedTuple):
+    # ---- P63/P64 guidance (Fig 6) -------------------------------------------------------------
+    LEADTIME: float  # s, transport-lag lead added to T (6.14), positive in R-695's sign
+    DAZ: float  # rad per azimuth redesignation count (6.3)
+    DEL: float  # rad per elevation redesignation count (6.3)
+    DEPRCRIT: float  # LOS X-component limit (6.5), no redesignation beyond the horizon
+    PROJMAX: float  # cos 65 deg: pure line of sight at or below this LPD angle (6.21)
+    PROJMIN: float  # cos 75 deg: pure forward at or above this LPD angle (6.21)
+    PRECROOT: float  # Newton tolerance on T, relative to the starting guess (6.13)
+    MAXROOTITER: float  # Newton iteration cap (6.13); alarm 1406 when exceeded
+    HORIZ_LIMIT: float  # 1.0: LGC horizontal-priority limiting of AFCP_Z (6.17 refinement)
+    HIGHESTF: float  # N, FMAX of that limiting
+    GAINBRAK: float  # K in P63 (6.23)
+    GAINAPPR: float  # K in P64 (6.23)
+    TCGFBRAK: float  # s, frame erected only while TCGF < |T| < TCGI (P63)
+    TCGIBRAK: float
+    TCGFAPPR: float  # s, same for P64
+    TCGIAPPR: float
+    TENDBRAK: float  # s, P63 ends when T > -TENDBRAK
+    TENDAPPR: float  # s, P64 ends when T > -TENDAPPR
+    DELTTFAP: float  # s, added to T at the P63 -> P64 switch
+    REDES_UNTIL_P66: float  # 1.0: redesignation allowed until P66 (R-695); 0.0: L099 TREDES gate
+    TREDES_MARGIN: float  # s, L099 TREDES reaches 0 at |T| = TCGFAPPR + this
+    # ---- P63 ignition algorithm (Fig 11) ----------------------------------------------------------
+    ZOOMTIME: float  # s, minimum-thrust hold after ignition (trim gimbal settles)
+    AFTRIM: float  # m/s^2, acceleration assumed during the hold (TRIMACCL)
+    GUIDDURN: float  # s, first guess TLAND - GUIDTIME
+    DDUMCRIT: float  # s, convergence of the GUIDTIME iteration
+    IGN_MAXITER: float  # outer iterations before alarm 1412
+    ULLAGE: float  # s, RCS ullage before ignition
+    # ---- terminal descent (Figs 12, 13; P65) --------------------------------------------------------
+    P66_AUTO_HORIZONTAL: float  # 1.0: Fig 12 automatic horizontal nulling in P66
+    P65_AUTO: float  # 1.0: P64 ends into P65 (automatic velocity nulling), as Luminary 099 did
+    V2FG_X: float  # m/s, P65 vertical-velocity target
+    TAUVERT: float  # s, P65 time constant
+    TAUHZ: float  # s, P66 horizontal time constant (12.2-12.3)
+    QHZ: float  # P66 previous-command feedback fraction
+    AHZLIM: float  # m/s^2 per axis, GM tan 20 deg (12.4-12.5)
+    GHZ: float  # m/s^2, lunar gravity of P66 (12.1)
+    TAUROD: float  # s, ROD time constant (13.5)
+    LAGROD: float  # s, ROD lag compensation (13.2)
+    RODSCALE: float  # m/s per ROD click (13.3)
+    FMAX66: float  # N, ROD upper thrust limit (13.6)
+    FMIN66: float  # N, ROD lower thrust limit (13.7)
+    # ---- THROT (Fig 18) -----------------------------------------------------------------------------
+    FRATED: float  # N
+    LOWCRIT: float  # %, leave maximum thrust when FC <= LOWCRIT
+    HIGHCRIT: float  # %, go to maximum thrust when FC > HIGHCRIT
+    FMAX: float  # %, maximum-thrust point (mechanical stop)
+    FSAT: float  # %, DECA saturation (unwind, 18.7)
+    FEXT: float  # %, augment that drives the DECA into saturation (18.5, 18.9)
+    THROTLAG: float  # s, DPS thrust time constant assumed in LAG (18.13)
+    PULSE: float  # N per DECA pulse
+    FRATE: float  # pulses per second
+    RECENTTHROT: float  # s, dFA is added only if the last throttle command is younger than this
+    DPSVEX: float  # m/s, exhaust velocity of the mass update
+    # ---- ATT (Fig 15) -------------------------------------------------------------------------------
+    GAINFLTR: float  # thrust-direction filter gain (15.3-15.4)
+    DUNFVLIM: float  # rad, per-pass limit of the filter (trim-gimbal travel in 2 s)
+    UNFVLIM: float  # rad, total limit of the filter
+    DOTSWFMX: float  # cos^2 15 deg: window/thrust collinearity test (15.7)
+    GIMBAL_LIMIT: float  # rad, middle-gimbal limit (15.20), alarm 00401
+    DAMAX: float  # rad per 2 s, rate limit about each axis (15.24-15.26)
+    FLAGCRIT: float  # rad, |dG_Y| or |dG_Z| above which rotation about X is inhibited (15.22-15.23)
+    DELERLIM: float  # rad, permitted lag-angle limit (15.31)
+    XOVERRIDE_ALT: float  # m, X-axis override permitted above this altitude (30 000 ft)
+
+
+_COMMON = dict(
+    DEPRCRIT=-0.02,  # [R695] "-0.02", [L099 DEPRCRIT]
+    PROJMAX=math.sin(25.0 * DEG),  # 0.42262 [L099 PROJMAX]
+    PROJMIN=math.sin(15.0 * DEG),  # 0.25882 [L099 PROJMIN]
+    PRECROOT=1.0 / 128.0,  # [L099 PRECROOT = BIT8]
+    MAXROOTITER=8.0,  # [L099 ROOTPSRS]
+    HORIZ_LIMIT=1.0,  # [L099/L131/L210 AFCCALC2]
+    HIGHESTF=43454.7,  # N [L099 HIGHESTF]
+    GAINBRAK=1.0,  # [R695] K = 1 in P63; [PAD11] 0.99999999
+    GAINAPPR=0.0,  # [R695] K = 0 in P64; [PAD11]
+    TCGFBRAK=30.0, TCGIBRAK=900.0,  # s [PAD11]
+    TCGFAPPR=30.0, TCGIAPPR=200.0,  # s [PAD11]
+    TREDES_MARGIN=4.0,  # s [L099] TREDES = 0 at |T| = TCGFAPPR + 4 s
+    ZOOMTIME=26.0,  # s [R695] 26 s; [PAD11]
+    AFTRIM=0.350133,  # m/s^2 [L099 TRIMACCL]
+    GUIDDURN=664.4,  # s [L099]
+    DDUMCRIT=0.08,  # s [L099]
+    IGN_MAXITER=40.0,  # [L099], alarm 1412
+    ULLAGE=7.5,  # s [R695] RCS ullage 7.5 s
+    V2FG_X=-0.9144,  # m/s [PAD11] -3 ft/s
+    TAUVERT=10.0,  # s [PAD11]
+    TAUHZ=5.0,  # s [R695] "5 seconds used by the P66 algorithm"; [NASSP] 500 cs
+    QHZ=0.40,  # [NASSP] pad word 0o14632 = 0.40002 (Luminary 131-210)
+    AHZLIM=GM_SITE_P66 * math.tan(20.0 * DEG),  # m/s^2 [R695] 20 deg tilt limit
+    GHZ=GM_SITE_P66,  # m/s^2 [L210 GHZ]
+    TAUROD=1.5,  # s [R695], [PAD11]
+    RODSCALE=0.3048,  # m/s per click [R695] 0.3 m/s; [PAD11 RODSCALE] 1 ft/s
+    FRATED=F_RATED,
+    LOWCRIT=57.0,  # % [R695] 57 %; [PAD11] 2124 pulses = 57.0 %
+    FMAX=100.0 * 3467.0 * PULSE_N / F_RATED,  # % = 93.0 [L099 FMAXPOS = 3467 pulses]; [R695] 93 %
+    FEXT=100.0 * 4096.0 * PULSE_N / F_RATED,  # % = 109.9 [L099 FEXTRA = 4096 pulses]
+    PULSE=PULSE_N,
+    FRATE=3200.0,  # pulses/s [R695], [L099] 32 per cs
+    RECENTTHROT=3.0,  # s [L099]
+    DPSVEX=2955.89,  # m/s [L099 DPSVEX]
+    GAINFLTR=0.2,  # [L099/L210 GAINFLTR], LM alone
+    DUNFVLIM=0.007,  # rad [R695] 7 mr; [L099 DUNFVLIM]
+    UNFVLIM=0.129,  # rad [R695] 129 mr; [L099 UNFVLIM]
+    DOTSWFMX=math.cos(15.0 * DEG) ** 2,  # [L099 DOTSWFMX] decodes to 15 deg
+    GIMBAL_LIMIT=70.0 * DEG,  # [R695] 70 deg
+    DAMAX=20.0 * DEG,  # rad per 2 s [R695]
+    FLAGCRIT=45.0 * DEG,  # [R695] 45 deg rule
+    DELERLIM=10.0 * DEG,  # [L210 comment] 10 deg
+    XOVERRIDE_ALT=30000.0 * 0.3048,  # m [L099 SERVICER 30KFT]
+)
+
+#: The report's values. RECONSTRUCTED where R-695 is silent (taken from the later programs it
+#: describes, Luminary 210).
+R695 = LGCConstants(
+    LEADTIME=2.2,  # s [R695] "about 2.2 s"
+    DAZ=1.0 * DEG, DEL=1.0 * DEG,  # [R695] 1 deg per click; [L210 AZEACH = ELEACH]
+    TENDBRAK=62.0,  # s: 2 - TBRF with TBRF = -60 s (spec guidance.md §7.1)
+    TENDAPPR=12.0,  # s: 2 - TAPF with TAPF = -10 s; [R695] P66 begins 10 s before the target point
+    DELTTFAP=-120.0,  # s: TAPI - TBRF for the typical set (spec guidance.md §7.1)
+    REDES_UNTIL_P66=1.0,  # [R695] redesignation "can be continued until initiation of P66"
+    P66_AUTO_HORIZONTAL=1.0,  # [R695] Fig 12; [L210] P66HZ
+    P65_AUTO=0.0,
+    LAGROD=0.35,  # s [R695] "effective transport lag (0.35 s)"; [L210] LAG/TAU = 0.23333
+    FMAX66=0.65 * F_RATED,  # N [R695] permitted region upper bound 65 % (spec §3.4 "literal")
+    FMIN66=0.11 * F_RATED,  # N [R695] 11 %
+    HIGHCRIT=65.0,  # % [R695] 65 %
+    FSAT=99.0,  # % [R695] "about 99 %"
+    THROTLAG=0.08,  # s [R695] 0.08 s; [L210 THROTLAG]
+    **_COMMON,
+)
+
+#: Apollo 11: Luminary 099 and the flown erasable load (spec/reference_values.md §2).
+LUMINARY099 = LGCConstants(
+    LEADTIME=2.24,  # s [PAD11] -2.24 s stored (LGC sign negative)
+    DAZ=2.0 * DEG, DEL=0.5 * DEG,  # [L099 AZEACH/ELEACH] 2 deg azimuth, 0.5 deg elevation
+    TENDBRAK=62.0,  # s [PAD11]
+    TENDAPPR=12.0,  # s [PAD11]
+    DELTTFAP=-110.0,  # s [PAD11]
+    REDES_UNTIL_P66=0.0,  # [L099] TREDES gate
+    P66_AUTO_HORIZONTAL=0.0,  # [L099] no automatic horizontal channel in P66 (added for Apollo 13)
+    P65_AUTO=1.0,  # [L099] P64 -> P65 automatic velocity nulling
+    LAGROD=0.62,  # s [PAD11] LAG/TAU = 0.41333 x 1.5 s
+    FMAX66=28023.8,  # N [PAD11/NASSP] MAXFORCE
+    FMIN66=4359.3,  # N [PAD11/NASSP] MINFORCE
+    HIGHCRIT=100.0 * 2348.0 * PULSE_N / F_RATED,  # % = 63.0 [PAD11] 2348 pulses
+    FSAT=100.0 * 3841.0 * PULSE_N / F_RATED,  # % = 103.1 [L099 FMAXODD = 3841 pulses]
+    THROTLAG=0.20,  # s [L099 THROTLAG]
+    **_COMMON,
+)
+
+CONSTANT_SETS = {"r695": R695, "luminary099": LUMINARY099}
+
+
+def constant_set(name: str, **overrides: float) -> LGCConstants:
+    """The constant set ``name`` (``r695`` or ``luminary099``), with optional field overrides."""
+    try:
+        base = CONSTANT_SETS[name]
+    except KeyError:
+        raise ValueError(
+            f"constants: unknown constant set {name!r}; allowed: {', '.join(CONSTANT_SETS)}"
+        ) from None
+    bad = [k for k in overrides if k not in LGCConstants._fields]
+    if bad:
+        raise ValueError(f"constants: unknown constant {bad[0]!r}; allowed: {', '.join(LGCConstants._fields)}")
+    return base._replace(**{k: float(v) for k, v in overrides.items()})
