@@ -30,6 +30,8 @@ _UNITS = {
     "ft/s^2": (FT, "acceleration"),
     "rad": (1.0, "angle"), "deg": (DEG, "angle"), "mrad": (1e-3, "angle"),
     "rad/s": (1.0, "rate"), "deg/s": (DEG, "rate"),
+    "rad/s2": (1.0, "angular_accel"), "rad/s^2": (1.0, "angular_accel"),
+    "deg/s2": (DEG, "angular_accel"), "deg/s^2": (DEG, "angular_accel"),
     "%": (0.01, "fraction"), "pct": (0.01, "fraction"), "ppm": (1e-6, "fraction"),
     "ug": (1e-6 * G0, "acceleration"), "µg": (1e-6 * G0, "acceleration"),
 }

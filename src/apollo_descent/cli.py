@@ -1,0 +1,388 @@
+"""The ``apollo-descent`` command: argument parsing and printing only; the work is done by api.
+
+``apollo-descent fly [SCENARIO|FILE] [--set KEY=VALUE ...] [--targets FILE] [--out DIR] [--json] [--force]``
+
+Bad input (unknown scenario, bad ``--set``, an unreadable file, an ``--out`` directory that
+holds files) gives one line ``apollo-descent: error: ...`` on stderr and exit status 2.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import json
+import math
+import os
+import re
+import sys
+from pathlib import Path
+
+from apollo_descent import __version__
+from apollo_descent.errors import InputError
+from apollo_descent.units import FT, LBM
+
+PROG = "apollo-descent"
+DEFAULT_SCENARIO = "apollo11"
+DATA_FILES = ("history.parquet", "history.csv", "summary.json")
+NA = "n/a"
+COMPILE_MESSAGE = "compiling flight software (first run only, cached afterwards)..."
+
+_PACKAGE_DIR = Path(__file__).resolve().parent
+_CONSTANT_SET_TITLES = {
+    "r695": "the values R-695 states",
+    "luminary099": "Apollo 11 flight program Luminary 099 and its erasable load",
+}
+# a dotted scenario key: vehicle.mass, crew.rod_clicks, lgc.LEADTIME, dispersions.imu.bias_x ...
+_KEY = re.compile(r"[A-Za-z_][\w\-\[\]]*(\.[\w\-\[\]]+)*")
+
+
+class _UsageError(Exception):
+    """A command-line mistake found by argparse (printed on one line, exit status 2)."""
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message):  # argparse would print the usage block too; we want one line
+        raise _UsageError(f"{message} (see '{PROG} --help' or '{PROG} fly --help')")
+
+
+# -- parser ---------------------------------------------------------------------------------------
+
+
+def _builtin_scenarios() -> list[str]:
+    try:
+        return sorted(p.stem for p in (_PACKAGE_DIR / "scenarios").glob("*.toml"))
+    except OSError:
+        return []
+
+
+def _override(text: str) -> str:
+    """argparse type of ``--set``: check the KEY=VALUE syntax (api validates key and value)."""
+    key, sep, value = text.partition("=")
+    key, value = key.strip(), value.strip()
+    if not sep or not key or not _KEY.fullmatch(key) or not value:
+        raise argparse.ArgumentTypeError(
+            f"{text!r} is not KEY=VALUE; KEY is a dotted scenario field such as vehicle.mass, "
+            f"VALUE a number, a word or a quantity with units such as '15100 kg'"
+        )
+    return f"{key}={value}"
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The argument parser of ``apollo-descent`` (exposed for documentation and tests)."""
+    parser = _Parser(
+        prog=PROG,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+        description=(
+            "Fly Apollo lunar-module descents closed-loop, from DPS ignition to touchdown: the\n"
+            "LGC's P63 braking, P64 approach and P66 rate-of-descent programs with the ignition\n"
+            "algorithm, THROT and ATT as Draper report R-695 (Klumpp, 1971) describes them, fed\n"
+            "by simulated IMU and landing-radar data and flying a simulated LM over the Moon."
+        ),
+        epilog=f"Run '{PROG} fly --help' for the options of a flight.",
+    )
+    parser.add_argument("--version", action="version", version=f"{PROG} {__version__}")
+    commands = parser.add_subparsers(dest="command", metavar="COMMAND", title="commands")
+
+    scenarios = ", ".join(_builtin_scenarios()) or "see the package's scenarios/ folder"
+    fly = commands.add_parser(
+        "fly",
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+        help="fly one descent and print its timeline, alarms and touchdown conditions",
+        description=(
+            "Fly one descent from P63 ignition to touchdown and print the event timeline\n"
+            "(ignition, throttle recovery, P64, landing-radar antenna to position 2, P66,\n"
+            "contact light, touchdown), the LGC program alarms and the touchdown conditions.\n"
+            "Times are seconds from DPS ignition; values are truth, in SI with feet in brackets;\n"
+            "thrust is in percent of the 46 706 N (10 500 lbf) rated DPS thrust."
+        ),
+        epilog=(
+            "examples:\n"
+            f"  {PROG} fly                           Apollo 11 (flown targets, Luminary 099 constants)\n"
+            f"  {PROG} fly r695                      the report's typical descent and constants\n"
+            f"  {PROG} fly my_mission.toml           a scenario of your own\n"
+            f"  {PROG} fly --set constants=r695      Apollo 11 flown with the R-695 constant set\n"
+            f"  {PROG} fly --set 'vehicle.mass=15300 kg' --set crew.rod_clicks=0\n"
+            f"  {PROG} fly --targets targets.toml    targets from the ground targeting program\n"
+            f"  {PROG} fly --json > summary.json     the summary only, as JSON\n"
+            f"  {PROG} fly --out runs/a11            also save time histories, summary and plots\n"
+            "\n"
+            "Bad input gives a one-line error and exit status 2. The first flight compiles the\n"
+            "flight software (up to a minute); later runs use the cache. APOLLO_DESCENT_NOJIT=1\n"
+            "runs the same code as plain Python, for debugging (much slower)."
+        ),
+    )
+    fly.add_argument(
+        "scenario", nargs="?", default=DEFAULT_SCENARIO, metavar="SCENARIO|FILE",
+        help=(
+            f"built-in scenario ({scenarios}) or the path of a scenario TOML file "
+            f"(default: {DEFAULT_SCENARIO})"
+        ),
+    )
+    fly.add_argument(
+        "--set", action="append", type=_override, default=[], metavar="KEY=VALUE",
+        help=(
+            "override one scenario field for this flight: KEY is the dotted TOML key, VALUE a "
+            "number, word or quantity with units ('15300 kg', '30000 ft', '2 deg'); repeat for "
+            "several. Unknown keys and out-of-range values are refused"
+        ),
+    )
+    fly.add_argument(
+        "--targets", metavar="FILE",
+        help=(
+            "TOML file of guidance targets (braking and approach phase RTG, VTG, ATG, JTG_Z, and "
+            "the ignition-algorithm inputs RBRIG, VBRIG, K_X, K_Y, K_V) to fly instead of the "
+            "scenario's own, e.g. the output of the ground targeting program"
+        ),
+    )
+    fly.add_argument(
+        "--out", metavar="DIR",
+        help=(
+            "also write history.parquet and history.csv (time histories, SI), summary.json (the "
+            "--json object) and PNG plots (profile, thrust, altitude_rate, attitude, propellant) "
+            "into DIR; DIR is created if needed and must be empty unless --force is given"
+        ),
+    )
+    fly.add_argument(
+        "--json", action="store_true",
+        help=(
+            "print only the summary, one JSON object on stdout (SI units; null where a value "
+            "does not apply); messages go to stderr"
+        ),
+    )
+    fly.add_argument(
+        "--force", action="store_true",
+        help=(
+            "let --out write into a directory that already holds files: files of the same names "
+            "are replaced, all others are left alone"
+        ),
+    )
+    return parser
+
+
+# -- entry point ----------------------------------------------------------------------------------
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Run ``apollo-descent`` with ``argv`` (default ``sys.argv[1:]``); returns the exit status."""
+    parser = build_parser()
+    try:
+        try:
+            args = parser.parse_args(argv)
+        except SystemExit as stop:  # --help, --version
+            return stop.code if isinstance(stop.code, int) else 0
+        if args.command is None:
+            raise _UsageError(f"choose a command: fly (see '{PROG} --help')")
+        return _fly(args, sys.stdout, sys.stderr)
+    except (_UsageError, InputError, ValueError) as exc:
+        return _fail(str(exc))
+    except OSError as exc:  # unreadable scenario or targets file, unwritable --out
+        where = f"{exc.filename}: " if getattr(exc, "filename", None) else ""
+        return _fail(f"{where}{exc.strerror or exc}")
+    except KeyboardInterrupt:
+        print(f"{PROG}: interrupted", file=sys.stderr)
+        return 130
+
+
+def _fail(message: str, status: int = 2) -> int:
+    print(f"{PROG}: error: {' '.join(message.split())}", file=sys.stderr)
+    return status
+
+
+def _fly(args, out, err) -> int:
+    outdir = _check_outdir(args.out, args.force) if args.out else None
+    api = importlib.import_module("apollo_descent.api")
+    scenario = api.load_scenario(args.scenario, overrides=args.set or None, targets=args.targets)
+    _maybe_announce_compile(err)
+    result = api.fly(scenario)
+    summary = result.summary
+    files = write_outputs(result, outdir) if outdir is not None else []
+    if args.json:
+        print(json.dumps(summary), file=out)
+        if files:
+            print(f"{PROG}: wrote {len(files)} files to {outdir}", file=err)
+    else:
+        out.write(render_text(summary, _constant_set_name(scenario, result), outdir, files))
+    return 0
+
+
+def _check_outdir(path: str, force: bool) -> Path:
+    """The --out directory, refused (InputError) if it holds files and --force is not given."""
+    outdir = Path(path)
+    if outdir.exists():
+        if not outdir.is_dir():
+            raise InputError(f"--out: {path!r} exists and is not a directory; give a new or empty directory")
+        if not force and any(outdir.iterdir()):
+            raise InputError(
+                f"--out: directory {path!r} is not empty; give a new or empty directory, or add --force "
+                f"to write into it (files of the same names are replaced, others are kept)"
+            )
+    return outdir
+
+
+def write_outputs(result, outdir) -> list[Path]:
+    """Write the time histories, the summary and the plots of ``result`` into ``outdir``."""
+    from apollo_descent.report.plots import flight_plots
+
+    outdir = Path(outdir)
+    outdir.mkdir(parents=True, exist_ok=True)
+    history = result.history()
+    parquet, csv, summary = (outdir / name for name in DATA_FILES)
+    history.to_parquet(parquet, index=False)
+    history.to_csv(csv, index=False)
+    summary.write_text(json.dumps(result.summary, indent=2) + "\n", encoding="utf-8")
+    return [parquet, csv, summary, *flight_plots(result, outdir)]
+
+
+def _maybe_announce_compile(stream=None) -> bool:
+    """Print the compile notice on ``stream`` (stderr) when numba's cache of the loop is cold.
+
+    The cache is warm when numba's index files (``*.nbi``) exist in the ``__pycache__`` next to
+    ``sim/loop.py`` (or, with NUMBA_CACHE_DIR set, under that directory). Returns True when the
+    notice was printed. Never raises: a cache that cannot be inspected counts as cold.
+    """
+    from apollo_descent.jit import NOJIT
+
+    if NOJIT:
+        return False
+    try:
+        places = [_PACKAGE_DIR / "sim" / "__pycache__"]
+        warm = any(p.is_dir() and any(p.glob("*.nbi")) for p in places)
+        custom = os.environ.get("NUMBA_CACHE_DIR", "").strip()
+        if not warm and custom and Path(custom).is_dir():
+            warm = any(Path(custom).rglob("loop.*.nbi"))
+    except OSError:
+        warm = False
+    if warm:
+        return False
+    stream = sys.stderr if stream is None else stream
+    print(COMPILE_MESSAGE, file=stream, flush=True)
+    return True
+
+
+def _constant_set_name(scenario, result) -> str:
+    for value in (
+        result.info.get("constant_set") if isinstance(getattr(result, "info", None), dict) else None,
+        getattr(scenario, "constant_set", None),
+        getattr(scenario, "constants", None),
+    ):
+        if isinstance(value, str) and value:
+            return value
+    return NA
+
+
+# -- human-readable report --------------------------------------------------------------------------
+
+
+def _fmt(x, decimals: int, scale: float = 1.0) -> str:
+    """x / scale with fixed decimals; None, NaN and infinities show as n/a (never a silent NaN)."""
+    if x is None or isinstance(x, bool):
+        return NA
+    try:
+        xf = float(x) / scale
+    except (TypeError, ValueError):
+        return NA
+    if not math.isfinite(xf):
+        return NA
+    text = f"{xf:.{decimals}f}"
+    return text[1:] if text.startswith("-") and not text.strip("-0.") else text  # no "-0.0"
+
+
+def _dual(x, factor: float, decimals: int, decimals_ft: int) -> str:
+    """'SI [feet]' text of a length or speed given in SI; factor is the SI size of the foot unit."""
+    si = _fmt(x, decimals)
+    return si if si == NA else f"{si} [{_fmt(x, decimals_ft, factor)}]"
+
+
+def _table(rows: list[list[str]], align: str) -> list[str]:
+    """Aligned text rows; ``align`` has one character per column, '<' or '>'."""
+    widths = [max(len(r[i]) for r in rows) for i in range(len(align))]
+    lines = []
+    for r in rows:
+        cells = [c.ljust(w) if a == "<" else c.rjust(w) for c, w, a in zip(r, widths, align, strict=True)]
+        lines.append("  ".join(cells).rstrip())
+    return lines
+
+
+def _align_brackets(column: list[str]) -> list[str]:
+    """Right-align the SI part and the [feet] part of 'SI [feet]' cells separately."""
+    parts = [c.split(" [", 1) if " [" in c else [c, ""] for c in column]
+    w_si = max(len(p[0]) for p in parts)
+    w_ft = max(len(p[1]) for p in parts)
+    return [(si.rjust(w_si) + ("  [" + ft if ft else "   ").rjust(w_ft + 3)) for si, ft in parts]
+
+
+def render_text(summary: dict, constant_set: str = NA, outdir=None, files=()) -> str:
+    """The human-readable report of one flight from its ``Result.summary``."""
+    title = _CONSTANT_SET_TITLES.get(constant_set)
+    lines = [
+        f"{PROG} {__version__}: scenario {summary.get('scenario', NA)}, "
+        f"constant set {constant_set}" + (f" ({title})" if title else ""),
+        "",
+        "Event timeline (t from DPS ignition; truth; thrust in % of 46 706 N rated)",
+    ]
+    head = [
+        ["event", "t", "altitude", "altitude rate", "horizontal velocity", "range to site", "mass", "thrust"],
+        ["", "s", "m [ft]", "m/s [ft/s]", "m/s [ft/s]", "m [ft]", "kg", "%"],
+    ]
+    rows = [
+        [
+            str(e.get("name", "?")), _fmt(e.get("t"), 1),
+            _dual(e.get("altitude_m"), FT, 1, 0),
+            _dual(e.get("altitude_rate_mps"), FT, 2, 1),
+            _dual(e.get("horizontal_velocity_mps"), FT, 2, 1),
+            _dual(e.get("range_to_site_m"), FT, 1, 0),
+            _fmt(e.get("mass_kg"), 0), _fmt(e.get("thrust_pct"), 1),
+        ]
+        for e in summary.get("events", [])
+    ]
+    if rows:
+        columns = [list(c) for c in zip(*rows, strict=True)]
+        for i in (2, 3, 4, 5):  # SI and [feet] parts aligned on their own
+            columns[i] = _align_brackets(columns[i])
+        rows = [list(r) for r in zip(*columns, strict=True)]
+        lines += ["  " + s for s in _table(head + rows, "<>>>>>>>")]
+    else:
+        lines.append("  no events recorded")
+
+    alarms = summary.get("alarms", [])
+    lines.append("")
+    if alarms:
+        lines.append("Program alarms")
+        lines += ["  " + s for s in _table(
+            [["code", "t s"]] + [[str(a.get("code", "?")), _fmt(a.get("t"), 1)] for a in alarms], "<>"
+        )]
+    else:
+        lines.append("no program alarms")
+
+    td = summary.get("touchdown", {}) or {}
+    outcome = str(summary.get("outcome", NA)).replace("_", " ")
+    rows = [
+        ["vertical velocity", *_with_unit(td.get("vertical_velocity_mps"), "m/s", 2, FT, "ft/s", 2)],
+        ["horizontal velocity", *_with_unit(td.get("horizontal_velocity_mps"), "m/s", 2, FT, "ft/s", 2)],
+        ["tilt from vertical", *_with_unit(td.get("tilt_deg"), "deg", 1)],
+        ["miss distance", *_with_unit(td.get("miss_distance_m"), "m", 1, FT, "ft", 0)],
+        ["propellant used", *_with_unit(summary.get("propellant_used_kg"), "kg", 0, LBM, "lb", 0)],
+        ["propellant remaining", *_with_unit(td.get("propellant_remaining_kg"), "kg", 0, LBM, "lb", 0)],
+    ]
+    lines += ["", f"Touchdown (truth): {outcome}"] + ["  " + s for s in _table(rows, "<><<")]
+
+    lines.append("")
+    if outdir is None:
+        lines.append("files: none written (add --out DIR to save time histories, summary and plots)")
+    else:
+        names = ", ".join(Path(f).name for f in files)
+        lines.append(f"files: {len(files)} written to {outdir}{os.sep} ({names})")
+    return "\n".join(lines) + "\n"
+
+
+def _with_unit(x, unit: str, decimals: int, factor: float | None = None, unit_ft: str = "",
+               decimals_ft: int = 0) -> list[str]:
+    """[value, unit, '[value in feet-units]'] cells; n/a and empty cells when x does not apply."""
+    si = _fmt(x, decimals)
+    if si == NA:
+        return [NA, "", ""]
+    return [si, unit, f"[{_fmt(x, decimals_ft, factor)} {unit_ft}]" if factor else ""]
+
+
+if __name__ == "__main__":  # python -m apollo_descent.cli
+    sys.exit(main())

@@ -1,0 +1,349 @@
+"""PNG plots of one flight (matplotlib, Agg canvas; imported inside the functions).
+
+:func:`flight_plots` writes five figures modelled on R-695's: the descent profile (Fig 2), the
+thrust history with the forbidden throttle band (Fig 5), altitude and altitude rate, pitch and
+LPD angle, propellant and mass estimate. Curves are coloured by the LGC program in control
+(``phase`` history column) with the same colours in every figure, and the program changes are
+marked with vertical lines. NaN samples (a value that does not apply, e.g. the LPD angle outside
+P64) leave gaps and are never plotted as numbers.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from apollo_descent.units import FT, LBM
+
+PLOT_FILES = ("profile.png", "thrust.png", "altitude_rate.png", "attitude.png", "propellant.png")
+
+#: One colour per program, used in every figure.
+PHASE_COLORS = {0: "#7f7f7f", 63: "#1f77b4", 64: "#ff7f0e", 65: "#2ca02c", 66: "#d62728"}
+PHASE_LABELS = {
+    0: "ignition, fixed thrust (ZOOMTIME)",
+    63: "P63 braking",
+    64: "P64 approach",
+    65: "P65 velocity nulling",
+    66: "P66 rate of descent",
+}
+_UNKNOWN_COLOR = "#bcbd22"
+
+# R-695 throttle numbers drawn on the thrust figure, % of rated thrust
+FORBIDDEN_BAND_PCT = (65.0, 93.0)
+LOWCRIT_PCT = 57.0
+LPD_VISIBILITY_DEG = 65.0
+
+
+def flight_plots(result, outdir) -> list[Path]:
+    """Write the PNG plots of ``result`` (a :class:`~apollo_descent.sim.result.Result`) into ``outdir``.
+
+    Returns the paths written, in the order of :data:`PLOT_FILES`. ``outdir`` is created if needed;
+    existing files of the same names are replaced.
+    """
+    outdir = Path(outdir)
+    outdir.mkdir(parents=True, exist_ok=True)
+    h = _History(result)
+    makers = (_profile, _thrust, _altitude_rate, _attitude, _propellant)
+    paths = []
+    for name, make in zip(PLOT_FILES, makers, strict=True):
+        fig = make(h)
+        path = outdir / name
+        fig.savefig(path)
+        paths.append(path)
+    return paths
+
+
+# -- data -----------------------------------------------------------------------------------------
+
+
+class _History:
+    """Float arrays of the history columns (NaN-filled where a column is missing), phase runs, events."""
+
+    def __init__(self, result):
+        arrays = {k: np.asarray(v, dtype=float).ravel() for k, v in result.history_arrays.items()}
+        self.n = len(arrays["t"]) if "t" in arrays else 0
+        self._arrays = arrays
+        self.scenario = result.scenario
+        self.events = [e for e in result.events if _finite(e.get("t"))]
+        phase = np.nan_to_num(self["phase"], nan=-1.0).round().astype(int)
+        # contiguous runs of one program: (phase, first index, index after the last)
+        change = np.flatnonzero(np.diff(phase)) + 1
+        starts = np.concatenate(([0], change)) if self.n else np.array([], dtype=int)
+        ends = np.concatenate((change, [self.n])) if self.n else np.array([], dtype=int)
+        self.runs = [(int(phase[a]), int(a), int(b)) for a, b in zip(starts, ends, strict=True)]
+
+    def __getitem__(self, name) -> np.ndarray:
+        a = self._arrays.get(name)
+        return a if a is not None and len(a) == self.n else np.full(self.n, np.nan)
+
+    def phases(self) -> list[int]:
+        seen = []
+        for p, _, _ in self.runs:
+            if p not in seen:
+                seen.append(p)
+        return seen
+
+    def at(self, name, t) -> float:
+        """Column ``name`` linearly interpolated at time ``t`` (NaN outside the history)."""
+        x, y = self["t"], self[name]
+        ok = np.isfinite(x) & np.isfinite(y)
+        if not ok.any() or t < x[ok][0] or t > x[ok][-1]:
+            return np.nan
+        return float(np.interp(t, x[ok], y[ok]))
+
+
+def _finite(x) -> bool:
+    try:
+        return x is not None and bool(np.isfinite(float(x)))
+    except (TypeError, ValueError):
+        return False
+
+
+# -- drawing helpers ------------------------------------------------------------------------------
+
+
+def _figure(nrows: int, height: float, sharex: bool = False):
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(10.0, height), dpi=110, layout="constrained")
+    FigureCanvasAgg(fig)
+    axes = fig.subplots(nrows, 1, sharex=sharex, squeeze=False)[:, 0]
+    for ax in axes:
+        ax.grid(True, color="0.85", linewidth=0.6)
+    return fig, axes
+
+
+def _color(phase: int) -> str:
+    return PHASE_COLORS.get(phase, _UNKNOWN_COLOR)
+
+
+def _by_phase(ax, h: _History, x, y, lw: float = 1.8, **kw) -> None:
+    """Plot y(x) in segments coloured by program (each joined to the first sample of the next)."""
+    for phase, a, b in h.runs:
+        stop = min(b + 1, h.n)
+        ax.plot(x[a:stop], y[a:stop], color=_color(phase), lw=lw, **kw)
+
+
+def _phase_legend(fig, h: _History, title: str = "program in control") -> None:
+    """One row of program colours under the plots, the same in every figure."""
+    from matplotlib.lines import Line2D
+
+    handles = [
+        Line2D([], [], color=_color(p), lw=2.5, label=PHASE_LABELS.get(p, f"program {p}"))
+        for p in h.phases()
+    ]
+    if handles:
+        fig.legend(handles=handles, loc="outside lower center", ncols=len(handles), fontsize=8,
+                   title=title, title_fontsize=8, frameon=False)
+
+
+def _phase_lines(ax, h: _History, label: bool = True) -> None:
+    """Vertical dashed lines at the times the program changes, labelled with the new program."""
+    t = h["t"]
+    lo, hi = sorted(ax.get_xlim())
+    for phase, a, _ in h.runs[1:]:
+        if not (np.isfinite(t[a]) and lo <= t[a] <= hi):
+            continue
+        ax.axvline(t[a], color=_color(phase), ls="--", lw=0.9, alpha=0.8)
+        if label and phase > 0:
+            ax.text(t[a], 0.98, f" P{phase}", transform=ax.get_xaxis_transform(), color=_color(phase),
+                    fontsize=8, fontweight="bold", va="top", ha="left",
+                    bbox={"facecolor": "white", "edgecolor": "none", "alpha": 0.7, "pad": 1.0})
+
+
+def _feet_axis(ax, scale: float, label: str):
+    """Secondary y axis in feet-based units: SI value / scale."""
+    sec = ax.secondary_yaxis("right", functions=(lambda v: v / scale, lambda v: v * scale))
+    sec.set_ylabel(label)
+    return sec
+
+
+def _no_data(ax, text="no data") -> None:
+    ax.text(0.5, 0.5, text, transform=ax.transAxes, ha="center", va="center", color="0.4")
+
+
+def _time_axis(ax, h: _History) -> None:
+    ax.set_xlabel("time from DPS ignition t [s]")
+    t = h["t"][np.isfinite(h["t"])]
+    if t.size:
+        ax.set_xlim(t[0], t[-1] + 0.01 * max(t[-1] - t[0], 1.0))
+
+
+def _mark_events(ax, h: _History, x_name: str, x_scale: float, y_name: str, y_scale: float,
+                 xlim: tuple[float, float]) -> None:
+    """Mark the events inside ``xlim`` on an x-y trajectory plot; label those not crowded."""
+    span = abs(xlim[1] - xlim[0]) or 1.0
+    last_x = None
+    for e in h.events:
+        x = h.at(x_name, float(e["t"])) / x_scale
+        y = h.at(y_name, float(e["t"])) / y_scale
+        if not (np.isfinite(x) and np.isfinite(y)) or not (min(xlim) <= x <= max(xlim)):
+            continue
+        ax.plot([x], [y], marker="o", ms=4.5, mfc="white", mec="black", mew=1.0, zorder=5)
+        if last_x is None or abs(x - last_x) > 0.06 * span:
+            ax.annotate(str(e["name"]).replace("_", " "), (x, y), xytext=(4, 6), textcoords="offset points",
+                        fontsize=7.5, rotation=30, ha="left", va="bottom")
+            last_x = x
+
+
+# -- figures --------------------------------------------------------------------------------------
+
+
+def _profile(h: _History):
+    """Altitude against downrange to the site: whole descent (km) and approach/landing (m)."""
+    fig, (full, near) = _figure(2, 8.0)
+    x, alt = h["downrange_m"], h["altitude_m"]
+    fig.suptitle(f"{h.scenario}: descent profile, altitude over downrange to the landing site (cf. R-695 Fig 2)")
+    ok = np.isfinite(x) & np.isfinite(alt)
+    if not ok.any():
+        _no_data(full)
+        _no_data(near)
+        return fig
+
+    _by_phase(full, h, x / 1000.0, alt / 1000.0)
+    lim = (float(np.nanmin(x[ok])) / 1000.0, max(float(np.nanmax(x[ok])) / 1000.0, 0.0))
+    pad = 0.02 * (lim[1] - lim[0] or 1.0)
+    full.set_xlim(lim[0] - pad, lim[1] + pad)
+    full.set_ylim(bottom=min(0.0, float(np.nanmin(alt[ok])) / 1000.0))
+    _mark_events(full, h, "downrange_m", 1000.0, "altitude_m", 1000.0, (lim[0] - pad, lim[1] + pad))
+    full.set_xlabel("downrange to the landing site [km] (negative before the site)")
+    full.set_ylabel("altitude [km]")
+    _feet_axis(full, FT, "altitude [1000 ft]")  # km / 0.3048 = thousands of feet
+    full.set_title("whole descent", fontsize=10)
+    _phase_legend(fig, h)
+
+    # approach and landing: from the first sample of P64 or later (else the last tenth)
+    later = [a for p, a, _ in h.runs if p >= 64]
+    first = later[0] if later else max(0, h.n - max(h.n // 10, 2))
+    sel = np.zeros(h.n, dtype=bool)
+    sel[first:] = True
+    sel &= ok
+    if sel.sum() >= 2:
+        xs, ys = np.where(sel, x, np.nan), np.where(sel, alt, np.nan)
+        _by_phase(near, h, xs / 1000.0, ys)
+        lo, hi = float(np.nanmin(xs)) / 1000.0, max(float(np.nanmax(xs)) / 1000.0, 0.0)
+        pad = 0.03 * (hi - lo or 1.0)
+        near.set_xlim(lo - pad, hi + pad)
+        near.set_ylim(bottom=min(0.0, float(np.nanmin(ys))))
+        _mark_events(near, h, "downrange_m", 1000.0, "altitude_m", 1.0, (lo - pad, hi + pad))
+    else:
+        _no_data(near)
+    near.set_xlabel("downrange to the landing site [km]")
+    near.set_ylabel("altitude [m]")
+    _feet_axis(near, FT, "altitude [ft]")
+    near.set_title("approach and landing (from P64)" if later else "end of the descent", fontsize=10)
+    return fig
+
+
+def _thrust(h: _History):
+    """Actual thrust and THROT's thrust command, % of rated, with the forbidden band (cf. R-695 Fig 5)."""
+    fig, (ax,) = _figure(1, 5.2)
+    t, fa, fc = h["t"], h["thrust_pct"], h["thrust_cmd_pct"]
+    fig.suptitle(f"{h.scenario}: thrust, % of the 46 706 N rated DPS thrust (cf. R-695 Fig 5)")
+    lo, hi = FORBIDDEN_BAND_PCT
+    ax.axhspan(lo, hi, color="#d62728", alpha=0.10, lw=0)
+    ax.text(0.01, (lo + hi) / 2, f"forbidden region {lo:.0f}-{hi:.0f} %", transform=ax.get_yaxis_transform(),
+            va="center", fontsize=8, color="#a01010")
+    ax.axhline(LOWCRIT_PCT, color="black", ls=":", lw=1.0)
+    ax.text(0.01, LOWCRIT_PCT, f"LOWCRIT {LOWCRIT_PCT:.0f} %", transform=ax.get_yaxis_transform(),
+            va="top", fontsize=8)
+    _by_phase(ax, h, t, fa, lw=2.0)
+    ax.plot(t, fc, color="black", lw=0.9, ls="--", label="guidance thrust command FC (THROT)")
+    top = np.nanmax(np.concatenate((fa, fc, [100.0]))) if h.n else 100.0
+    ax.set_ylim(0.0, min(max(110.0, 1.05 * top), 250.0))
+    _time_axis(ax, h)
+    _phase_lines(ax, h)
+    ax.set_ylabel("thrust [% of rated]")
+    ax.legend(loc="upper right", bbox_to_anchor=(1.0, 0.92), fontsize=8)  # below the program labels
+    _phase_legend(fig, h, "actual thrust, coloured by the program in control")
+    if not h.n:
+        _no_data(ax)
+    return fig
+
+
+def _altitude_rate(h: _History):
+    fig, (alt_ax, rate_ax) = _figure(2, 7.5, sharex=True)
+    t = h["t"]
+    fig.suptitle(f"{h.scenario}: altitude and altitude rate (truth)")
+    _by_phase(alt_ax, h, t, h["altitude_m"])
+    alt_ax.set_ylabel("altitude [m]")
+    alt_ax.set_ylim(bottom=0.0)
+    _feet_axis(alt_ax, FT, "altitude [ft]")
+    _phase_legend(fig, h)
+    _time_axis(rate_ax, h)  # shared with alt_ax
+    _phase_lines(alt_ax, h)
+    _by_phase(rate_ax, h, t, h["altitude_rate_mps"])
+    rate_ax.axhline(0.0, color="0.3", lw=0.7)
+    rate_ax.set_ylabel("altitude rate [m/s]")
+    _feet_axis(rate_ax, FT, "altitude rate [ft/s]")
+    _phase_lines(rate_ax, h, label=False)
+    if not h.n:
+        _no_data(alt_ax)
+    return fig
+
+
+def _attitude(h: _History):
+    """Pitch of the thrust axis from the local vertical, and the LPD angle in P64 (65 deg visibility)."""
+    fig, (pitch_ax, lpd_ax) = _figure(2, 7.5)
+    t, pitch, lpd = h["t"], h["pitch_deg"], h["lpd_deg"]
+    fig.suptitle(f"{h.scenario}: attitude, pitch and landing point designator (LPD) angle")
+    _by_phase(pitch_ax, h, t, pitch)
+    pitch_ax.set_ylabel("pitch of XB from vertical [deg]")
+    _phase_legend(fig, h)
+    _time_axis(pitch_ax, h)
+    _phase_lines(pitch_ax, h)
+    pitch_ax.set_title("whole descent", fontsize=10)
+
+    ok = np.isfinite(lpd) & np.isfinite(t)
+    lpd_ax.set_title("approach phase: LPD angle (site visible in the window below 65 deg)", fontsize=10)
+    if ok.any():
+        lo, hi = float(t[ok][0]), float(t[ok][-1])
+        pad = 0.04 * (hi - lo or 10.0)
+        lpd_ax.axhspan(LPD_VISIBILITY_DEG, 90.0, color="0.5", alpha=0.12, lw=0)
+        lpd_ax.axhline(LPD_VISIBILITY_DEG, color="black", ls=":", lw=1.0)
+        lpd_ax.text(0.01, LPD_VISIBILITY_DEG, "65 deg: site hidden above", transform=lpd_ax.get_yaxis_transform(),
+                    va="bottom", fontsize=8)
+        _by_phase(lpd_ax, h, t, lpd, lw=2.0)
+        lpd_ax.plot(t, pitch, color="0.35", lw=0.9, ls="--", label="pitch")
+        lpd_ax.set_xlim(lo - pad, hi + pad)
+        lpd_ax.set_ylim(0.0, 90.0)
+        _phase_lines(lpd_ax, h)
+        from matplotlib.lines import Line2D
+
+        lpd_ax.legend(handles=[Line2D([], [], color=PHASE_COLORS[64], lw=2.0, label="LPD angle"),
+                               Line2D([], [], color="0.35", lw=0.9, ls="--", label="pitch")],
+                      loc="lower left", fontsize=8)
+    else:
+        _no_data(lpd_ax, "no LPD angle in this flight (no P64)")
+    lpd_ax.set_xlabel("time from DPS ignition t [s]")
+    lpd_ax.set_ylabel("angle [deg]")
+    return fig
+
+
+def _propellant(h: _History):
+    fig, (prop_ax, mass_ax) = _figure(2, 7.5, sharex=True)
+    t, m, m_est = h["t"], h["mass_kg"], h["mass_est_kg"]
+    fig.suptitle(f"{h.scenario}: propellant remaining and the LGC mass estimate")
+    _by_phase(prop_ax, h, t, h["propellant_kg"])
+    prop_ax.set_ylabel("propellant remaining [kg]")
+    prop_ax.set_ylim(bottom=0.0)
+    _feet_axis(prop_ax, LBM, "propellant remaining [lb]")
+    _phase_legend(fig, h)
+    _time_axis(mass_ax, h)  # shared with prop_ax
+    _phase_lines(prop_ax, h)
+
+    mass_ax.plot(t, m, color="black", lw=1.6, label="mass (truth)")
+    mass_ax.plot(t, m_est, color="#9467bd", lw=1.2, ls="--", label="mass estimate (LGC)")
+    mass_ax.set_ylabel("mass [kg]")
+    err_ax = mass_ax.twinx()
+    err_ax.plot(t, m_est - m, color="#8c564b", lw=0.9, alpha=0.8, label="estimate - truth")
+    err_ax.set_ylabel("estimate - truth [kg]", color="#8c564b")
+    err_ax.tick_params(axis="y", colors="#8c564b")
+    lines = mass_ax.get_lines() + err_ax.get_lines()
+    mass_ax.legend(lines, [ln.get_label() for ln in lines], loc="upper right", fontsize=8)
+    _phase_lines(mass_ax, h, label=False)
+    if not h.n:
+        _no_data(prop_ax)
+    return fig

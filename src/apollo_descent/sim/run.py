@@ -1,0 +1,200 @@
+"""Pack a :class:`Scenario` into the compiled loop's inputs, fly it, and build the Result."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ..errors import InputError
+from ..lgc.constants import F_RATED
+from ..units import DEG
+from ..world.moon import MU_MOON, OMEGA_MOON
+from . import loop as L
+from .result import Result
+
+EVENT_NAMES = {
+    L.EV_P63_KEYED: "p63_keyed", L.EV_ULLAGE: "ullage", L.EV_IGNITION: "ignition",
+    L.EV_THROTTLE_UP: "throttle_up", L.EV_THROTTLE_RECOVERY: "throttle_recovery", L.EV_P64: "p64",
+    L.EV_P65: "p65", L.EV_P66: "p66", L.EV_LOW_LEVEL: "low_level", L.EV_CONTACT: "contact_light",
+    L.EV_ENGINE_OFF: "engine_off", L.EV_TOUCHDOWN: "touchdown", L.EV_PROP_OUT: "propellant_depleted",
+    L.EV_REDESIGNATION: "redesignation", L.EV_ROD_CLICK: "rod_click", L.EV_ABORT: "aborted",
+    L.EV_IMPACT: "impact",
+}
+HISTORY_NAMES = [
+    "t", "phase", "altitude_m", "altitude_rate_mps", "downrange_m", "crossrange_m", "range_to_site_m",
+    "horizontal_velocity_mps", "forward_velocity_mps", "thrust_pct", "thrust_cmd_pct", "pitch_deg",
+    "lpd_deg", "T_s", "mass_kg", "mass_est_kg", "propellant_kg", "nav_alt_err_m", "throttle_policy",
+]
+assert len(HISTORY_NAMES) == L.H_NCOL
+
+#: Landing-gear limits (issue 3): beyond them a touchdown is a hard landing.
+GEAR_VERTICAL = 3.05  # m/s (10 ft/s)
+GEAR_HORIZONTAL = 1.22  # m/s (4 ft/s)
+GEAR_TILT = 12.0  # deg
+#: Beyond these the LM is taken as lost (RECONSTRUCTED: about twice the gear limits, tip-over tilt).
+CRASH_VERTICAL = 6.0
+CRASH_HORIZONTAL = 3.0
+CRASH_TILT = 30.0
+
+TRIG_KIND = {"time": L.TRIG_T_IGN, "after_p64": L.TRIG_T_P64, "after_p66": L.TRIG_T_TERM,
+             "altitude": L.TRIG_ALT}
+
+
+def initial_state(sc):
+    """Truth state at clock 0 (P63 keyed), the site at TLAND and TLAND.
+
+    Platform frame of R-695: XP through the site at TLAND, the orbit parallel to the XP-ZP plane
+    with the LM moving toward +ZP, the Moon spinning about +YP. The LM passes perilune, which lies
+    ``perilune_before_site`` before the site, at the nominal ignition time.
+    """
+    from ..lgc.ignition import kepler
+
+    o, s = sc.values["orbit"], sc.values["site"]
+    rs = s["radius"]
+    rp = rs + o["perilune_altitude"]
+    ra = rs + o["apolune_altitude"]
+    a = 0.5 * (rp + ra)
+    vp = math.sqrt(MU_MOON * (2.0 / rp - 1.0 / a))
+    th = o["perilune_before_site"]
+    R = rp * np.array([math.cos(th), 0.0, -math.sin(th)])
+    V = vp * np.array([math.sin(th), 0.0, math.cos(th)])
+    # site to the right of the track (+YP) <=> the orbit plane rotated about ZP toward -YP
+    phi = -s["crossrange"] / rs
+    cz, sz = math.cos(phi), math.sin(phi)
+    Rz = np.array([[cz, -sz, 0.0], [sz, cz, 0.0], [0.0, 0.0, 1.0]])
+    R, V = Rz @ R, Rz @ V
+    t_ign = o["keyed_before_ignition"]
+    R0, V0, ok = kepler(R, V, -t_ign, MU_MOON)
+    if not ok:
+        raise InputError("orbit: the initial orbit could not be propagated (check the orbit table)")
+    S = np.array([rs, 0.0, 0.0])
+    TLAND = t_ign + o["tland_after_ignition"]
+    return R0, V0, S, TLAND
+
+
+def plant_params(sc) -> L.PlantParams:
+    v, sim, crew = sc.values["vehicle"], sc.values["sim"], sc.values["crew"]
+    K = sc.K
+    pulse = K.PULSE
+    floor = v["thrust_floor_pct"] / 100.0 * F_RATED
+    nsat = (v["deca_saturation_pct"] / 100.0 * F_RATED - floor) / pulse
+    return L.PlantParams(
+        MU=MU_MOON, OMEGA=OMEGA_MOON, R_SITE=sc.values["site"]["radius"], MASS0=v["mass"],
+        PROP0=v["propellant"], LOW_LEVEL=v["low_level_propellant"], VEX=v["exhaust_velocity"],
+        ENG_TAU=v["engine_lag"], FLOOR_N=floor, FMAX_N=v["max_thrust_pct"] / 100.0 * F_RATED, NSAT=nsat,
+        PULSE_N=pulse, FRATE=K.FRATE, DECA_SCALE=v["deca_scale_error"], THRUST_SCALE=v["thrust_scale_error"],
+        TRIM_Y=v["trim_offset"][0], TRIM_Z=v["trim_offset"][1], ULLAGE_F=v["ullage_thrust"],
+        RCS_VEX=v["rcs_exhaust_velocity"], ATT_MAXRATE=v["attitude_max_rate"],
+        ATT_MAXACC=v["attitude_max_accel"], ATT_GAIN=v["attitude_gain"], DAP_ALPHA=v["dap_accel"],
+        DT_SUB=sim["substep"], DT_HIST=sim["history_interval"], DELAY=sim["computation_delay"],
+        ROD_DELAY=sim["rod_delay"], PROBE=v["probe_length"], ENGINE_OFF_DELAY=crew["engine_off_delay"],
+        MASS_EST_ERR=v["mass_estimate_error"], T_COAST=sc.values["orbit"]["keyed_before_ignition"],
+        T_MAX=sim["max_flight_time"], WINDOWS_UP=1.0 if v["windows_up"] else 0.0,
+        PIPA_QUANT=sim["pipa_quantum"], PILOT_TAU=crew["pilot_tau"],
+    )
+
+
+def target_arrays(sc):
+    tg, ig = sc.values["targets"], sc.values["ignition"]
+    TGB = np.zeros((4, 3))
+    TGA = np.zeros((4, 3))
+    for arr, pre in ((TGB, "braking"), (TGA, "approach")):
+        arr[0] = tg[f"{pre}_RTG"]
+        arr[1] = tg[f"{pre}_VTG"]
+        arr[2] = tg[f"{pre}_ATG"]
+        arr[3, 2] = tg[f"{pre}_JTG_Z"]
+    IGN = np.array([ig["RBRIG_X"], ig["RBRIG_Z"], ig["VBRIG"], ig["K_X"], ig["K_Y"], ig["K_V"]])
+    return TGB, TGA, IGN
+
+
+def crew_arrays(sc):
+    crew = sc.values["crew"]
+    red = np.array([[TRIG_KIND[k], v, az, el] for (k, v), az, el in crew["redesignations"]],
+                   dtype=float).reshape(-1, 4)
+    rod = np.array([[TRIG_KIND[k], v, c] for (k, v), c in crew["rod_clicks"]], dtype=float).reshape(-1, 3)
+    to = crew["p66_takeover"]
+    take = np.array([-1.0, 0.0]) if to is None else np.array([float(TRIG_KIND[to[0]]), to[1]])
+    return red, rod, take
+
+
+def terrain_arrays(sc):
+    pts = sc.values["site"]["terrain"]
+    xs = np.array([p[0] for p in pts], dtype=float)
+    hs = np.array([p[1] for p in pts], dtype=float)
+    return xs, hs
+
+
+def fly_scenario(sc, dr0=None, dv0=None) -> Result:
+    """Fly ``sc`` once. ``dr0``/``dv0``: onboard (navigated minus true) state errors at P63 keying."""
+    R0, V0, S, TLAND = initial_state(sc)
+    P = plant_params(sc)
+    TGB, TGA, IGN = target_arrays(sc)
+    red, rod, take = crew_arrays(sc)
+    xs, hs = terrain_arrays(sc)
+    dr0 = np.zeros(3) if dr0 is None else np.asarray(dr0, float)
+    dv0 = np.zeros(3) if dv0 is None else np.asarray(dv0, float)
+    nh_max = int((P.T_MAX + 120.0) / P.DT_HIST) + 16
+    HIST = np.full((nh_max, L.H_NCOL), np.nan)
+    EV = np.full((256, 9), np.nan)
+    AL = np.full((64, 2), np.nan)
+    INFO = np.full(L.I_N, np.nan)
+    nh, nev, nal = L.fly_kernel(sc.K, P, TGB, TGA, IGN, float(TLAND), S, R0, V0, dr0, dv0, xs, hs,
+                                red, rod, take, HIST, EV, AL, INFO)
+    return build_result(sc, HIST[:nh], EV[:nev], AL[:nal], INFO)
+
+
+def build_result(sc, HIST, EV, AL, INFO) -> Result:
+    hist = {name: HIST[:, i].copy() for i, name in enumerate(HISTORY_NAMES)}
+    for nm in ("phase", "throttle_policy"):
+        hist[nm] = np.nan_to_num(hist[nm], nan=0.0).astype(np.int64)
+    out = INFO[L.I_OUTCOME]
+    td = {
+        "vertical_velocity_mps": INFO[L.I_VV], "horizontal_velocity_mps": INFO[L.I_VH],
+        "tilt_deg": INFO[L.I_TILT], "miss_distance_m": INFO[L.I_MISS],
+        "propellant_remaining_kg": INFO[L.I_PROP_LEFT],
+    }
+    if out == L.OUT_LANDED:
+        vv, vh, tilt = abs(td["vertical_velocity_mps"]), td["horizontal_velocity_mps"], td["tilt_deg"]
+        if vv > CRASH_VERTICAL or vh > CRASH_HORIZONTAL or tilt > CRASH_TILT:
+            outcome = "crashed"
+        elif vv > GEAR_VERTICAL or vh > GEAR_HORIZONTAL or tilt > GEAR_TILT:
+            outcome = "hard_landing"
+        else:
+            outcome = "landed"
+    elif out == L.OUT_PROP:
+        outcome = "out_of_propellant"
+    else:
+        outcome = "aborted"
+    events = []
+    for row in EV:
+        name = EVENT_NAMES.get(int(row[0]), f"event_{int(row[0])}")
+        if name == "touchdown" and outcome in ("crashed", "out_of_propellant"):
+            name = "impact"
+        events.append({
+            "name": name, "t": float(row[1]), "altitude_m": row[2], "altitude_rate_mps": row[3],
+            "horizontal_velocity_mps": row[4], "range_to_site_m": row[5], "mass_kg": row[6],
+            "thrust_pct": row[7], "detail": row[8],
+        })
+    alarms = [{"code": f"{int(c):05o}" if int(c) == 401 else f"{int(c)}", "t": float(tt)} for c, tt in AL]
+    info = {
+        "constants": sc.constants_name,
+        "GUIDTIME": INFO[L.I_GUIDTIME], "TIG": INFO[L.I_TIG], "TLAND": INFO[L.I_TLAND],
+        "ignition_iterations": int(INFO[L.I_IGN_ITERS]) if np.isfinite(INFO[L.I_IGN_ITERS]) else None,
+        "slant_range_at_ignition_m": INFO[L.I_SLANT_TIG],
+        "first_pass_attitude_change_rad": INFO[L.I_FIRST_PASS_DTH],
+        "time_in_forbidden_band_s": INFO[L.I_MAX_FORBIDDEN],
+        "ignition_RG_X": INFO[L.I_RBRIG_X], "ignition_RG_Z": INFO[L.I_RBRIG_Z], "ignition_VG": INFO[L.I_VBRIG],
+        "last_p63_pass": {"t": INFO[L.I_T_LAST_P63], "T": INFO[L.I_P63_T], "RG_X": INFO[L.I_P63_RG_X],
+                          "RG_Z": INFO[L.I_P63_RG_Z], "VG_X": INFO[L.I_P63_VG_X], "VG_Z": INFO[L.I_P63_VG_Z],
+                          "mass_est": INFO[L.I_P63_MASS]},
+        "T_at_throttle_recovery": INFO[L.I_TTHROTA],
+        "mass_estimate_final_kg": INFO[L.I_MEST], "mass_final_kg": INFO[L.I_MASS],
+        "flight_time_s": INFO[L.I_T_END],
+    }
+    return Result(scenario=sc.name, outcome=outcome, events=events, touchdown=td,
+                  propellant_used_kg=float(INFO[L.I_PROP_USED]), alarms=alarms, history_arrays=hist,
+                  info=info)
+
+
+__all__ = ["fly_scenario", "initial_state", "DEG"]

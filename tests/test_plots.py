@@ -1,0 +1,156 @@
+"""report/plots.py on hand-built flights (no closed loop needed).
+
+``fake_result`` builds a Result whose histories have the shapes and magnitudes of an Apollo 11
+descent (spec/guidance.md §9.4): P63 from 15 km and 468 km uprange, throttle recovery at
+TIG + 398 s, P64 at TIG + 500 s from 2.3 km, P66 at TIG + 658 s, touchdown at TIG + 696 s.
+"""
+
+from __future__ import annotations
+
+import struct
+
+import numpy as np
+import pytest
+
+from apollo_descent.report.plots import PHASE_COLORS, PLOT_FILES, flight_plots
+from apollo_descent.sim.result import EVENT_FIELDS, HISTORY_COLUMNS, Result
+
+PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
+
+
+def fake_result(p65: bool = False, crash_in_p63: bool = False, alarms=(), dt: float = 0.5) -> Result:
+    """A Result with realistic-looking histories and events (not a flown trajectory)."""
+    t_p64, t_p66, t_end = 500.0, 658.0, 696.0
+    if crash_in_p63:
+        t_end = 502.0
+    t = np.arange(0.0, t_end + dt / 2, dt)
+    phase = np.where(t < 26.0, 0.0, 63.0)
+    phase[t >= t_p64] = 64.0
+    phase[t >= t_p66] = 66.0
+    if p65:
+        phase[(t >= t_p66 - 6.0) & (t < t_p66)] = 65.0
+    if crash_in_p63:
+        phase[:] = np.where(t < 26.0, 0.0, 63.0)
+
+    # forward speed and sink rate, integrated to downrange and altitude
+    u63 = np.clip(t / t_p64, 0.0, 1.0)
+    u64 = np.clip((t - t_p64) / (t_p66 - t_p64), 0.0, 1.0)
+    vf = np.where(t < t_p64, 1690.0 - 1540.0 * u63, 150.0 * (1.0 - u64) ** 2 + 1.7 * u64)
+    vf = np.where(t >= t_p66, 1.7 * np.exp(-(t - t_p66) / 8.0), vf)
+    hdot = np.where(t < t_p64, -44.0 * u63, -44.0 * (1.0 - u64) ** 2 - 1.0 * u64)
+    hdot = np.where(t >= t_p66, -1.2, hdot)
+    downrange = np.cumsum(vf) * dt
+    downrange -= downrange[-1] + (5.6 if not crash_in_p63 else 8200.0)
+    alt = -np.cumsum(hdot[::-1])[::-1] * dt
+    alt = np.maximum(alt - alt[-1], 0.0)
+
+    thrust = np.select(
+        [phase == 0.0, (phase == 63.0) & (t < 398.0), phase == 63.0, phase >= 64.0],
+        [10.0, 93.0, 57.0 - 3.0 * (t - 398.0) / 102.0, 57.0 - 30.0 * u64],
+    )
+    thrust = np.where(phase == 66.0, 25.0 + 0.8 * np.sin(t), thrust)
+    cmd = np.where((phase == 63.0) & (t < 398.0), 57.0 + 70.0 * (398.0 - t) / 372.0, thrust + 0.3)
+    cmd[phase == 0.0] = np.nan
+    pitch = np.select([t < t_p64, t < t_p66], [92.0 - 37.0 * u63, 55.0 - 48.0 * u64], 7.0 * np.exp(-(t - t_p66) / 5.0))
+    lpd = np.where(phase == 64.0, 64.0 - 32.0 * np.sin(np.pi * np.clip(u64, 0, 0.85) / 0.85) + 8.0 * u64, np.nan)
+    flow = thrust / 100.0 * 46706.0 / 3050.0
+    used = np.cumsum(flow) * dt
+    mass = 15100.0 - used
+    arrays = {
+        "t": t, "phase": phase, "altitude_m": alt, "altitude_rate_mps": hdot, "downrange_m": downrange,
+        "crossrange_m": np.zeros_like(t), "range_to_site_m": np.abs(downrange),
+        "horizontal_velocity_mps": vf, "forward_velocity_mps": vf, "thrust_pct": thrust, "thrust_cmd_pct": cmd,
+        "pitch_deg": pitch, "lpd_deg": lpd, "T_s": np.where(phase >= 63.0, t - t_p64 - 60.0, np.nan),
+        "mass_kg": mass, "mass_est_kg": mass + 2.0 * t / t_end, "propellant_kg": 8150.0 - used,
+        "nav_alt_err_m": np.zeros_like(t), "throttle_policy": np.where(phase >= 63.0, 2.0, np.nan),
+    }
+    assert set(arrays) == set(HISTORY_COLUMNS)
+
+    def event(name, te):
+        i = int(np.argmin(np.abs(t - te)))
+        values = (name, t[i], alt[i], hdot[i], vf[i], abs(downrange[i]), mass[i], thrust[i])
+        return dict(zip(EVENT_FIELDS, values, strict=True))
+
+    events = [event("ignition", 0.0), event("throttle_up", 26.0), event("throttle_recovery", 398.0)]
+    if crash_in_p63:
+        events.append(event("impact", t_end))
+        touchdown = {"vertical_velocity_mps": -42.0, "horizontal_velocity_mps": 137.0, "tilt_deg": 55.0,
+                     "miss_distance_m": 8200.0, "propellant_remaining_kg": float(8150.0 - used[-1])}
+        outcome = "crashed"
+    else:
+        events += [event("P64", t_p64), event("antenna_position_2", t_p64 + 10.0)]
+        if p65:
+            events.append(event("P65", t_p66 - 6.0))
+        events += [event("P66", t_p66), event("contact_light", t_end - 1.5), event("touchdown", t_end)]
+        touchdown = {"vertical_velocity_mps": -1.27, "horizontal_velocity_mps": 0.02, "tilt_deg": 3.1,
+                     "miss_distance_m": 5.6, "propellant_remaining_kg": float(8150.0 - used[-1])}
+        outcome = "landed"
+    return Result(
+        scenario="apollo11", outcome=outcome, events=events, touchdown=touchdown,
+        propellant_used_kg=float(used[-1]), alarms=list(alarms), history_arrays=arrays,
+        info={"constant_set": "r695"},
+    )
+
+
+def _png_size(path) -> tuple[int, int]:
+    data = path.read_bytes()
+    assert data[:8] == PNG_SIGNATURE, f"{path.name} is not a PNG"
+    width, height = struct.unpack(">II", data[16:24])
+    return width, height
+
+
+def _check_pngs(paths, outdir):
+    assert [p.name for p in paths] == list(PLOT_FILES)
+    for p in paths:
+        assert p.parent == outdir
+        assert p.stat().st_size > 20_000, f"{p.name} looks empty ({p.stat().st_size} bytes)"
+        width, height = _png_size(p)
+        assert 800 <= width <= 1400 and 400 <= height <= 1000
+
+
+def test_flight_plots_write_five_pngs(tmp_path):
+    paths = flight_plots(fake_result(), tmp_path / "plots")  # folder created on demand
+    _check_pngs(paths, tmp_path / "plots")
+
+
+def test_flight_plots_with_p65_and_alarm(tmp_path):
+    paths = flight_plots(fake_result(p65=True, alarms=[{"code": "1406", "t": 120.0}]), tmp_path)
+    _check_pngs(paths, tmp_path)
+
+
+def test_flight_plots_crash_without_p64(tmp_path):
+    """No P64: the LPD panel says so instead of failing; the approach panel uses the last samples."""
+    result = fake_result(crash_in_p63=True)
+    assert np.isnan(result.history_arrays["lpd_deg"]).all()
+    _check_pngs(flight_plots(result, tmp_path), tmp_path)
+
+
+def test_flight_plots_tolerate_nan_and_missing_columns(tmp_path):
+    result = fake_result()
+    arrays = result.history_arrays
+    arrays["mass_est_kg"] = np.full_like(arrays["t"], np.nan)
+    arrays["thrust_cmd_pct"][::7] = np.nan
+    del arrays["pitch_deg"]
+    _check_pngs(flight_plots(result, tmp_path), tmp_path)
+
+
+def test_flight_plots_replace_existing_files(tmp_path):
+    (tmp_path / "thrust.png").write_bytes(b"old")
+    (tmp_path / "keep.txt").write_text("mine")
+    flight_plots(fake_result(), tmp_path)
+    assert (tmp_path / "thrust.png").read_bytes()[:8] == PNG_SIGNATURE
+    assert (tmp_path / "keep.txt").read_text() == "mine"
+
+
+def test_empty_history_still_gives_plots(tmp_path):
+    result = fake_result()
+    result.history_arrays = {k: np.array([]) for k in HISTORY_COLUMNS}
+    result.events = []
+    for p in flight_plots(result, tmp_path):
+        assert p.read_bytes()[:8] == PNG_SIGNATURE
+
+
+@pytest.mark.parametrize("phase", [0, 63, 64, 65, 66])
+def test_phase_colours_are_distinct(phase):
+    others = {c for p, c in PHASE_COLORS.items() if p != phase}
+    assert PHASE_COLORS[phase] not in others
