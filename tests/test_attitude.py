@@ -207,7 +207,8 @@ def test_commanded_body_points_estimated_thrust_along_command():
 @pytest.mark.parametrize("Zc", [80.0, -80.0, 71.0, -75.0])
 def test_middle_gimbal_limit_and_alarm(Zc):
     X, Y = 0.4, -0.9
-    dG, omega, lag, thetaCG, alarm, FLAG, *_ = run_att((X, Y, Zc * DEG), (X, Y, math.copysign(60.0, Zc) * DEG))
+    ZRB = math.copysign(60.0, Zc) * DEG
+    dG, omega, lag, thetaCG, alarm, FLAG, *_ = run_att((X, Y, Zc * DEG), (X, Y, ZRB))
     assert alarm == 1
     assert thetaCG[2] == pytest.approx(math.copysign(70.0, Zc) * DEG, abs=1e-15)
     # outer and inner angles are kept (no quadrant change)

@@ -16,13 +16,13 @@ from pathlib import Path
 
 import pandas as pd
 import pytest
-from test_plots import PNG_SIGNATURE, fake_result
 
 import apollo_descent
 from apollo_descent import cli
 from apollo_descent.errors import InputError
 from apollo_descent.report.plots import PLOT_FILES
 from apollo_descent.sim.result import EVENT_FIELDS, HISTORY_COLUMNS, TOUCHDOWN_FIELDS
+from test_plots import PNG_SIGNATURE, fake_result
 
 SUMMARY_KEYS = {"scenario", "outcome", "events", "touchdown", "propellant_used_kg", "alarms"}
 ALL_FILES = {"history.parquet", "history.csv", "summary.json", *PLOT_FILES}
@@ -202,7 +202,7 @@ def test_human_report(capsys, fake_api):
     assert status == 0 and err == ""
     lines = out.splitlines()
     assert lines[0].startswith("apollo-descent") and "scenario apollo11" in lines[0]
-    assert "constant set luminary099" in lines[0]
+    assert "constant set r695 (the values R-695 states)" in lines[0]  # Result.info wins over the scenario
     for name in ("ignition", "throttle_recovery", "P64", "P66", "touchdown"):
         assert any(line.strip().startswith(name) for line in lines), name
     assert "altitude" in out and "m [ft]" in out and "m/s [ft/s]" in out
@@ -226,9 +226,18 @@ def test_human_report_shows_nan_as_n_a_and_lists_alarms(capsys, fake_api):
     assert status == 0
     assert "nan" not in out.lower()
     assert "tilt from vertical      n/a" in out
-    assert "Program alarms" in out and "1406   120.0" in out
+    assert "Program alarms" in out and "no program alarms" not in out
+    assert any(line.split() == ["1406", "120.0"] for line in out.splitlines())
     json_status, json_out, _ = run(capsys, "fly", "--json")
     assert json.loads(json_out)["touchdown"]["tilt_deg"] is None
+
+
+def test_constant_set_name_from_result_info_or_scenario():
+    result = fake_result()
+    assert cli._constant_set_name(FakeScenario(), result) == "r695"
+    result.info = {}
+    assert cli._constant_set_name(FakeScenario(), result) == "luminary099"
+    assert cli._constant_set_name(object(), result) == "n/a"
 
 
 def test_out_writes_all_files(capsys, fake_api, tmp_path):

@@ -51,15 +51,18 @@ def fake_result(p65: bool = False, crash_in_p63: bool = False, alarms=(), dt: fl
     thrust = np.where(phase == 66.0, 25.0 + 0.8 * np.sin(t), thrust)
     cmd = np.where((phase == 63.0) & (t < 398.0), 57.0 + 70.0 * (398.0 - t) / 372.0, thrust + 0.3)
     cmd[phase == 0.0] = np.nan
-    pitch = np.select([t < t_p64, t < t_p66], [92.0 - 37.0 * u63, 55.0 - 48.0 * u64], 7.0 * np.exp(-(t - t_p66) / 5.0))
-    lpd = np.where(phase == 64.0, 64.0 - 32.0 * np.sin(np.pi * np.clip(u64, 0, 0.85) / 0.85) + 8.0 * u64, np.nan)
+    pitch = np.select([t < t_p64, t < t_p66], [92.0 - 37.0 * u63, 55.0 - 48.0 * u64],
+                      7.0 * np.exp(-(t - t_p66) / 5.0))
+    dip = 32.0 * np.sin(np.pi * np.clip(u64, 0, 0.85) / 0.85)
+    lpd = np.where(phase == 64.0, 64.0 - dip + 8.0 * u64, np.nan)
     flow = thrust / 100.0 * 46706.0 / 3050.0
     used = np.cumsum(flow) * dt
     mass = 15100.0 - used
     arrays = {
         "t": t, "phase": phase, "altitude_m": alt, "altitude_rate_mps": hdot, "downrange_m": downrange,
         "crossrange_m": np.zeros_like(t), "range_to_site_m": np.abs(downrange),
-        "horizontal_velocity_mps": vf, "forward_velocity_mps": vf, "thrust_pct": thrust, "thrust_cmd_pct": cmd,
+        "horizontal_velocity_mps": vf, "forward_velocity_mps": vf,
+        "thrust_pct": thrust, "thrust_cmd_pct": cmd,
         "pitch_deg": pitch, "lpd_deg": lpd, "T_s": np.where(phase >= 63.0, t - t_p64 - 60.0, np.nan),
         "mass_kg": mass, "mass_est_kg": mass + 2.0 * t / t_end, "propellant_kg": 8150.0 - used,
         "nav_alt_err_m": np.zeros_like(t), "throttle_policy": np.where(phase >= 63.0, 2.0, np.nan),

@@ -260,10 +260,12 @@ def _maybe_announce_compile(stream=None) -> bool:
 
 
 def _constant_set_name(scenario, result) -> str:
+    """Name of the onboard constant set flown (Result.info first, then the scenario), or n/a."""
+    info = getattr(result, "info", None)
+    info = info if isinstance(info, dict) else {}
     for value in (
-        result.info.get("constant_set") if isinstance(getattr(result, "info", None), dict) else None,
-        getattr(scenario, "constant_set", None),
-        getattr(scenario, "constants", None),
+        info.get("constant_set"), info.get("constants"),
+        getattr(scenario, "constants_name", None), getattr(scenario, "constant_set", None),
     ):
         if isinstance(value, str) and value:
             return value

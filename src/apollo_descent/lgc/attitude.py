@@ -13,7 +13,9 @@ Frames: P platform (nonrotating), B body (XB thrust axis, ZB out of the windows)
 reference attitude given by the reference gimbal angles θRB = (X_RB, Y_RB, Z_RB) = (outer, inner,
 middle) = (CDUXD, CDUYD, CDUZD), CB the commanded body. Matrices ``CBP`` have rows XB, YB, ZB in
 platform coordinates (vB = CBP vP). Angles in radians, rates rad/s, accelerations m/s^2 (AFP) and
-rad/s^2 (alpha). FLAG ("rotation about XCB allowed") is an int 0/1.
+rad/s^2 (alpha). FLAG ("rotation about XCB allowed") is an int 0/1. Equation numbers inside the
+lost figure are reconstructed to fit the report's prose (spec §4.1: content H, numbering M); the
+content follows Klumpp's FINDCDUW of Luminary 099/210.
 """
 
 from __future__ import annotations

@@ -4,7 +4,8 @@
 
 P66 works in platform coordinates, taking XP as the local vertical near the landing site (R-695).
 SI units: m/s, m/s^2, kg, N. Memory (the previous horizontal command, the ROD reference VDG_X) is
-returned to the caller, never kept here.
+returned to the caller, never kept here. Equation numbers inside the lost figures are reconstructed
+to fit the report's prose (spec §2.4, §3.3; content H, numbering M).
 """
 
 from __future__ import annotations
@@ -58,7 +59,9 @@ def rod_pass(AFP_X, GP_X, dFA, MASS, CBP_XX, VP_X, VDG_X, NROD, K):
     VXE = VP_X + ATOT_X * K.LAGROD
     # (13.3) VDG_X = VDG_X + ΔV_ROD NROD
     VDG_X = VDG_X + K.RODSCALE * NROD
-    # (13.4) NROD = 0: the counter is the caller's (crew input); it clears it after this pass
+    # (13.4) NROD = 0
+    # DEVIATION(R-695 13.4): the click counter is crew input owned by the caller, which clears it
+    # after this pass; a pure function cannot reset it.
     # (13.5) AFCP = [(VDG_X - VXE)/τ_ROD - GP_X]/CBP_XX
     AFC = ((VDG_X - VXE) / K.TAUROD - GP_X) / CBP_XX
     # (13.6) AFCP = MINIMUM(AFCP, FMAX66/MASS)

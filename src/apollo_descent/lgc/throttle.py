@@ -9,7 +9,9 @@ miss (δFA, Eqs 18.13-18.14).
 Units: thrusts in percent of rated thrust K.FRATED (the report's notation), accelerations m/s^2,
 mass kg, times s, the correction δFA also in newtons for the P66 ROD channel (Eq 13.1). The pulse
 count is a float (signed; + raises thrust). Memory carried between passes (FCOLD, δFA%, time of the
-last command) is returned to the caller, never kept here.
+last command) is returned to the caller, never kept here. The equation numbers inside the lost
+figure are reconstructed to fit the report's prose (spec §5.1, confidence M); the content follows
+the flown THROTTLE routine of Luminary 099/210.
 """
 
 from __future__ import annotations
@@ -23,8 +25,10 @@ from ..jit import kernel
 def pulses_from_percent(dpct, K):
     """Signed DECA pulse count (float) for a thrust increment ``dpct`` in percent of rated thrust.
 
-    Rounded half away from zero.
+    Rounded half away from zero (never -0.0).
     """
+    # RECONSTRUCTED: R-695 says only "pulses" and the AGC's fixed-point conversion is not
+    # reproduced; rounding to the nearest pulse keeps the error below half a pulse (0.013 %).
     x = dpct * K.FRATED / 100.0 / K.PULSE
     n = float(math.floor(abs(x) + 0.5))
     if x < 0.0 and n > 0.0:

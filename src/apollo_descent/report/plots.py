@@ -21,7 +21,7 @@ PLOT_FILES = ("profile.png", "thrust.png", "altitude_rate.png", "attitude.png", 
 #: One colour per program, used in every figure.
 PHASE_COLORS = {0: "#7f7f7f", 63: "#1f77b4", 64: "#ff7f0e", 65: "#2ca02c", 66: "#d62728"}
 PHASE_LABELS = {
-    0: "ignition, fixed thrust (ZOOMTIME)",
+    0: "before throttle-up (ullage, ignition, ZOOMTIME)",
     63: "P63 braking",
     64: "P64 approach",
     65: "P65 velocity nulling",
@@ -195,7 +195,8 @@ def _profile(h: _History):
     """Altitude against downrange to the site: whole descent (km) and approach/landing (m)."""
     fig, (full, near) = _figure(2, 8.0)
     x, alt = h["downrange_m"], h["altitude_m"]
-    fig.suptitle(f"{h.scenario}: descent profile, altitude over downrange to the landing site (cf. R-695 Fig 2)")
+    fig.suptitle(f"{h.scenario}: descent profile, altitude over downrange to the landing site "
+                 "(cf. R-695 Fig 2)")
     ok = np.isfinite(x) & np.isfinite(alt)
     if not ok.any():
         _no_data(full)
@@ -270,6 +271,7 @@ def _altitude_rate(h: _History):
     _by_phase(alt_ax, h, t, h["altitude_m"])
     alt_ax.set_ylabel("altitude [m]")
     alt_ax.set_ylim(bottom=0.0)
+    _terminal_inset(alt_ax, h)
     _feet_axis(alt_ax, FT, "altitude [ft]")
     _phase_legend(fig, h)
     _time_axis(rate_ax, h)  # shared with alt_ax
@@ -282,6 +284,26 @@ def _altitude_rate(h: _History):
     if not h.n:
         _no_data(alt_ax)
     return fig
+
+
+def _terminal_inset(ax, h: _History, seconds: float = 60.0) -> None:
+    """Inset with the altitude of the last ``seconds`` (P65/P66 terminal descent), in m."""
+    t, alt = h["t"], h["altitude_m"]
+    ok = np.isfinite(t) & np.isfinite(alt)
+    if ok.sum() < 3:
+        return
+    t_end = float(t[ok][-1])
+    sel = ok & (t >= t_end - seconds)
+    if sel.sum() < 3:
+        return
+    inset = ax.inset_axes([0.64, 0.42, 0.33, 0.46])
+    _by_phase(inset, h, np.where(sel, t, np.nan), np.where(sel, alt, np.nan), lw=1.6)
+    inset.set_xlim(t_end - seconds, t_end)
+    inset.set_ylim(bottom=0.0)
+    inset.set_title(f"last {seconds:.0f} s", fontsize=8)
+    inset.set_ylabel("altitude [m]", fontsize=8)
+    inset.tick_params(labelsize=7)
+    inset.grid(True, color="0.85", linewidth=0.5)
 
 
 def _attitude(h: _History):
@@ -303,8 +325,8 @@ def _attitude(h: _History):
         pad = 0.04 * (hi - lo or 10.0)
         lpd_ax.axhspan(LPD_VISIBILITY_DEG, 90.0, color="0.5", alpha=0.12, lw=0)
         lpd_ax.axhline(LPD_VISIBILITY_DEG, color="black", ls=":", lw=1.0)
-        lpd_ax.text(0.01, LPD_VISIBILITY_DEG, "65 deg: site hidden above", transform=lpd_ax.get_yaxis_transform(),
-                    va="bottom", fontsize=8)
+        lpd_ax.text(0.01, LPD_VISIBILITY_DEG, "65 deg: site hidden above",
+                    transform=lpd_ax.get_yaxis_transform(), va="bottom", fontsize=8)
         _by_phase(lpd_ax, h, t, lpd, lw=2.0)
         lpd_ax.plot(t, pitch, color="0.35", lw=0.9, ls="--", label="pitch")
         lpd_ax.set_xlim(lo - pad, hi + pad)
@@ -337,8 +359,14 @@ def _propellant(h: _History):
     mass_ax.plot(t, m, color="black", lw=1.6, label="mass (truth)")
     mass_ax.plot(t, m_est, color="#9467bd", lw=1.2, ls="--", label="mass estimate (LGC)")
     mass_ax.set_ylabel("mass [kg]")
+    # The LGC updates its estimate once per 2-s pass; between updates the difference to the
+    # continuously falling truth is a sawtooth. Show the difference at the updates only.
+    err = m_est - m
+    changed = np.flatnonzero(np.isfinite(m_est[1:]) & (np.diff(m_est) != 0.0)) + 1
+    at = changed if 0 < changed.size < 0.5 * max(h.n, 1) else np.arange(h.n)
     err_ax = mass_ax.twinx()
-    err_ax.plot(t, m_est - m, color="#8c564b", lw=0.9, alpha=0.8, label="estimate - truth")
+    err_ax.plot(t[at], err[at], color="#8c564b", lw=0.9, marker=".", ms=2.5,
+                label="estimate - truth, at each estimate update")
     err_ax.set_ylabel("estimate - truth [kg]", color="#8c564b")
     err_ax.tick_params(axis="y", colors="#8c564b")
     lines = mass_ax.get_lines() + err_ax.get_lines()

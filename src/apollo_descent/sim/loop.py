@@ -107,7 +107,7 @@ TRIG_ALT = 3  # truth altitude at or below (m)
 I_GUIDTIME, I_TIG, I_IGN_ITERS, I_IGN_ALARM, I_TLAND, I_OUTCOME, I_VV, I_VH, I_TILT, I_MISS = range(10)
 I_PROP_LEFT, I_PROP_USED, I_MEST, I_MASS, I_T_END, I_SLANT_TIG, I_IGN_UNFCP_PITCH, I_FIRST_PASS_DTH = range(10, 18)
 I_MAX_FORBIDDEN, I_RBRIG_X, I_RBRIG_Z, I_VBRIG, I_T_LAST_P63, I_P63_RG_X, I_P63_RG_Z, I_P63_VG_X = range(18, 26)
-I_P63_VG_Z, I_P63_MASS, I_P63_T, I_TTHROTA, I_TTHROTA_INTERP = range(26, 31)
+I_P63_VG_Z, I_P63_MASS, I_P63_T, I_TTHROTA, I_TTHROTA_INTERP, I_SITE_DOWN, I_SITE_CROSS = range(26, 33)
 I_N = 40
 
 OUT_LANDED = 0.0
@@ -123,12 +123,13 @@ def site_now(S_TLAND, t, TLAND, OMEGA):
 
 
 @kernel
-def truth_obs(R, V, S, ALONG, P, XS, HS):
+def truth_obs(R, V, S, NORB, P, XS, HS):
     """Truth quantities relative to the current site S: altitude above the terrain under the LM
     (state point at the footpads), altitude rate, downrange (negative before the site),
     crossrange (+ = LM right of the site), ground range, horizontal and forward speed over the
     surface."""
     up_s = unit(S)
+    ALONG = unit(cross(NORB, up_s))  # along-track at the site (the orbit normal is inertial)
     right = cross(ALONG, up_s)
     u = unit(R)
     ang_down = math.atan2(dot(u, ALONG), dot(u, up_s))
@@ -156,7 +157,7 @@ def thrust_dir_body(P):
 
 
 @kernel
-def _record_event(EV, nev, code, t, alt, vr, vh, rng, m, F, extra, FRATED):
+def _record_event(EV, nev, code, t, alt, vr, vh, rng, m, F, extra, FRATED, extra2=np.nan):
     if nev < EV.shape[0]:
         EV[nev, 0] = code
         EV[nev, 1] = t
@@ -167,6 +168,7 @@ def _record_event(EV, nev, code, t, alt, vr, vh, rng, m, F, extra, FRATED):
         EV[nev, 6] = m
         EV[nev, 7] = 100.0 * F / FRATED
         EV[nev, 8] = extra
+        EV[nev, 9] = extra2
         nev += 1
     return nev
 
@@ -232,7 +234,9 @@ def fly_kernel(K, P, TGB, TGA, IGN, TLAND, S_TLAND, R0, V0, DR0, DV0, XS, HS,
     for i in range(INFO.shape[0]):
         INFO[i] = np.nan
     INFO[I_TLAND] = TLAND
-    ALONG = unit(cross(unit(cross(R0, V0)), unit(S_TLAND)))
+    NORB = unit(cross(R0, V0))
+    ALONG = unit(cross(NORB, unit(S_TLAND)))
+    S0_TLAND = S_TLAND.copy()
     t = 0.0
     # ---------------- P63 keyed: the onboard state and the ignition algorithm ----------------
     Rn = R0 + DR0
@@ -358,11 +362,18 @@ def fly_kernel(K, P, TGB, TGA, IGN, TLAND, S_TLAND, R0, V0, DR0, DV0, XS, HS,
     down = 0.0
     crossr = 0.0
     fwd = 0.0
+    near_surface = False
+    h_terr = 0.0
+    uT = mtxv(CBP, u_thr_B)
     k = 0
     while k <= k_end:
         t = t_start + k * h
-        S = site_now(S_TLAND, t, TLAND, P.OMEGA)
-        alt, vr, down, crossr, rng, vh, fwd = truth_obs(R, V, S, ALONG, P, XS, HS)
+        if k % n_dap == 0 or near_surface:
+            # truth observables at the DAP rate (every substep close to the surface)
+            S = site_now(S_TLAND, t, TLAND, P.OMEGA)
+            alt, vr, down, crossr, rng, vh, fwd = truth_obs(R, V, S, NORB, P, XS, HS)
+            h_terr = terrain_height(down, XS, HS)
+            near_surface = alt < P.PROBE + 5.0
         # ---------------- sequence events ----------------
         if k == k_ullage:
             ullage_on = True
@@ -456,7 +467,7 @@ def fly_kernel(K, P, TGB, TGA, IGN, TLAND, S_TLAND, R0, V0, DR0, DV0, XS, HS,
                         dAZ = NCAZ * K.DAZ
                         dEL = NCEL * K.DEL
                         nev = _record_event(EV, nev, EV_REDESIGNATION, t - TIG, alt, vr, vh, rng, mass, F,
-                                            NCAZ * 100.0 + NCEL, FR)
+                                            float(NCAZ), FR, float(NCEL))
                 # (6.2) fetch and reset the accumulators (counts outside the window are lost)
                 NCAZ = 0
                 NCEL = 0
@@ -600,6 +611,7 @@ def fly_kernel(K, P, TGB, TGA, IGN, TLAND, S_TLAND, R0, V0, DR0, DV0, XS, HS,
                 rateRB[:] = 0.0
             thB, rateB = follow_reference(thB, rateB, thRB, rateRB, 0.1, P)
             CBP = gimbal_matrix(thB[0], thB[1], thB[2])
+            uT = mtxv(CBP, u_thr_B)
         # ---------------- history ----------------
         if t >= t_hist_next and nh < HIST.shape[0]:
             t_hist_next += P.DT_HIST
@@ -630,20 +642,23 @@ def fly_kernel(K, P, TGB, TGA, IGN, TLAND, S_TLAND, R0, V0, DR0, DV0, XS, HS,
         F = engine_step(F, Ndeca, burning, h, P)
         if F > 0.65 * FR and F < 0.93 * FR:
             forbidden_time += h
-        uT = mtxv(CBP, u_thr_B)
-        aT = scale(F / mass, uT)
-        if ullage_on:
-            aT = axpy(P.ULLAGE_F / mass, CBP[0], aT)
-        # leapfrog (kick-drift-kick) with the thrust held over the substep
-        g0 = gravity(R, MU)
+        fa = F / mass
+        fu = P.ULLAGE_F / mass if ullage_on else 0.0
+        # leapfrog (kick-drift-kick) with the thrust held over the substep; written out in
+        # scalars (no temporaries: this is the innermost loop)
+        r2 = R[0] * R[0] + R[1] * R[1] + R[2] * R[2]
+        gk = -MU / (r2 * math.sqrt(r2))
         for i in range(3):
-            V[i] += 0.5 * h * (g0[i] + aT[i])
+            a_i = fa * uT[i] + fu * CBP[0, i]
+            V[i] += 0.5 * h * (gk * R[i] + a_i)
             R[i] += h * V[i]
-        g1 = gravity(R, MU)
+        r2 = R[0] * R[0] + R[1] * R[1] + R[2] * R[2]
+        gk = -MU / (r2 * math.sqrt(r2))
         for i in range(3):
-            V[i] += 0.5 * h * (g1[i] + aT[i])
-            pipa_acc[i] += h * aT[i]
-            pipa_rod_acc[i] += h * aT[i]
+            a_i = fa * uT[i] + fu * CBP[0, i]
+            V[i] += 0.5 * h * (gk * R[i] + a_i)
+            pipa_acc[i] += h * a_i
+            pipa_rod_acc[i] += h * a_i
         if burning:
             dm = F / P.VEX * h
             if dm > prop:
@@ -659,8 +674,10 @@ def fly_kernel(K, P, TGB, TGA, IGN, TLAND, S_TLAND, R0, V0, DR0, DV0, XS, HS,
             low_level_done = True
             nev = _record_event(EV, nev, EV_LOW_LEVEL, t - TIG, alt, vr, vh, rng, mass, F, prop, FR)
         # ---------------- contact, engine off, touchdown ----------------
-        if engine_on or F > 0.0 or k > k_ign:
-            alt2, vr2, down2, cr2, rng2, vh2, fwd2 = truth_obs(R, V, S, ALONG, P, XS, HS)
+        altc = math.sqrt(R[0] * R[0] + R[1] * R[1] + R[2] * R[2]) - P.R_SITE - h_terr
+        if k > k_zoom and (altc < P.PROBE + 1.0 or k == k_off):
+            S = site_now(S_TLAND, t + h, TLAND, P.OMEGA)
+            alt2, vr2, down2, cr2, rng2, vh2, fwd2 = truth_obs(R, V, S, NORB, P, XS, HS)
             if t_contact < 0.0 and alt2 <= P.PROBE and k > k_zoom:
                 t_contact = t
                 nev = _record_event(EV, nev, EV_CONTACT, t + h - TIG, alt2, vr2, vh2, rng2, mass, F, 0.0, FR)
@@ -683,7 +700,7 @@ def fly_kernel(K, P, TGB, TGA, IGN, TLAND, S_TLAND, R0, V0, DR0, DV0, XS, HS,
         k += 1
     # final record
     if nh < HIST.shape[0]:
-        alt, vr, down, crossr, rng, vh, fwd = truth_obs(R, V, S, ALONG, P, XS, HS)
+        alt, vr, down, crossr, rng, vh, fwd = truth_obs(R, V, S, NORB, P, XS, HS)
         HIST[nh, H_T] = t + h - TIG
         HIST[nh, H_PHASE] = phase
         HIST[nh, H_ALT] = alt
@@ -709,6 +726,11 @@ def fly_kernel(K, P, TGB, TGA, IGN, TLAND, S_TLAND, R0, V0, DR0, DV0, XS, HS,
         if outcome == OUT_ABORT:
             nev = _record_event(EV, nev, EV_ABORT, t - TIG, alt, vr, vh, rng, mass, F, 0.0, FR)
     INFO[I_OUTCOME] = outcome
+    # where the (possibly redesignated) site is relative to the original one, at TLAND
+    up0s = unit(S0_TLAND)
+    dS = sub(S_TLAND, S0_TLAND)
+    INFO[I_SITE_DOWN] = dot(dS, ALONG)
+    INFO[I_SITE_CROSS] = dot(dS, cross(ALONG, up0s))
     INFO[I_PROP_LEFT] = prop
     INFO[I_PROP_USED] = P.PROP0 - prop
     INFO[I_MEST] = mest

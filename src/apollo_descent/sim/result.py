@@ -30,7 +30,7 @@ HISTORY_COLUMNS = {
     "altitude_m": "m above the landing-site radius (truth)",
     "altitude_rate_mps": "m/s (truth)",
     "downrange_m": "m, along-track surface distance to the current site, negative before it (truth)",
-    "crossrange_m": "m, + = site to the right (truth)",
+    "crossrange_m": "m, + = LM to the right of the site (along YG) (truth)",
     "range_to_site_m": "m, ground range to the current site (truth)",
     "horizontal_velocity_mps": "m/s over the surface (truth)",
     "forward_velocity_mps": "m/s over the surface toward the site (truth)",

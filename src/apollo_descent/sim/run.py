@@ -136,7 +136,7 @@ def fly_scenario(sc, dr0=None, dv0=None) -> Result:
     dv0 = np.zeros(3) if dv0 is None else np.asarray(dv0, float)
     nh_max = int((P.T_MAX + 120.0) / P.DT_HIST) + 16
     HIST = np.full((nh_max, L.H_NCOL), np.nan)
-    EV = np.full((256, 9), np.nan)
+    EV = np.full((256, 10), np.nan)
     AL = np.full((64, 2), np.nan)
     INFO = np.full(L.I_N, np.nan)
     nh, nev, nal = L.fly_kernel(sc.K, P, TGB, TGA, IGN, float(TLAND), S, R0, V0, dr0, dv0, xs, hs,
@@ -174,7 +174,7 @@ def build_result(sc, HIST, EV, AL, INFO) -> Result:
         events.append({
             "name": name, "t": float(row[1]), "altitude_m": row[2], "altitude_rate_mps": row[3],
             "horizontal_velocity_mps": row[4], "range_to_site_m": row[5], "mass_kg": row[6],
-            "thrust_pct": row[7], "detail": row[8],
+            "thrust_pct": row[7], "detail": row[8], "detail2": row[9],
         })
     alarms = [{"code": f"{int(c):05o}" if int(c) == 401 else f"{int(c)}", "t": float(tt)} for c, tt in AL]
     info = {
@@ -191,6 +191,7 @@ def build_result(sc, HIST, EV, AL, INFO) -> Result:
         "T_at_throttle_recovery": INFO[L.I_TTHROTA],
         "mass_estimate_final_kg": INFO[L.I_MEST], "mass_final_kg": INFO[L.I_MASS],
         "flight_time_s": INFO[L.I_T_END],
+        "site_shift_downrange_m": INFO[L.I_SITE_DOWN], "site_shift_crossrange_m": INFO[L.I_SITE_CROSS],
     }
     return Result(scenario=sc.name, outcome=outcome, events=events, touchdown=td,
                   propellant_used_kg=float(INFO[L.I_PROP_USED]), alarms=alarms, history_arrays=hist,

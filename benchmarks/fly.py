@@ -1,0 +1,34 @@
+"""Warm wall time of one full nominal descent (P63 keyed to touchdown, all rates), and the
+first-compile (or cache-load) time. Usage: python benchmarks/fly.py [SCENARIO] [N]"""
+
+from __future__ import annotations
+
+import sys
+import time
+
+import numpy as np
+
+
+def main() -> None:
+    name = sys.argv[1] if len(sys.argv) > 1 else "apollo11"
+    n = int(sys.argv[2]) if len(sys.argv) > 2 else 20
+    t0 = time.perf_counter()
+    from apollo_descent import api
+    from apollo_descent.sim import run
+
+    sc = api.load_scenario(name)
+    r = run.fly_scenario(sc)
+    first = time.perf_counter() - t0
+    times = []
+    for _ in range(n):
+        t = time.perf_counter()
+        run.fly_scenario(sc)
+        times.append(time.perf_counter() - t)
+    times = np.array(times) * 1e3
+    print(f"scenario {name}: outcome {r.outcome}, flight {r.info['flight_time_s']:.1f} s")
+    print(f"first call (compile or cache load, incl. imports): {first:.2f} s")
+    print(f"warm full descent: median {np.median(times):.2f} ms, min {times.min():.2f} ms over {n} runs")
+
+
+if __name__ == "__main__":
+    main()
