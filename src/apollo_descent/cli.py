@@ -101,7 +101,8 @@ def build_parser() -> argparse.ArgumentParser:
             f"  {PROG} fly r695                      the report's typical descent and constants\n"
             f"  {PROG} fly my_mission.toml           a scenario of your own\n"
             f"  {PROG} fly --set constants=r695      Apollo 11 flown with the R-695 constant set\n"
-            f"  {PROG} fly --set 'vehicle.mass=15300 kg' --set crew.rod_clicks=0\n"
+            f"  {PROG} fly --set 'vehicle.mass=15300 kg' --set 'site.crossrange=5 km'\n"
+            f"  {PROG} fly --set constants_override.LEADTIME=0   one onboard constant changed\n"
             f"  {PROG} fly --targets targets.toml    targets from the ground targeting program\n"
             f"  {PROG} fly --json > summary.json     the summary only, as JSON\n"
             f"  {PROG} fly --out runs/a11            also save time histories, summary and plots\n"
@@ -175,6 +176,9 @@ def main(argv: list[str] | None = None) -> int:
         return _fly(args, sys.stdout, sys.stderr)
     except (_UsageError, InputError, ValueError) as exc:
         return _fail(str(exc))
+    except BrokenPipeError:  # stdout closed early (| head): stop quietly
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 1
     except OSError as exc:  # unreadable scenario or targets file, unwritable --out
         where = f"{exc.filename}: " if getattr(exc, "filename", None) else ""
         return _fail(f"{where}{exc.strerror or exc}")
@@ -202,6 +206,7 @@ def _fly(args, out, err) -> int:
             print(f"{PROG}: wrote {len(files)} files to {outdir}", file=err)
     else:
         out.write(render_text(summary, _constant_set_name(scenario, result), outdir, files))
+    out.flush()  # a closed pipe shows up here, inside main's handlers
     return 0
 
 

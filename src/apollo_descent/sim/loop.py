@@ -18,6 +18,8 @@ from typing import NamedTuple
 
 import numpy as np
 
+from ..crew.pilot import manual_horizontal
+from ..crew.script import triggered
 from ..jit import kernel
 from ..lgc.attitude import att, gimbal_angles, gimbal_matrix
 from ..lgc.guidance import P63, P64, guidance_pass, guidance_state, thrust_acceleration_command
@@ -29,7 +31,7 @@ from ..vec import axpy, cross, dot, mtxv, norm, rotate_about, scale, sub, unit
 from ..world.attitude import follow_reference
 from ..world.engine import deca_step, engine_step
 from ..world.imu import pipa_read
-from ..world.moon import gravity, terrain_height
+from ..world.moon import terrain_height
 
 
 class PlantParams(NamedTuple):
@@ -96,12 +98,6 @@ H_T, H_PHASE, H_ALT, H_ALTRATE, H_DOWN, H_CROSS, H_RANGE, H_VH, H_VFWD = 0, 1, 2
 H_THRUST, H_FC, H_PITCH, H_LPD, H_TT, H_MASS, H_MEST, H_PROP, H_NAVERR, H_POLICY = (
     9, 10, 11, 12, 13, 14, 15, 16, 17, 18)
 H_NCOL = 19
-
-# crew trigger kinds
-TRIG_T_IGN = 0  # seconds after ignition
-TRIG_T_P64 = 1  # seconds after P64 start
-TRIG_T_TERM = 2  # seconds after P65/P66 start
-TRIG_ALT = 3  # truth altitude at or below (m)
 
 # info slots
 I_GUIDTIME, I_TIG, I_IGN_ITERS, I_IGN_ALARM, I_TLAND, I_OUTCOME, I_VV, I_VH, I_TILT, I_MISS = range(10)
@@ -180,19 +176,6 @@ def _record_alarm(AL, nal, code, t):
         AL[nal, 1] = t
         nal += 1
     return nal
-
-
-@kernel
-def _trigger(kind, value, t_ign, t_p64, t_term, alt):
-    if kind == TRIG_T_IGN:
-        return t_ign >= value
-    if kind == TRIG_T_P64:
-        return t_p64 >= 0.0 and t_p64 >= value
-    if kind == TRIG_T_TERM:
-        return t_term >= 0.0 and t_term >= value
-    if kind == TRIG_ALT:
-        return alt <= value
-    return False
 
 
 @kernel
@@ -297,7 +280,6 @@ def fly_kernel(K, P, TGB, TGA, IGN, TLAND, S_TLAND, R0, V0, DR0, DV0, XS, HS,
     UNFRB_Y = 0.0
     UNFRB_Z = 0.0
     AFCP = np.zeros(3)
-    UNWCP = unit(Rn)
     NCAZ = 0
     NCEL = 0
     NROD = 0
@@ -309,7 +291,6 @@ def fly_kernel(K, P, TGB, TGA, IGN, TLAND, S_TLAND, R0, V0, DR0, DV0, XS, HS,
     policy = 0
     # pending output of the last SERVICER pass, applied at t_out
     out_pending = False
-    t_out = 0.0
     out_UNFCP = np.zeros(3)
     out_UNWCP = np.zeros(3)
     out_FLAG = 0
@@ -319,8 +300,6 @@ def fly_kernel(K, P, TGB, TGA, IGN, TLAND, S_TLAND, R0, V0, DR0, DV0, XS, HS,
     AFP_vec = np.zeros(3)
     CBP_pip = CBP.copy()
     # ROD pass bookkeeping (P66)
-    rod_next = 1e18
-    rod_out_t = 1e18
     rod_out_pulses = 0.0
     t_rod_prev = 0.0
     pipa_rod_acc = np.zeros(3)
@@ -389,12 +368,12 @@ def fly_kernel(K, P, TGB, TGA, IGN, TLAND, S_TLAND, R0, V0, DR0, DV0, XS, HS,
             tp64 = t - t_p64 if t_p64 >= 0.0 else -1.0
             tterm = t - t_term0 if t_term0 >= 0.0 else -1.0
             for j in range(REDES.shape[0]):
-                if not redes_done[j] and _trigger(int(REDES[j, 0]), REDES[j, 1], t_ign, tp64, tterm, alt):
+                if not redes_done[j] and triggered(int(REDES[j, 0]), REDES[j, 1], t_ign, tp64, tterm, alt):
                     redes_done[j] = True
                     NCAZ += int(REDES[j, 2])
                     NCEL += int(REDES[j, 3])
             for j in range(RODC.shape[0]):
-                if not rod_done[j] and _trigger(int(RODC[j, 0]), RODC[j, 1], t_ign, tp64, tterm, alt):
+                if not rod_done[j] and triggered(int(RODC[j, 0]), RODC[j, 1], t_ign, tp64, tterm, alt):
                     rod_done[j] = True
                     if phase == 66:
                         NROD += int(RODC[j, 2])
@@ -403,7 +382,7 @@ def fly_kernel(K, P, TGB, TGA, IGN, TLAND, S_TLAND, R0, V0, DR0, DV0, XS, HS,
                     elif phase == 64 or phase == 65:
                         # the ROD switch in P64/P65 starts P66 (crew takeover)
                         to_p66 = True
-            if not takeover_done and _trigger(int(TAKEOVER[0]), TAKEOVER[1], t_ign, tp64, tterm, alt):
+            if not takeover_done and triggered(int(TAKEOVER[0]), TAKEOVER[1], t_ign, tp64, tterm, alt):
                 takeover_done = True
                 if phase == 64 or phase == 65:
                     to_p66 = True
@@ -524,7 +503,7 @@ def fly_kernel(K, P, TGB, TGA, IGN, TLAND, S_TLAND, R0, V0, DR0, DV0, XS, HS,
                 if K.P66_AUTO_HORIZONTAL > 0.5:
                     AF, UNF = p66_horizontal(Vn, VMOONP, AFCP, K)
                 else:
-                    AF, UNF = _pilot_horizontal(Vn, VMOONP, AFCP, P.PILOT_TAU, K)
+                    AF, UNF = manual_horizontal(Vn, VMOONP, P.PILOT_TAU, K)
                 AFCP = AF
                 out_UNFCP = UNF
                 out_UNWCP = CBP_pip[2].copy()
@@ -748,19 +727,3 @@ def _p65(RP, VP, GP, LP, CGP, WMOONP, MASS, K):
     ACG = p65_velocity_nulling(VG, K)
     AFCP, UNFCP = thrust_acceleration_command(ACG, CGP, GP, MASS, K)
     return AFCP, UNFCP, RG, VG
-
-
-@kernel
-def _pilot_horizontal(VP, VMOONP, AFCP_prev, tau, K):
-    """Crew model for Luminary 099's P66 (attitude flown by hand): the commander nulls the
-    horizontal velocity like Fig 12 with his own time constant and no command feedback."""
-    AF = np.empty(3)
-    AF[0] = K.GHZ
-    for i in (1, 2):
-        a = -(VP[i] - VMOONP[i]) / tau
-        if a > K.AHZLIM:
-            a = K.AHZLIM
-        elif a < -K.AHZLIM:
-            a = -K.AHZLIM
-        AF[i] = a
-    return AF, unit(AF)

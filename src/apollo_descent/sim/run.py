@@ -6,11 +6,12 @@ import math
 
 import numpy as np
 
+from ..crew.script import TRIGGER_KINDS
 from ..errors import InputError
 from ..lgc.constants import F_RATED
 from ..units import DEG
 from ..world.moon import MU_MOON, OMEGA_MOON
-from . import loop as L
+from . import loop as L  # noqa: N812  (short alias for the loop's slot constants)
 from .result import Result
 
 EVENT_NAMES = {
@@ -37,8 +38,7 @@ CRASH_VERTICAL = 6.0
 CRASH_HORIZONTAL = 3.0
 CRASH_TILT = 30.0
 
-TRIG_KIND = {"time": L.TRIG_T_IGN, "after_p64": L.TRIG_T_P64, "after_p66": L.TRIG_T_TERM,
-             "altitude": L.TRIG_ALT}
+TRIG_KIND = TRIGGER_KINDS
 
 
 def initial_state(sc):

@@ -285,7 +285,8 @@ def build_scenario(raw: dict, source: str = "<dict>") -> Scenario:
         raise InputError(f"scenario: {raw!r} is not a table")
     unknown = set(raw) - TOP_KEYS
     if unknown:
-        raise InputError(f"scenario: unknown section or key {sorted(unknown)[0]!r}; allowed: {', '.join(sorted(TOP_KEYS))}")
+        allowed = ", ".join(sorted(TOP_KEYS))
+        raise InputError(f"scenario: unknown section or key {sorted(unknown)[0]!r}; allowed: {allowed}")
     name = raw.get("name", Path(source).stem if not source.startswith("<") else "scenario")
     cname = raw.get("constants", "r695")
     if cname not in CONSTANT_SETS:
