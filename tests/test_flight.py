@@ -201,3 +201,40 @@ def test_rod_click_changes_rate():
     # 3 clicks down = -0.914 m/s on the reference (0.3048 m/s per click)
     assert after - before == pytest.approx(-3 * 0.3048, abs=0.1)
     assert not np.isnan(after)
+
+
+@pytest.mark.parametrize(
+    "overrides",
+    [
+        ["site.crossrange=5 km"],
+        ["site.crossrange='-10 km'"],
+        ["vehicle.windows_up=false"],
+        ["vehicle.trim_offset=['1 deg', '1 deg']"],
+        ["vehicle.deca_scale_error=0.08"],
+        ["vehicle.deca_scale_error=-0.08"],
+        ["sim.computation_delay=0.6"],
+        ["constants_override.HORIZ_LIMIT=0"],
+    ],
+)
+def test_robust_landing_variants(overrides):
+    """spec guidance.md §9.4: the same landing (within 0.1 m/s and ~1 m) with the site 5 km right or
+    10 km left of the orbit plane, a windows-down ignition attitude, a 1 deg trim offset, +/-8 %
+    DECA scale error, 0.6 s computation delay, or no horizontal limiting."""
+    base = api.fly("r695")
+    r = api.fly("r695", overrides)
+    assert r.outcome == "landed"
+    assert r.alarms == []
+    assert abs(r.touchdown["vertical_velocity_mps"] - base.touchdown["vertical_velocity_mps"]) < 0.1
+    assert r.touchdown["horizontal_velocity_mps"] < 0.1
+    assert abs(r.touchdown["miss_distance_m"] - base.touchdown["miss_distance_m"]) < 2.0
+
+
+def test_mass_estimate_and_exhaust_velocity_error_cost():
+    """spec §9.4: +300 kg initial mass-estimate error with a 2 % low true exhaust velocity costs
+    113 kg more propellant and moves throttle recovery 4 s earlier (independent model)."""
+    base = api.fly("r695")
+    r = api.fly("r695", ["vehicle.mass_estimate_error=300", f"vehicle.exhaust_velocity={2955.9 * 0.98}"])
+    assert r.outcome == "landed"
+    assert r.propellant_used_kg - base.propellant_used_kg == pytest.approx(113.0, abs=25.0)
+    early = base.event("throttle_recovery")["t"] - r.event("throttle_recovery")["t"]
+    assert 2.0 <= early <= 6.0

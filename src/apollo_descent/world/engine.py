@@ -40,10 +40,10 @@ def engine_step(F, N, on, h, P):
     ``on``: engine burning (False after engine stop or propellant depletion: thrust decays).
     """
     if on:
+        # scale errors act on the throttled thrust; the mechanical stop is its own setting (FMAX_N)
         Fcmd = (P.FLOOR_N + P.PULSE_N * N * (1.0 + P.DECA_SCALE)) * (1.0 + P.THRUST_SCALE)
-        Fstop = P.FMAX_N * (1.0 + P.THRUST_SCALE)
-        if Fcmd > Fstop:
-            Fcmd = Fstop
+        if Fcmd > P.FMAX_N:
+            Fcmd = P.FMAX_N
     else:
         Fcmd = 0.0
     return Fcmd + (F - Fcmd) * math.exp(-h / P.ENG_TAU)
