@@ -3,13 +3,62 @@
 Every compiled routine is written once, in the numba-compatible subset of Python, and decorated
 with :func:`kernel`. Setting the environment variable ``APOLLO_DESCENT_NOJIT=1`` before the
 package is imported runs the very same functions as plain Python (for debugging and coverage).
+
+Compiled code is cached on disk (``numba.njit(cache=True)``). numba keys its cache on the source
+file of each function only, so an edit to a helper in another module would not invalidate the
+closed loop that calls it. The cache therefore lives in a directory named after a hash of all the
+package's sources (``~/.cache/apollo-descent/numba/<hash>``, or ``$APOLLO_DESCENT_CACHE``), so any
+change to the package recompiles everything once. ``NUMBA_CACHE_DIR`` set by the user wins.
 """
 
 from __future__ import annotations
 
+import hashlib
 import os
+from pathlib import Path
 
 NOJIT = os.environ.get("APOLLO_DESCENT_NOJIT", "").strip().lower() in ("1", "true", "yes", "on")
+
+_PKG = Path(__file__).resolve().parent
+_cache_dir: Path | None = None
+
+
+def source_hash() -> str:
+    """Hash of every .py file of the package (names and contents)."""
+    h = hashlib.sha1()
+    for p in sorted(_PKG.rglob("*.py")):
+        h.update(str(p.relative_to(_PKG)).encode())
+        h.update(p.read_bytes())
+    return h.hexdigest()[:16]
+
+
+def cache_dir() -> Path:
+    """Where compiled kernels are cached for this exact version of the sources."""
+    global _cache_dir
+    if _cache_dir is None:
+        if os.environ.get("NUMBA_CACHE_DIR"):
+            _cache_dir = Path(os.environ["NUMBA_CACHE_DIR"])
+        else:
+            base = os.environ.get("APOLLO_DESCENT_CACHE") or os.path.join(
+                os.environ.get("XDG_CACHE_HOME") or os.path.expanduser("~/.cache"), "apollo-descent", "numba")
+            _cache_dir = Path(base) / source_hash()
+    return _cache_dir
+
+
+def cache_is_warm() -> bool:
+    """True when compiled kernels for these sources are already on disk."""
+    d = cache_dir()
+    return d.is_dir() and any(d.rglob("*loop*.nbi"))
+
+
+def _configure_numba(numba) -> None:
+    if not os.environ.get("NUMBA_CACHE_DIR"):
+        d = cache_dir()
+        try:
+            d.mkdir(parents=True, exist_ok=True)
+            numba.config.CACHE_DIR = str(d)
+        except OSError:
+            pass  # unwritable home: numba falls back to its own locations
 
 
 def kernel(fn=None, **options):
@@ -23,6 +72,7 @@ def kernel(fn=None, **options):
             return f
         import numba
 
+        _configure_numba(numba)
         opts = {"cache": True, "nogil": True, "error_model": "numpy"}
         opts.update(options)
         return numba.njit(**opts)(f)
