@@ -25,6 +25,7 @@ from ..lgc.attitude import att, gimbal_angles, gimbal_matrix
 from ..lgc.guidance import P63, P64, guidance_pass, guidance_state, thrust_acceleration_command
 from ..lgc.ignition import gravity as lgc_gravity
 from ..lgc.ignition import ignition_algorithm, kepler
+from ..lgc.navigation import average_g, mass_update
 from ..lgc.terminal import p65_velocity_nulling, p66_horizontal, rod_pass
 from ..lgc.throttle import throt
 from ..vec import axpy, cross, dot, mtxv, norm, rotate_about, scale, sub, unit
@@ -391,17 +392,9 @@ def fly_kernel(K, P, TGB, TGA, IGN, TLAND, S_TLAND, R0, V0, DR0, DV0, XS, HS,
             dv, pipa_carry = pipa_read(pipa_acc, pipa_carry, P.PIPA_QUANT)
             pipa_acc[:] = 0.0
             dts = t - t_pip_last
-            # average-G state update
-            R1 = np.empty(3)
-            for i in range(3):
-                R1[i] = Rn[i] + dts * (Vn[i] + 0.5 * dv[i] + 0.5 * dts * GPn[i])
-            G1 = lgc_gravity(R1, MU)
-            for i in range(3):
-                Vn[i] = Vn[i] + dv[i] + 0.5 * dts * (GPn[i] + G1[i])
-            Rn = R1
-            GPn = G1
-            # mass update from the measured velocity change
-            mest = mest - mest * norm(dv) / K.DPSVEX
+            # average-G state update and mass update from the measured velocity change
+            Rn, Vn, GPn = average_g(Rn, Vn, GPn, dv, dts, MU)
+            mest = mass_update(mest, dv, K.DPSVEX)
             AFP_vec = scale(1.0 / dts, dv)
             t_pip_last = t
             CBP_pip = CBP.copy()
