@@ -260,21 +260,21 @@ def test_out_writes_all_files(capsys, fake_api, tmp_path):
 
 
 def test_compile_notice_when_cache_is_cold(monkeypatch, tmp_path, capsys):
-    monkeypatch.setattr(cli, "_PACKAGE_DIR", tmp_path)
-    monkeypatch.delenv("NUMBA_CACHE_DIR", raising=False)
+    monkeypatch.setattr("apollo_descent.jit._cache_dir", tmp_path / "cache")
     monkeypatch.setattr("apollo_descent.jit.NOJIT", False)
-    assert cli._maybe_announce_compile() is True
-    assert capsys.readouterr().err == cli.COMPILE_MESSAGE + "\n"
-    cache = tmp_path / "sim" / "__pycache__"
+    assert cli._maybe_announce_compile() is True  # no cache directory at all
+    cache = tmp_path / "cache" / "apollo_descent" / "sim"
     cache.mkdir(parents=True)
-    assert cli._maybe_announce_compile() is True  # folder without index files: still cold
+    (cache / "vec.unit-45.py311.nbi").write_bytes(b"")
+    assert cli._maybe_announce_compile() is True  # index files, but not of the loop: still cold
+    assert capsys.readouterr().err == 2 * (cli.COMPILE_MESSAGE + "\n")
     (cache / "loop.fly-120.py311.nbi").write_bytes(b"")
     assert cli._maybe_announce_compile() is False
-    assert capsys.readouterr().err == cli.COMPILE_MESSAGE + "\n"
+    assert capsys.readouterr().err == ""
 
 
 def test_no_compile_notice_without_jit(monkeypatch, tmp_path, capsys):
-    monkeypatch.setattr(cli, "_PACKAGE_DIR", tmp_path)
+    monkeypatch.setattr("apollo_descent.jit._cache_dir", tmp_path)
     monkeypatch.setattr("apollo_descent.jit.NOJIT", True)
     assert cli._maybe_announce_compile() is False
     assert capsys.readouterr().err == ""

@@ -27,7 +27,6 @@ DATA_FILES = ("history.parquet", "history.csv", "summary.json")
 NA = "n/a"
 COMPILE_MESSAGE = "compiling flight software (first run only, cached afterwards)..."
 
-_PACKAGE_DIR = Path(__file__).resolve().parent
 _CONSTANT_SET_TITLES = {
     "r695": "the values R-695 states",
     "luminary099": "Apollo 11 flight program Luminary 099 and its erasable load",
@@ -49,8 +48,10 @@ class _Parser(argparse.ArgumentParser):
 
 
 def _builtin_scenarios() -> list[str]:
+    from apollo_descent.sim.scenario import builtin_names  # light: TOML reading, no numba
+
     try:
-        return sorted(p.stem for p in (_PACKAGE_DIR / "scenarios").glob("*.toml"))
+        return builtin_names()
     except OSError:
         return []
 
@@ -241,26 +242,21 @@ def write_outputs(result, outdir) -> list[Path]:
 def _maybe_announce_compile(stream=None) -> bool:
     """Print the compile notice on ``stream`` (stderr) when numba's cache of the loop is cold.
 
-    The cache is warm when numba's index files (``*.nbi``) exist in the ``__pycache__`` next to
-    ``sim/loop.py`` (or, with NUMBA_CACHE_DIR set, under that directory). Returns True when the
-    notice was printed. Never raises: a cache that cannot be inspected counts as cold.
+    Warm means numba index files of the closed loop exist in the package's cache directory
+    (:func:`apollo_descent.jit.cache_is_warm`). Returns True when the notice was printed. Never
+    raises: a cache that cannot be inspected counts as cold.
     """
-    from apollo_descent.jit import NOJIT
+    from apollo_descent import jit
 
-    if NOJIT:
+    if jit.NOJIT:
         return False
     try:
-        places = [_PACKAGE_DIR / "sim" / "__pycache__"]
-        warm = any(p.is_dir() and any(p.glob("*.nbi")) for p in places)
-        custom = os.environ.get("NUMBA_CACHE_DIR", "").strip()
-        if not warm and custom and Path(custom).is_dir():
-            warm = any(Path(custom).rglob("loop.*.nbi"))
+        warm = jit.cache_is_warm()
     except OSError:
         warm = False
     if warm:
         return False
-    stream = sys.stderr if stream is None else stream
-    print(COMPILE_MESSAGE, file=stream, flush=True)
+    print(COMPILE_MESSAGE, file=sys.stderr if stream is None else stream, flush=True)
     return True
 
 

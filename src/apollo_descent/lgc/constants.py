@@ -87,6 +87,31 @@ class LGCConstants(NamedTuple):
     FLAGCRIT: float  # rad, |dG_Y| or |dG_Z| above which rotation about X is inhibited (15.22-15.23)
     DELERLIM: float  # rad, permitted lag-angle limit (15.31)
     XOVERRIDE_ALT: float  # m, X-axis override permitted above this altitude (30 000 ft)
+    # ---- landing-radar incorporation (SERVICER R12; spec control_and_radar.md §7) --------------------
+    LR_READ_ALT: float  # m, LR reading enabled below this HCALC (50 000 ft)
+    LR_VEL_SPEED: float  # m/s, velocity readings below this speed (2000 ft/s)
+    LRHMAX: float  # m, altitude weight zero above this
+    LRWH: float  # altitude-update weight at zero altitude
+    DELQFIX: float  # m, base of the altitude reasonableness test
+    ALT_TEST_DIV: float  # the test allows DELQFIX + HCALC/ALT_TEST_DIV (8 in L099, 4 in L210)
+    LRVMAX: float  # m/s, velocity weight zero above this speed
+    LRVF: float  # m/s, constant weight below this speed
+    LRWV: float  # velocity weight scale (each axis)
+    LRWVF: float  # velocity weight below LRVF
+    LRWVFF: float  # velocity weight in P65/P66
+    VELTEST_BASE: float  # m/s, base of the velocity reasonableness test (L099 7.5 ft/s; L210 VELBIAS)
+    HSCAL: float  # m per low-scale altitude count
+    VXSCAL: float  # m/s per X count (signed: the X count is reversed)
+    VYSCAL: float
+    VZSCAL: float
+    LRALPHA: float  # rad, antenna X rotation (pad load)
+    LRBETA1: float  # rad, antenna Y rotation in position 1
+    LRALPHA2: float  # rad, position 2
+    LRBETA2: float
+    RPCRTIME: float  # s, reposition the antenna when the braking time-to-go falls below this
+    STILBAD: float  # good readings to discard after bad data (2 readings = 4 s)
+    POS2_TIMEOUT: float  # s, alarm 523 if position 2 is not reached in this time
+    HLROFF: float  # m, LR incorporation off below this altitude (L131+); 0 = never (L099)
 
 
 _COMMON = dict(
@@ -133,6 +158,18 @@ _COMMON = dict(
     FLAGCRIT=45.0 * DEG,  # [R695] 45 deg rule
     DELERLIM=10.0 * DEG,  # [L210 comment] 10 deg
     XOVERRIDE_ALT=30000.0 * 0.3048,  # m [L099 SERVICER 30KFT]
+    LR_READ_ALT=50000.0 * 0.3048,  # m [L099 ALTCRIT 50KFT]
+    LR_VEL_SPEED=2000.0 * 0.3048,  # m/s [L099 2KFT/SEC]
+    LRHMAX=15240.0,  # m [PAD11]
+    LRWH=0.35,  # [PAD11]
+    DELQFIX=60.96,  # m [NASSP] Apollo 11-13 (200 ft)
+    LRVF=60.96,  # m/s [PAD11] 200 ft/s
+    LRWV=0.3, LRWVF=0.2, LRWVFF=0.1,  # [PAD11]
+    HSCAL=0.32888,  # m/count [L099 HSCAL 1.079 ft]
+    VXSCAL=-0.196291, VYSCAL=0.369418, VZSCAL=0.264201,  # m/s per count [L099 CONTROLLED_CONSTANTS]
+    RPCRTIME=62.0,  # s [PAD11]
+    STILBAD=2.0,  # [L099 SETPOS1]
+    POS2_TIMEOUT=22.0,  # s [L099 POS2CHK]
 )
 
 #: The report's values. RECONSTRUCTED where R-695 is silent (taken from the later programs it
@@ -152,6 +189,11 @@ R695 = LGCConstants(
     HIGHCRIT=65.0,  # % [R695] 65 %
     FSAT=99.0,  # % [R695] "about 99 %"
     THROTLAG=0.08,  # s [R695] 0.08 s; [L210 THROTLAG]
+    ALT_TEST_DIV=4.0,  # [L210] DELQFIX + HCALC/4
+    LRVMAX=762.0,  # m/s [NASSP] Apollo 14-17 (2500 ft/s)
+    VELTEST_BASE=0.762,  # m/s [L210 VELBIAS pad load]
+    LRALPHA=6.0 * DEG, LRBETA1=24.0 * DEG, LRALPHA2=6.0 * DEG, LRBETA2=0.0,  # [L069PAD/NASSP] nominal
+    HLROFF=15.24,  # m [TIND; L210] LR incorporation off below 50 ft
     **_COMMON,
 )
 
@@ -171,6 +213,11 @@ LUMINARY099 = LGCConstants(
     HIGHCRIT=100.0 * 2348.0 * PULSE_N / F_RATED,  # % = 63.0 [PAD11] 2348 pulses
     FSAT=100.0 * 3841.0 * PULSE_N / F_RATED,  # % = 103.1 [L099 FMAXODD = 3841 pulses]
     THROTLAG=0.20,  # s [L099 THROTLAG]
+    ALT_TEST_DIV=8.0,  # [L099] DELQFIX + HCALC/8
+    LRVMAX=609.6,  # m/s [PAD11] 2000 ft/s
+    VELTEST_BASE=2.286,  # m/s [L099] 7.5 ft/s
+    LRALPHA=5.88 * DEG, LRBETA1=23.95 * DEG, LRALPHA2=5.82 * DEG, LRBETA2=0.044 * DEG,  # [PAD11] LM-5
+    HLROFF=0.0,  # [L099] no cut-off: updates continue to touchdown
     **_COMMON,
 )
 

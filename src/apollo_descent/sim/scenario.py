@@ -80,13 +80,49 @@ SCHEMA: dict[str, dict[str, tuple[str, object]]] = {
     "crew": {
         "redesignations": ("actions", []),  # [{after_p64 = "20 s", az = 1, el = -1}, ...]
         "rod_clicks": ("actions", []),  # [{after_p66 = "4 s", clicks = -1}, ...]
+        "v57": ("trigger", None),  # permit LR incorporation at this trigger
+        "v58": ("trigger", None),  # inhibit LR incorporation at this trigger
         "p66_takeover": ("trigger", None),  # {altitude = "150 m"} or {after_p64 = "100 s"}
         # s from contact light to engine stop: Apollo 11 called "Shutdown" about 3 s after "Contact
         # light", i.e. after the footpads touched (ATL transcript 102:45:40 / 102:45:43 GET)
         "engine_off_delay": ("time", 3.0),
         "pilot_tau": ("time", 5.0),  # s, manual P66 horizontal nulling (Luminary 099)
     },
+    "navigation": {
+        # onboard (navigated) minus true state at P63 keying, in local vertical / along-track axes
+        "initial_altitude_error": ("length", 0.0),
+        "initial_downrange_error": ("length", 0.0),  # the true state rotated about the orbit normal
+        "initial_crossrange_error": ("length", 0.0),
+        "initial_altitude_rate_error": ("speed", 0.0),
+        "initial_downrange_rate_error": ("speed", 0.0),
+        "initial_crossrange_rate_error": ("speed", 0.0),
+        "pipa_bias": ("vec3:acceleration", [0.0, 0.0, 0.0]),  # platform axes, e.g. "100 ug"
+        "pipa_scale_factor": ("fraction", 0.0),  # e.g. "100 ppm"
+        "platform_misalignment": ("vec3:angle", [0.0, 0.0, 0.0]),  # small rotation platform vs inertial
+        "platform_drift": ("vec3:rate", [0.0, 0.0, 0.0]),  # e.g. "0.05 deg/h"
+        "lr_permitted": ("bool", True),  # V57 keyed before the radar acquires (False: V58 throughout)
+        "terrain_model": ("bool", False),  # L210 terrain model in the altitude update (pad = site.terrain)
+    },
+    "radar": {
+        "enabled": ("bool", True),
+        "velocity_noise": ("speed", 0.15),  # 1 sigma per beam (spec §7.8)
+        "velocity_bias": ("speed", 0.0),  # along each beam
+        "velocity_scale_error": ("fraction", 0.0),
+        "range_noise": ("fraction", 0.01),  # 1 sigma, fraction of the slant range (spec §7.8)
+        "range_bias": ("length", 0.0),
+        "range_scale_error": ("fraction", 0.0),
+        "acquisition_delay": ("time", 1.0),  # tracker search and lock after entering the window
+        "near_zero_doppler": ("speed", 0.05),  # a beam loses lock below this along-beam speed
+        "dust_altitude": ("length", 0.0),  # below it, each velocity sample drops with dust_probability
+        "dust_probability": ("fraction", 0.0),
+        "dropouts": ("windows", []),  # [[t0, t1], ...] s after ignition: no signal on any beam
+        "antenna_fails": ("bool", False),  # never reaches position 2 (alarm 523)
+        "alpha_error": ("angle", 0.0),  # true antenna mounting minus the pad values
+        "beta_error": ("angle", 0.0),
+        "slew_rate": ("rate", 2.4 * math.pi / 180.0),  # [NASSP] 2.4 deg/s: 10 s between positions
+    },
     "sim": {
+        "seed": ("int", 0),  # noise seed of the flight
         "substep": ("time", 0.02),
         "history_interval": ("time", 0.2),
         "computation_delay": ("time", 0.3),  # spec §9.4: 0.3 s from PIPA read to outputs
@@ -250,6 +286,22 @@ def _convert(section: str, key: str, value, kind: str):
         if any(b <= a for a, b in zip(xs, xs[1:], strict=False)):
             raise InputError(f"{name}: downrange values must increase strictly, got {xs}")
         return pts
+    if kind == "int":
+        if isinstance(value, bool) or not isinstance(value, int) or value < 0:
+            raise InputError(f"{name}: {value!r} is not a non-negative integer")
+        return value
+    if kind == "windows":
+        if not isinstance(value, list):
+            raise InputError(f"{name}: {value!r} is not a list of [start, end] pairs")
+        out = []
+        for i, pair in enumerate(value):
+            if not isinstance(pair, list) or len(pair) != 2:
+                raise InputError(f"{name}[{i}]: {pair!r} is not a [start, end] pair (s after ignition)")
+            a, b = (_quantity(f"{name}[{i}][{j}]", pair[j], "time") for j in range(2))
+            if b <= a:
+                raise InputError(f"{name}[{i}]: end {b} is not after start {a}")
+            out.append((a, b))
+        return out
     if kind == "trigger":
         return None if value is None else _trigger(name, value)
     if kind == "actions":
@@ -392,6 +444,37 @@ def _check_physics(v: dict, K: LGCConstants) -> None:
     need(200 <= sim["max_flight_time"] <= 3000, "sim.max_flight_time", sim["max_flight_time"], "200-3000 s")
     need(0.01 <= sim["history_interval"] <= 10, "sim.history_interval", sim["history_interval"], "0.01-10 s")
     need(0 <= sim["pipa_quantum"] <= 1, "sim.pipa_quantum", sim["pipa_quantum"], "0-1 m/s")
+    nav, rad = v["navigation"], v["radar"]
+    need(abs(nav["initial_altitude_error"]) <= 10e3, "navigation.initial_altitude_error",
+         nav["initial_altitude_error"], "|error| <= 10 km")
+    need(abs(nav["initial_downrange_error"]) <= 30e3, "navigation.initial_downrange_error",
+         nav["initial_downrange_error"], "|error| <= 30 km")
+    need(abs(nav["initial_crossrange_error"]) <= 30e3, "navigation.initial_crossrange_error",
+         nav["initial_crossrange_error"], "|error| <= 30 km")
+    for key in ("initial_altitude_rate_error", "initial_downrange_rate_error", "initial_crossrange_rate_error"):
+        need(abs(nav[key]) <= 30.0, f"navigation.{key}", nav[key], "|error| <= 30 m/s")
+    need(max(abs(b) for b in nav["pipa_bias"]) <= 0.05, "navigation.pipa_bias", nav["pipa_bias"],
+         "each |bias| <= 0.05 m/s^2 (5000 ug)")
+    need(abs(nav["pipa_scale_factor"]) <= 0.01, "navigation.pipa_scale_factor", nav["pipa_scale_factor"],
+         "|error| <= 1 % (10 000 ppm)")
+    need(max(abs(a) for a in nav["platform_misalignment"]) <= math.radians(2.0), "navigation.platform_misalignment",
+         nav["platform_misalignment"], "each |angle| <= 2 deg")
+    need(max(abs(a) for a in nav["platform_drift"]) <= math.radians(1.0) / 60.0, "navigation.platform_drift",
+         nav["platform_drift"], "each |rate| <= 1 deg/min")
+    for key in ("velocity_noise", "velocity_bias"):
+        need(0 <= abs(rad[key]) <= 20.0 and (key != "velocity_noise" or rad[key] >= 0), f"radar.{key}", rad[key],
+             "0-20 m/s")
+    for key in ("range_noise", "range_scale_error", "velocity_scale_error"):
+        need(abs(rad[key]) <= 0.5 and (key != "range_noise" or rad[key] >= 0), f"radar.{key}", rad[key],
+             "a fraction of at most 0.5")
+    need(abs(rad["range_bias"]) <= 1000.0, "radar.range_bias", rad["range_bias"], "|bias| <= 1000 m")
+    need(0 <= rad["acquisition_delay"] <= 60.0, "radar.acquisition_delay", rad["acquisition_delay"], "0-60 s")
+    need(0 <= rad["near_zero_doppler"] <= 5.0, "radar.near_zero_doppler", rad["near_zero_doppler"], "0-5 m/s")
+    need(0 <= rad["dust_probability"] <= 1.0, "radar.dust_probability", rad["dust_probability"], "0-1")
+    need(0 <= rad["dust_altitude"] <= 1000.0, "radar.dust_altitude", rad["dust_altitude"], "0-1000 m")
+    need(rad["slew_rate"] > 0, "radar.slew_rate", rad["slew_rate"], "a positive rate")
+    for key in ("alpha_error", "beta_error"):
+        need(abs(rad[key]) <= math.radians(10), f"radar.{key}", rad[key], "|error| <= 10 deg")
     need(0 <= v["crew"]["engine_off_delay"] <= 10, "crew.engine_off_delay", v["crew"]["engine_off_delay"], "0-10 s")
     need(0.5 <= v["crew"]["pilot_tau"] <= 60, "crew.pilot_tau", v["crew"]["pilot_tau"], "0.5-60 s")
 

@@ -1,0 +1,40 @@
+"""Landing-radar geometry shared by the sensor model (world/radar.py) and the onboard code
+(lgc/navigation.py): the beam directions in antenna axes and the antenna-to-body rotation.
+
+The two sides use the same formulas with their own angles: the truth mounting of the antenna and
+the pad-loaded LRALPHA/LRBETA the LGC believes (spec control_and_radar.md §6.2, §6.4).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .jit import kernel
+
+
+@kernel
+def antenna_to_body(alpha, beta):
+    """M with v_NB = M v_A: Rx'(alpha) Ry'(beta) of spec §6.4."""
+    cb, sb = math.cos(beta), math.sin(beta)
+    ca, sa = math.cos(alpha), math.sin(alpha)
+    RY = np.array([[cb, 0.0, -sb], [0.0, 1.0, 0.0], [sb, 0.0, cb]])
+    RX = np.array([[1.0, 0.0, 0.0], [0.0, ca, sa], [0.0, -sa, ca]])
+    M = np.empty((3, 3))
+    for i in range(3):
+        for j in range(3):
+            M[i, j] = RX[i, 0] * RY[0, j] + RX[i, 1] * RY[1, j] + RX[i, 2] * RY[2, j]
+    return M
+
+
+@kernel
+def beams_antenna(LAM, XI_):
+    """Rows b1, b2, b3 (velocity beams) and b4 (altimeter beam), unit vectors in antenna axes."""
+    cL, sL, cx, sx = math.cos(LAM), math.sin(LAM), math.cos(XI_), math.sin(XI_)
+    B = np.empty((4, 3))
+    B[0, 0], B[0, 1], B[0, 2] = -cL * cx, sL, -cL * sx
+    B[1, 0], B[1, 1], B[1, 2] = -cL * cx, -sL, -cL * sx
+    B[2, 0], B[2, 1], B[2, 2] = -cL * cx, -sL, cL * sx
+    B[3, 0], B[3, 1], B[3, 2] = -cx, 0.0, -sx
+    return B

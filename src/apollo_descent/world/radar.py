@@ -1,0 +1,186 @@
+"""TRUTH: the LM landing radar as a sensor (Electronics, May 1967; spec control_and_radar.md §6).
+
+Three c-w Doppler velocity beams and one FM-CW altimeter beam, fixed in the antenna; the antenna
+sits on a pedestal under the descent stage and turns about the LM Y axis between position 1
+(descent, tilted 24 deg) and position 2 (hover, 0 deg), about 10 s apart (2.4 deg/s).
+
+Antenna axes A: XA along the centre line of the velocity beams, pointing away from the surface (the
+beams point toward -XA), YA lateral, ZA forward. Body (navigation base) NB: v_NB = Rx'(a) Ry'(b) v_A
+([L099 SETPOS]). The radar outputs, as the LGC reads them: altitude counts along the altimeter
+beam (low scale 1.079 ft per count below about 2500 ft, high scale 5x above) and, for each antenna
+axis, a velocity count biased at 12288 (the X count sign-reversed), summed over five samples.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ..jit import kernel
+from ..vec import axpy, dot, mxv, unit
+from ..lr_geometry import antenna_to_body, beams_antenna  # noqa: F401  (re-exported)
+from .moon import terrain_height
+
+LAMBDA_V = 0.028524  # m, velocity sensor wavelength (10.51 GHz) [ELEC]
+LAMBDA_A = 0.031294  # m, altimeter wavelength (9.58 GHz) [ELEC]
+XI = math.radians(20.38)  # beam 3 antenna angle; beams 1-2 bisector along the altimeter beam [spec §6.2]
+LAMBDA_BEAM = math.radians(13.98)  # beam 1 antenna angle (RECONSTRUCTED, spec §6.2: from the LSBs)
+VEL_BIAS_COUNT = 12288.0  # counts = zero velocity [L099 LVELBIAS]
+LSB_X = 0.196281  # m/s per count, X (count reversed) [spec §6.5]
+LSB_Y = 0.369410
+LSB_Z = 0.264203
+H_LSB_LOW = 0.32888  # m per count, low scale [L099 HSCAL 1.079 ft]
+HI_SCALE_FACTOR = 5.0  # high-scale counts are 5 low-scale counts
+HISCALIM_COUNTS = 460.0  # high-scale counts where the radar switches scale (2481.7 ft)
+
+
+@kernel
+def dopplers(V_A, LAM, XI_, lam):
+    """Per-beam Doppler D_i = (2/lambda) V_A . b_i (Hz, closing positive), i = 1..3."""
+    B = beams_antenna(LAM, XI_)
+    D = np.empty(3)
+    for i in range(3):
+        D[i] = 2.0 / lam * (V_A[0] * B[i, 0] + V_A[1] * B[i, 1] + V_A[2] * B[i, 2])
+    return D
+
+
+@kernel
+def converter(D, LAM, XI_, lam):
+    """Data converters: antenna-axis velocity from the three Dopplers.
+
+    Vxa is the article's Eq 1; Vya, Vza are RECONSTRUCTED (spec §6.2) for the symmetric layout.
+    """
+    cL, sL, cx, sx = math.cos(LAM), math.sin(LAM), math.cos(XI_), math.sin(XI_)
+    V = np.empty(3)
+    V[0] = -lam / (2.0 * cL * cx) * (D[0] + D[2]) / 2.0  # [ELEC] Eq (1)
+    V[1] = lam / (4.0 * sL) * (D[0] - D[1])
+    V[2] = lam / (4.0 * cL * sx) * (D[2] - D[1])
+    return V
+
+
+@kernel
+def velocity_counts(V_A):
+    """Counts as the LGC reads them for one sample: X reversed, Y and Z direct, biased at 12288."""
+    c = np.empty(3)
+    c[0] = VEL_BIAS_COUNT - math.floor(V_A[0] / LSB_X + 0.5)
+    c[1] = VEL_BIAS_COUNT + math.floor(V_A[1] / LSB_Y + 0.5)
+    c[2] = VEL_BIAS_COUNT + math.floor(V_A[2] / LSB_Z + 0.5)
+    return c
+
+
+@kernel
+def altitude_counts(slant, low_scale):
+    """Altitude counts: low scale 0.32888 m per count, high scale 5 times coarser."""
+    if low_scale:
+        return math.floor(slant / H_LSB_LOW + 0.5)
+    return math.floor(slant / (H_LSB_LOW * HI_SCALE_FACTOR) + 0.5)
+
+
+@kernel
+def slant_range(R, u, R_SITE, S, NORB, XS, HS):
+    """Distance along the unit beam direction u (platform) from R to the terrain (the sphere of the
+    site radius plus the along-track profile). Returns -1 when the beam does not reach the surface
+    (pointing up or grazing)."""
+    h = 0.0
+    s = -1.0
+    up_s = unit(S)
+    ALONG = unit(np.array([NORB[1] * up_s[2] - NORB[2] * up_s[1],
+                           NORB[2] * up_s[0] - NORB[0] * up_s[2],
+                           NORB[0] * up_s[1] - NORB[1] * up_s[0]]))
+    for _ in range(4):
+        rt = R_SITE + h
+        b = dot(R, u)
+        c = dot(R, R) - rt * rt
+        disc = b * b - c
+        if disc < 0.0:
+            return -1.0
+        s = -b - math.sqrt(disc)
+        if s <= 0.0:
+            return -1.0
+        P = axpy(s, u, R)
+        uP = unit(P)
+        x = R_SITE * math.atan2(dot(uP, ALONG), dot(uP, up_s))
+        hn = terrain_height(x, XS, HS)
+        if abs(hn - h) < 1e-3:
+            break
+        h = hn
+    return s
+
+
+@kernel
+def beam_footprint_x(R, u, s, R_SITE, S, NORB):
+    """Along-track coordinate (negative before the site) of the point at distance s along u."""
+    up_s = unit(S)
+    ALONG = unit(np.array([NORB[1] * up_s[2] - NORB[2] * up_s[1],
+                           NORB[2] * up_s[0] - NORB[0] * up_s[2],
+                           NORB[0] * up_s[1] - NORB[1] * up_s[0]]))
+    uP = unit(axpy(s, u, R))
+    return R_SITE * math.atan2(dot(uP, ALONG), dot(uP, up_s))
+
+
+@kernel
+def in_velocity_capability(V_A):
+    """The article's velocity capability: Vxa -2000..+500 ft/s, Vya +/-500, Vza -500..+3000 ft/s."""
+    ft = 0.3048
+    return (-2000.0 * ft <= V_A[0] <= 500.0 * ft and -500.0 * ft <= V_A[1] <= 500.0 * ft
+            and -500.0 * ft <= V_A[2] <= 3000.0 * ft)
+
+
+@kernel
+def body_to_antenna_velocity(Vrel_P, CBP, M_NB_A):
+    """Surface-relative velocity in antenna axes: V_A = M^T CBP V_P."""
+    vb = mxv(CBP, Vrel_P)
+    va = np.empty(3)
+    for j in range(3):
+        va[j] = M_NB_A[0, j] * vb[0] + M_NB_A[1, j] * vb[1] + M_NB_A[2, j] * vb[2]
+    return va
+
+
+@kernel
+def sample_velocity(Vrel_P, CBPI, M_NB_A, alt, usable, RDR):
+    """One velocity sample: counts of the three antenna axes, and whether every beam's tracker
+    has a return (the data-good window before the acquisition delay, which the caller applies).
+
+    ``usable``: False while the antenna slews or settles, or in a scripted dropout. Also no signal
+    outside 5-25 000 ft altitude, outside the article's velocity capability, when a beam's Doppler is
+    near zero, or (with probability dust_probability) below dust_altitude.
+    """
+    V_A = body_to_antenna_velocity(Vrel_P, CBPI, M_NB_A)
+    B = beams_antenna(LAMBDA_BEAM, XI)
+    D = np.empty(3)
+    ok = usable and 5.0 * 0.3048 <= alt <= 25000.0 * 0.3048 and in_velocity_capability(V_A)
+    for i in range(3):
+        vb = V_A[0] * B[i, 0] + V_A[1] * B[i, 1] + V_A[2] * B[i, 2]
+        if abs(vb) < RDR.NEARZERO:
+            ok = False
+        vm = (vb + RDR.BIAS_V) * (1.0 + RDR.SF_V) + RDR.SIG_V * np.random.standard_normal()
+        D[i] = 2.0 / LAMBDA_V * vm
+    if alt < RDR.DUST_ALT and np.random.random() < RDR.DUST_P:
+        ok = False
+    Vm = converter(D, LAMBDA_BEAM, XI, LAMBDA_V)
+    return velocity_counts(Vm), ok
+
+
+@kernel
+def sample_altimeter(R, CBPI, M_NB_A, S, NORB, XS, HS, R_SITE, usable, RDR):
+    """One altimeter reading: (counts, low_scale, in_window, true slant range).
+
+    The slant range is measured along the altimeter beam to the terrain; the range converter's
+    K(D1 + D2) term removes the beam Doppler, so the output is the range with its errors
+    (spec §6.3). In the window for 10-40 000 ft slant range.
+    """
+    b4 = beams_antenna(LAMBDA_BEAM, XI)[3]
+    hb = np.empty(3)
+    for i in range(3):
+        hb[i] = M_NB_A[i, 0] * b4[0] + M_NB_A[i, 1] * b4[1] + M_NB_A[i, 2] * b4[2]
+    u = np.empty(3)  # CBPI^T hb: beam in platform axes
+    for j in range(3):
+        u[j] = CBPI[0, j] * hb[0] + CBPI[1, j] * hb[1] + CBPI[2, j] * hb[2]
+    s = slant_range(R, u, R_SITE, S, NORB, XS, HS)
+    if s <= 0.0:
+        return 0.0, False, False, -1.0
+    sm = s * (1.0 + RDR.SF_R) + RDR.BIAS_R + RDR.SIG_R * s * np.random.standard_normal()
+    ok = usable and 10.0 * 0.3048 <= sm <= 40000.0 * 0.3048
+    low = sm < HISCALIM_COUNTS * HI_SCALE_FACTOR * H_LSB_LOW
+    return altitude_counts(sm, low), low, ok, s
