@@ -221,7 +221,8 @@ def ref_pass(t, RP, VP, GP, CBP, MASS, dAZ, dEL, phase, TG, LP, tOLD, T, CGP, W,
 # hypothesis building blocks ------------------------------------------------------------------
 
 def fl(lo, hi):
-    return st.floats(lo, hi, allow_nan=False, allow_infinity=False)
+    """Finite floats in [lo, hi]; magnitudes below 1e-9 become 0 (no subnormal-underflow noise)."""
+    return st.floats(lo, hi, allow_nan=False, allow_infinity=False).map(lambda x: 0.0 if abs(x) < 1e-9 else x)
 
 
 def vec(lo, hi):
@@ -463,12 +464,11 @@ def test_frame_with_K1_nulls_the_crossrange_target_jerk(site_ang, rel, vel, T):
     assert abs(X0[3, 1]) <= 1e-12 * scale
     JTGA, _ = achieved_jerk_snap(T, np.zeros(3), np.zeros(3), np.zeros(3), RG, VG)
     assert abs(JTGA[1]) <= 1e-12 * scale
-    # and with K = 0 it generally does not (the test is not vacuous)
+    # with K = 0 instead, RG_Y = 0 and the crossrange jerk is -6 VG_Y/T^2, not zero in general
     C0 = erect_guidance_frame(LP, RP, VP, WMOONP, 0.0, T)
-    J0, _ = achieved_jerk_snap(T, np.zeros(3), np.zeros(3), np.zeros(3), C0 @ (RP - LP),
-                               C0 @ (VP - np.cross(WMOONP, RP)))
-    expected = 6 / T ** 3 * (4 * 0.0 - T * (C0 @ (VP - np.cross(WMOONP, RP)))[1])
-    assert J0[1] == pytest.approx(expected, rel=1e-9, abs=1e-12 * scale)
+    RG0, VG0 = C0 @ (RP - LP), C0 @ (VP - np.cross(WMOONP, RP))
+    J0, _ = achieved_jerk_snap(T, np.zeros(3), np.zeros(3), np.zeros(3), RG0, VG0)
+    assert J0[1] == pytest.approx(-6.0 * VG0[1] / T ** 2, rel=1e-9, abs=1e-12 * scale)
 
 
 @SETTINGS

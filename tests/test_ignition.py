@@ -100,7 +100,8 @@ def rotation(a, b, c):
 
 
 def fl(lo, hi):
-    return st.floats(lo, hi, allow_nan=False, allow_infinity=False)
+    """Finite floats in [lo, hi]; magnitudes below 1e-9 become 0 (no subnormal-underflow noise)."""
+    return st.floats(lo, hi, allow_nan=False, allow_infinity=False).map(lambda x: 0.0 if abs(x) < 1e-9 else x)
 
 
 # ---------------------------------------------------------------------------------------------

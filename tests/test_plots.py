@@ -66,6 +66,10 @@ def fake_result(p65: bool = False, crash_in_p63: bool = False, alarms=(), dt: fl
         "pitch_deg": pitch, "lpd_deg": lpd, "T_s": np.where(phase >= 63.0, t - t_p64 - 60.0, np.nan),
         "mass_kg": mass, "mass_est_kg": mass + 2.0 * t / t_end, "propellant_kg": 8150.0 - used,
         "nav_alt_err_m": np.zeros_like(t), "throttle_policy": np.where(phase >= 63.0, 2.0, np.nan),
+        "lr_delta_h_m": np.where(alt < 10000.0, 30.0 * np.exp(-t / 200.0), np.nan),
+        "lr_altitude_m": np.where(alt < 10000.0, alt * 1.01, np.nan),
+        "nav_alt_rate_err_mps": np.zeros_like(t), "nav_hvel_err_mps": np.zeros_like(t),
+        "nav_altitude_m": alt + 1.0, "altitude_above_site_radius_m": alt,
     }
     assert set(arrays) == set(HISTORY_COLUMNS)
 
@@ -111,7 +115,7 @@ def _check_pngs(paths, outdir):
         assert 800 <= width <= 1400 and 400 <= height <= 1000
 
 
-def test_flight_plots_write_five_pngs(tmp_path):
+def test_flight_plots_write_all_pngs(tmp_path):
     paths = flight_plots(fake_result(), tmp_path / "plots")  # folder created on demand
     _check_pngs(paths, tmp_path / "plots")
 

@@ -16,7 +16,8 @@ import numpy as np
 
 from apollo_descent.units import FT, LBM
 
-PLOT_FILES = ("profile.png", "thrust.png", "altitude_rate.png", "attitude.png", "propellant.png")
+PLOT_FILES = ("profile.png", "thrust.png", "altitude_rate.png", "attitude.png", "propellant.png",
+              "radar.png", "navigation.png")
 
 #: One colour per program, used in every figure.
 PHASE_COLORS = {0: "#7f7f7f", 63: "#1f77b4", 64: "#ff7f0e", 65: "#2ca02c", 66: "#d62728"}
@@ -44,7 +45,7 @@ def flight_plots(result, outdir) -> list[Path]:
     outdir = Path(outdir)
     outdir.mkdir(parents=True, exist_ok=True)
     h = _History(result)
-    makers = (_profile, _thrust, _altitude_rate, _attitude, _propellant)
+    makers = (_profile, _thrust, _altitude_rate, _attitude, _propellant, _radar, _navigation)
     paths = []
     for name, make in zip(PLOT_FILES, makers, strict=True):
         fig = make(h)
@@ -374,4 +375,62 @@ def _propellant(h: _History):
     _phase_lines(mass_ax, h, label=False)
     if not h.n:
         _no_data(prop_ax)
+    return fig
+
+
+def _radar(h: _History):
+    """Landing radar: displayed Delta-H against navigated altitude, and radar against true altitude."""
+    fig, (dh_ax, alt_ax) = _figure(2, 8.0)
+    fig.suptitle(f"{h.scenario}: landing radar (Delta-H = LR minus computed altitude, Noun 63)")
+    nav_alt, dh, lr_alt = h["nav_altitude_m"], h["lr_delta_h_m"], h["lr_altitude_m"]
+    true_alt = h["altitude_above_site_radius_m"]
+    # one point per new reading (the history repeats the last reading between passes)
+    new = np.flatnonzero(np.isfinite(dh) & np.concatenate(([True], np.diff(dh) != 0.0)))
+    if new.size:
+        for phase, a, b in h.runs:
+            sel = new[(new >= a) & (new < b)]
+            if sel.size:
+                dh_ax.plot(nav_alt[sel] / 1000.0, dh[sel], ".", ms=3.5, color=_color(phase))
+        dh_ax.axhline(0.0, color="0.3", lw=0.8)
+        dh_ax.invert_xaxis()
+        dh_ax.set_xlabel("navigated altitude HCALC [km]  (the descent runs left to right)")
+        dh_ax.set_ylabel("Delta-H [m]")
+        _feet_axis(dh_ax, FT, "Delta-H [ft]")
+        alt_ax.plot(h["t"], true_alt, color="black", lw=1.4, label="true altitude above site radius")
+        alt_ax.plot(h["t"][new], lr_alt[new], ".", ms=3.0, color="#17becf", label="radar altitude (each reading)")
+        alt_ax.plot(h["t"], nav_alt, color="#9467bd", lw=1.0, ls="--", label="navigated altitude (LGC)")
+        alt_ax.set_yscale("symlog", linthresh=100.0)
+        alt_ax.legend(loc="upper right", fontsize=8)
+    else:
+        _no_data(dh_ax, "no landing-radar reading was used in this flight")
+        _no_data(alt_ax, "radar off, or never in its data window")
+    alt_ax.set_ylabel("altitude [m] (log above 100 m)")
+    _time_axis(alt_ax, h)
+    _phase_lines(alt_ax, h)
+    _phase_legend(fig, h)
+    return fig
+
+
+def _navigation(h: _History):
+    """Navigated minus true altitude, altitude rate and horizontal velocity over time."""
+    fig, (a_ax, r_ax, v_ax) = _figure(3, 9.0, sharex=True)
+    fig.suptitle(f"{h.scenario}: navigation errors (navigated minus true, at each PIPA time)")
+    t = h["t"]
+    _by_phase(a_ax, h, t, h["nav_alt_err_m"])
+    a_ax.set_yscale("symlog", linthresh=10.0)
+    a_ax.set_ylabel("altitude error [m]\n(log beyond 10 m)")
+    _by_phase(r_ax, h, t, h["nav_alt_rate_err_mps"])
+    r_ax.set_ylabel("altitude-rate error [m/s]")
+    _by_phase(v_ax, h, t, h["nav_hvel_err_mps"])
+    v_ax.set_ylabel("|horizontal velocity error| [m/s]")
+    _time_axis(v_ax, h)
+    for ax in (a_ax, r_ax, v_ax):
+        ax.axhline(0.0, color="0.3", lw=0.8)
+        _phase_lines(ax, h, label=ax is a_ax)
+    for e in h.events:
+        if e["name"] in ("lr_altitude_update", "lr_velocity_update", "high_gate") and _finite(e["t"]):
+            a_ax.axvline(float(e["t"]), color="0.4", lw=0.8, ls=":")
+            a_ax.text(float(e["t"]), 0.02, " " + e["name"].replace("_", " "), transform=a_ax.get_xaxis_transform(),
+                      fontsize=7, rotation=90, va="bottom", color="0.3")
+    _phase_legend(fig, h)
     return fig

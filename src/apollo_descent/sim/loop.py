@@ -22,17 +22,82 @@ from ..crew.pilot import manual_horizontal
 from ..crew.script import triggered
 from ..jit import kernel
 from ..lgc.attitude import att, gimbal_angles, gimbal_matrix
-from ..lgc.guidance import P63, P64, guidance_pass, guidance_state, thrust_acceleration_command
+from ..lgc.guidance import (
+    P63,
+    P64,
+    guidance_pass,
+    guidance_state,
+    landing_site_update,
+    thrust_acceleration_command,
+)
 from ..lgc.ignition import gravity as lgc_gravity
 from ..lgc.ignition import ignition_algorithm, kepler
-from ..lgc.navigation import average_g, mass_update
+from ..lgc.navigation import (
+    LR_ALARM523,
+    LR_DH,
+    LR_DV,
+    LR_HGOOD,
+    LR_HMEAS,
+    LR_LASTLOW,
+    LR_NOREAD,
+    LR_NREJ_H,
+    LR_NREJ_V,
+    LR_NUSED_H,
+    LR_NUSED_V,
+    LR_PERMIT,
+    LR_POS2,
+    LR_POSTHG,
+    LR_READLR,
+    LR_STIL_H,
+    LR_STIL_V,
+    LR_TREPOS,
+    LR_VGOOD,
+    LR_VSELECT,
+    LR_WH,
+    LR_WV,
+    average_g,
+    lr_altitude_update,
+    lr_beams_nb,
+    lr_init,
+    lr_velocity_update,
+    mass_update,
+    terrain_model_dh,
+)
 from ..lgc.terminal import p65_velocity_nulling, p66_horizontal, rod_pass
 from ..lgc.throttle import throt
-from ..vec import axpy, cross, dot, mtxv, norm, rotate_about, scale, sub, unit
+from ..lr_geometry import antenna_to_body
+from ..vec import axpy, cross, dot, mtxv, mxm, norm, rotate_about, scale, sub, unit
 from ..world.attitude import follow_reference
 from ..world.engine import deca_step, engine_step
 from ..world.imu import pipa_read
 from ..world.moon import terrain_height
+from ..world.radar import sample_altimeter, sample_velocity
+
+
+class RadarParams(NamedTuple):
+    """Truth landing radar and the onboard LR switches (SI). Built from the scenario by run.py."""
+
+    ENABLED: float
+    SIG_V: float  # m/s per beam, 1 sigma
+    BIAS_V: float
+    SF_V: float
+    SIG_R: float  # fraction of slant range, 1 sigma
+    BIAS_R: float
+    SF_R: float
+    ACQ: float  # s, acquisition delay after entering the data window
+    NEARZERO: float  # m/s along a beam below which its tracker has no signal
+    DUST_ALT: float
+    DUST_P: float
+    ANT_FAIL: float  # 1.0: the antenna never reaches position 2
+    ALPHA1: float  # rad, true antenna angles
+    BETA1: float
+    ALPHA2: float
+    BETA2: float
+    SLEW: float  # rad/s
+    SETTLE: float  # s after a slew before data are good again
+    LR_PERMIT0: float  # 1.0: V57 in effect from the start
+    TERRAIN_MODEL: float  # 1.0: onboard terrain model in the altitude update
+    SEED: float
 
 
 class PlantParams(NamedTuple):
@@ -93,19 +158,29 @@ EV_REDESIGNATION = 13
 EV_ROD_CLICK = 14
 EV_ABORT = 15
 EV_IMPACT = 16
+EV_HIGH_GATE = 17
+EV_ANT_POS2 = 18
+EV_LR_ALT_USED = 19
+EV_LR_VEL_USED = 20
+EV_LR_ALT_GOOD = 21
+EV_LR_VEL_GOOD = 22
+EV_V57 = 23
+EV_V58 = 24
 
 # history columns (names in sim/run.py, order matters)
 H_T, H_PHASE, H_ALT, H_ALTRATE, H_DOWN, H_CROSS, H_RANGE, H_VH, H_VFWD = 0, 1, 2, 3, 4, 5, 6, 7, 8
 H_THRUST, H_FC, H_PITCH, H_LPD, H_TT, H_MASS, H_MEST, H_PROP, H_NAVERR, H_POLICY = (
     9, 10, 11, 12, 13, 14, 15, 16, 17, 18)
-H_NCOL = 19
+H_DH, H_LRALT, H_NAVRATEERR, H_NAVVHERR, H_NAVALT, H_ALTSITE = 19, 20, 21, 22, 23, 24
+H_NCOL = 25
 
 # info slots
 I_GUIDTIME, I_TIG, I_IGN_ITERS, I_IGN_ALARM, I_TLAND, I_OUTCOME, I_VV, I_VH, I_TILT, I_MISS = range(10)
 I_PROP_LEFT, I_PROP_USED, I_MEST, I_MASS, I_T_END, I_SLANT_TIG, I_IGN_UNFCP_PITCH, I_FIRST_PASS_DTH = range(10, 18)
 I_MAX_FORBIDDEN, I_RBRIG_X, I_RBRIG_Z, I_VBRIG, I_T_LAST_P63, I_P63_RG_X, I_P63_RG_Z, I_P63_VG_X = range(18, 26)
 I_P63_VG_Z, I_P63_MASS, I_P63_T, I_TTHROTA, I_TTHROTA_INTERP, I_SITE_DOWN, I_SITE_CROSS = range(26, 33)
-I_N = 40
+I_LR_NREJ_H, I_LR_NREJ_V, I_LR_NUSED_H, I_LR_NUSED_V, I_NAV_ALT_P64, I_NAV_ALT_100 = range(33, 39)
+I_N = 48
 
 OUT_LANDED = 0.0
 OUT_PROP = 1.0
@@ -180,6 +255,28 @@ def _record_alarm(AL, nal, code, t):
 
 
 @kernel
+def small_rotation(phi):
+    """Matrix M with v_platform = M v_inertial for a platform rotated by the vector phi (rad)."""
+    a = norm(phi)
+    M = np.eye(3)
+    if a == 0.0:
+        return M
+    k = scale(1.0 / a, phi)
+    c, s_ = math.cos(a), math.sin(a)
+    # passive rotation by angle a about k: M = c I + (1 - c) k k^T - s [k x]
+    for i in range(3):
+        for j in range(3):
+            M[i, j] = (1.0 - c) * k[i] * k[j] + (c if i == j else 0.0)
+    M[0, 1] += s_ * k[2]
+    M[0, 2] -= s_ * k[1]
+    M[1, 0] -= s_ * k[2]
+    M[1, 2] += s_ * k[0]
+    M[2, 0] += s_ * k[1]
+    M[2, 1] -= s_ * k[0]
+    return M
+
+
+@kernel
 def attitude_from_thrust(XB, up, windows_up):
     """Body matrix with XB along the given thrust direction and ZB windows up (toward ``up``) or
     down."""
@@ -197,8 +294,8 @@ def attitude_from_thrust(XB, up, windows_up):
 
 
 @kernel
-def fly_kernel(K, P, TGB, TGA, IGN, TLAND, S_TLAND, R0, V0, DR0, DV0, XS, HS,
-               REDES, RODC, TAKEOVER, HIST, EV, AL, INFO):
+def fly_kernel(K, P, RDR, TGB, TGA, IGN, TLAND, S_TLAND, R0, V0, DR0, DV0, XS, HS,
+               REDES, RODC, TAKEOVER, LRCMD, IMUERR, DROP, ABSC, SLOPE, HIST, EV, AL, INFO):
     """Fly one descent. Fills HIST (history rows), EV (events), AL (alarms), INFO; returns
     (rows, n_events, n_alarms).
 
@@ -207,8 +304,12 @@ def fly_kernel(K, P, TGB, TGA, IGN, TLAND, S_TLAND, R0, V0, DR0, DV0, XS, HS,
     S_TLAND: truth site at TLAND (platform); R0, V0: truth state at the nominal ignition time
     TLAND - P.T_COAST... (see run.py: the state at clock 0, P63 keyed); DR0/DV0: onboard state
     errors; XS/HS: terrain profile; REDES (n, 4) [kind, value, az, el]; RODC (n, 3)
-    [kind, value, clicks]; TAKEOVER (2,) [kind, value] (kind < 0: none).
+    [kind, value, clicks]; TAKEOVER (2,) [kind, value] (kind < 0: none); LRCMD (n, 3)
+    [kind, value, permit] crew V57 (1) / V58 (0); IMUERR = (PIPA bias xyz, scale factor,
+    misalignment xyz, drift xyz); DROP (n, 2) radar dropout windows (s after ignition);
+    ABSC/SLOPE: the onboard terrain-model pad load; RDR: RadarParams.
     """
+    np.random.seed(int(RDR.SEED))
     MU = P.MU
     FR = K.FRATED
     WM = np.array([0.0, P.OMEGA, 0.0])
@@ -227,7 +328,6 @@ def fly_kernel(K, P, TGB, TGA, IGN, TLAND, S_TLAND, R0, V0, DR0, DV0, XS, HS,
     Vn = V0 + DV0
     mass = P.MASS0
     mest = P.MASS0 + P.MASS_EST_ERR
-    nev = _record_event(EV, nev, EV_P63_KEYED, t, np.nan, np.nan, np.nan, np.nan, mass, 0.0, 0.0, FR)
     LP0 = S_TLAND.copy()  # RECONSTRUCTED: the onboard site at TLAND is the true site (no map error)
     (GUIDTIME, UNFCP, LP, tOLD, TT, CGP, RPg, VPg, RGg, VGg, n_ign, ign_alarm) = ignition_algorithm(
         t, Rn, Vn, TLAND, LP0, TGB, IGN[0], IGN[1], IGN[2], IGN[3], IGN[4], IGN[5], mest, WM, MU, K)
@@ -243,6 +343,9 @@ def fly_kernel(K, P, TGB, TGA, IGN, TLAND, S_TLAND, R0, V0, DR0, DV0, XS, HS,
     TIG = GUIDTIME - K.ZOOMTIME
     INFO[I_GUIDTIME] = GUIDTIME
     INFO[I_TIG] = TIG
+    S = site_now(S_TLAND, 0.0, TLAND, P.OMEGA)
+    alt, vr, down, crossr, rng, vh, fwd = truth_obs(R0, V0, S, NORB, P, XS, HS)
+    nev = _record_event(EV, nev, EV_P63_KEYED, -TIG, alt, vr, vh, rng, mass, 0.0, 0.0, FR)
     # SERVICER (average-G) starts 30 s before ignition, on the 2 s grid of GUIDTIME
     t_start = GUIDTIME - 2.0 * math.ceil((K.ZOOMTIME + 30.0) / 2.0)
     if t_start < 0.0:
@@ -261,6 +364,50 @@ def fly_kernel(K, P, TGB, TGA, IGN, TLAND, S_TLAND, R0, V0, DR0, DV0, XS, HS,
     dGramp = np.zeros(3)
     ramp_left = 0
     u_thr_B = thrust_dir_body(P)
+    # platform misalignment: CBP above is what the CDUs read (platform axes); truth is CBP M
+    phi0 = IMUERR[4:7].copy()
+    drift = IMUERR[7:10].copy()
+    Mpl = small_rotation(phi0)
+    aligned = norm(phi0) == 0.0 and norm(drift) == 0.0
+    CBPI = mxm(CBP, Mpl) if not aligned else CBP.copy()
+    aI = np.zeros(3)
+    pipa_bias = IMUERR[0:3].copy()
+    pipa_sf = IMUERR[3]
+    # ---------------- landing radar (truth) and its use on board ----------------
+    beta_t = RDR.BETA1
+    alpha_t = RDR.ALPHA1
+    beta_goal = beta_t
+    slewing = False
+    pos2_disc = False
+    t_slew_end = -1e9
+    t_alt_in = -1.0
+    t_vel_in = -1.0
+    M_NB_A = antenna_to_body(alpha_t, beta_t)
+    LRS = lr_init(RDR.LR_PERMIT0 > 0.5, K)
+    LRB = lr_beams_nb(False, K)
+    lrcmd_done = np.zeros(LRCMD.shape[0], dtype=np.bool_)
+    a_valid = False
+    a_counts = 0.0
+    a_low = False
+    a_slant = -1.0
+    vsum = np.zeros(3)
+    v_n = 0
+    v_allgood = True
+    dvU = np.zeros(3)
+    CBP_U = CBP.copy()
+    t_U = 0.0
+    s80 = max(1, int(round(0.08 / P.DT_SUB)))
+    s_alt = int(round(0.04 / P.DT_SUB))
+    Vprev = np.zeros(3)
+    Gprev = np.zeros(3)
+    t_prev = -1.0
+    nav_alt_err = np.nan
+    nav_rate_err = np.nan
+    nav_vh_err = np.nan
+    nav_alt = np.nan
+    alt_site = np.nan
+    hmeas_disp = np.nan
+    dH_disp = np.nan
     # ---------------- state of the world ----------------
     prop = P.PROP0
     F = 0.0
@@ -321,9 +468,11 @@ def fly_kernel(K, P, TGB, TGA, IGN, TLAND, S_TLAND, R0, V0, DR0, DV0, XS, HS,
     first_pass = True
     dth_first = np.nan
     phase_logged = 0
+    T_last = -1e9
     # integer clock: substeps of DT_SUB; DAP every 0.1 s; SERVICER every 2 s
     h = P.DT_SUB
     n_dap = int(round(0.1 / h))
+    n_obs = 2 * n_dap
     n_serv = int(round(2.0 / h))
     n_delay = int(round(P.DELAY / h))
     n_rod_delay = int(round(P.ROD_DELAY / h))
@@ -344,12 +493,12 @@ def fly_kernel(K, P, TGB, TGA, IGN, TLAND, S_TLAND, R0, V0, DR0, DV0, XS, HS,
     fwd = 0.0
     near_surface = False
     h_terr = 0.0
-    uT = mtxv(CBP, u_thr_B)
+    uT = mtxv(CBPI, u_thr_B)
     k = 0
     while k <= k_end:
         t = t_start + k * h
-        if k % n_dap == 0 or near_surface:
-            # truth observables at the DAP rate (every substep close to the surface)
+        if k % n_obs == 0 or near_surface:
+            # truth observables every 0.2 s (every substep close to the surface)
             S = site_now(S_TLAND, t, TLAND, P.OMEGA)
             alt, vr, down, crossr, rng, vh, fwd = truth_obs(R, V, S, NORB, P, XS, HS)
             h_terr = terrain_height(down, XS, HS)
@@ -383,10 +532,72 @@ def fly_kernel(K, P, TGB, TGA, IGN, TLAND, S_TLAND, R0, V0, DR0, DV0, XS, HS,
                     elif phase == 64 or phase == 65:
                         # the ROD switch in P64/P65 starts P66 (crew takeover)
                         to_p66 = True
+            for j in range(LRCMD.shape[0]):
+                if not lrcmd_done[j] and triggered(int(LRCMD[j, 0]), LRCMD[j, 1], t_ign, tp64, tterm, alt):
+                    lrcmd_done[j] = True
+                    LRS[LR_PERMIT] = LRCMD[j, 2]
+                    nev = _record_event(EV, nev, EV_V57 if LRCMD[j, 2] > 0.5 else EV_V58, t - TIG, alt, vr, vh,
+                                        rng, mass, F, 0.0, FR)
             if not takeover_done and triggered(int(TAKEOVER[0]), TAKEOVER[1], t_ign, tp64, tterm, alt):
                 takeover_done = True
                 if phase == 64 or phase == 65:
                     to_p66 = True
+        # ---------------- landing radar: antenna drive and samples (truth sensor) ----------------
+        if RDR.ENABLED > 0.5:
+            if slewing:
+                step = RDR.SLEW * h
+                if abs(beta_goal - beta_t) <= step:
+                    beta_t = beta_goal
+                    alpha_t = RDR.ALPHA2
+                    slewing = False
+                    pos2_disc = True
+                    t_slew_end = t
+                else:
+                    beta_t += step if beta_goal > beta_t else -step
+                M_NB_A = antenna_to_body(alpha_t, beta_t)
+            dk = (n_serv - k % n_serv) % n_serv
+            if (dk == s_alt or (dk % s80 == 0 and dk <= 4 * s80)) and phase >= 0:
+                t_ign_now = t - TIG
+                usable = not slewing and t - t_slew_end >= RDR.SETTLE
+                for j in range(DROP.shape[0]):
+                    if DROP[j, 0] <= t_ign_now <= DROP[j, 1]:
+                        usable = False
+                if dk == s_alt:
+                    S = site_now(S_TLAND, t, TLAND, P.OMEGA)
+                    cnt, low, inwin, a_slant = sample_altimeter(R, CBPI, M_NB_A, S, NORB, XS, HS, P.R_SITE,
+                                                                usable, RDR)
+                    if inwin:
+                        if t_alt_in < 0.0:
+                            t_alt_in = t
+                    else:
+                        t_alt_in = -1.0
+                    a_valid = inwin and t - t_alt_in >= RDR.ACQ
+                    a_counts = cnt
+                    a_low = low
+                if dk % s80 == 0 and dk <= 4 * s80:
+                    wv = np.array([0.0, P.OMEGA, 0.0])
+                    vrel_t = sub(V, cross(wv, R))
+                    altv = alt if not near_surface else alt
+                    cnts, inwin = sample_velocity(vrel_t, CBPI, M_NB_A, altv, usable, RDR)
+                    if inwin:
+                        if t_vel_in < 0.0:
+                            t_vel_in = t
+                    else:
+                        t_vel_in = -1.0
+                    good = inwin and t - t_vel_in >= RDR.ACQ
+                    if dk == 4 * s80:
+                        vsum[:] = 0.0
+                        v_n = 0
+                        v_allgood = True
+                    for i in range(3):
+                        vsum[i] += cnts[i] - 12288.0
+                    v_n += 1
+                    v_allgood = v_allgood and good
+                    if dk == 2 * s80:
+                        # mid-sampling: time, CDUs and PIPA counts for the velocity comparison
+                        t_U = t
+                        CBP_U = CBP.copy()
+                        dvU = pipa_acc.copy()
         # ---------------- SERVICER: PIPA read, navigation, guidance ----------------
         if k % n_serv == 0 and not landed:
             dv, pipa_carry = pipa_read(pipa_acc, pipa_carry, P.PIPA_QUANT)
@@ -398,6 +609,112 @@ def fly_kernel(K, P, TGB, TGA, IGN, TLAND, S_TLAND, R0, V0, DR0, DV0, XS, HS,
             AFP_vec = scale(1.0 / dts, dv)
             t_pip_last = t
             CBP_pip = CBP.copy()
+            # ---------------- landing-radar incorporation (R12) ----------------
+            HCALC = norm(Rn) - norm(LP)
+            if RDR.ENABLED > 0.5 and phase > 0:
+                if HCALC < K.LR_READ_ALT:
+                    LRS[LR_READLR] = 1.0
+                # high gate (HIGATCHK, before guidance: it sees T of the previous pass)
+                if phase_logged == P63 and LRS[LR_POSTHG] < 0.5 and T_last > -K.RPCRTIME and LRS[LR_READLR] > 0.5:
+                    LRS[LR_POSTHG] = 1.0
+                    LRS[LR_NOREAD] = 1.0
+                    LRS[LR_TREPOS] = t
+                    nev = _record_event(EV, nev, EV_HIGH_GATE, t - TIG, alt, vr, vh, rng, mass, F, 0.0, FR)
+                    if RDR.ANT_FAIL < 0.5:
+                        beta_goal = RDR.BETA2
+                        slewing = True
+                        pos2_disc = False
+                if LRS[LR_NOREAD] > 0.5:
+                    if pos2_disc:
+                        LRB = lr_beams_nb(True, K)
+                        LRS[LR_NOREAD] = 0.0
+                        LRS[LR_POS2] = 1.0
+                        nev = _record_event(EV, nev, EV_ANT_POS2, t - TIG, alt, vr, vh, rng, mass, F, 0.0, FR)
+                    elif t - LRS[LR_TREPOS] > K.POS2_TIMEOUT and LRS[LR_ALARM523] < 0.5:
+                        LRS[LR_ALARM523] = 1.0
+                        nal = _record_alarm(AL, nal, 523, t - TIG)
+                elif LRS[LR_READLR] > 0.5:
+                    use = LRS[LR_PERMIT] > 0.5 and HCALC > K.HLROFF
+                    # altitude (one sample, read just before the PIPAs)
+                    if a_valid:
+                        lowf = 1.0 if a_low else 0.0
+                        if LRS[LR_LASTLOW] >= 0.0 and lowf != LRS[LR_LASTLOW]:
+                            LRS[LR_LASTLOW] = lowf  # scale change: this reading is discarded
+                        elif LRS[LR_STIL_H] > 0.5:
+                            LRS[LR_STIL_H] -= 1.0
+                            LRS[LR_LASTLOW] = lowf
+                        else:
+                            LRS[LR_LASTLOW] = lowf
+                            cl = a_counts if a_low else a_counts * 5.0
+                            tdh = 0.0
+                            if RDR.TERRAIN_MODEL > 0.5 and phase != 66 and ABSC.shape[0] > 0:
+                                HBp = mtxv(CBP_pip, LRB[0])
+                                fp = axpy(K.HSCAL * cl, HBp, Rn)
+                                tdh = terrain_model_dh(dot(sub(fp, LP), CGP[2]), ABSC, SLOPE)
+                            Rn, dH, acc, WH, hm = lr_altitude_update(Rn, cl, LRB[0], CBP_pip, norm(LP),
+                                                                     LRS[LR_POSTHG] > 0.5, use, tdh, K)
+                            LRS[LR_DH] = dH
+                            LRS[LR_HMEAS] = hm
+                            LRS[LR_WH] = WH
+                            dH_disp = dH
+                            hmeas_disp = hm
+                            if acc:
+                                LRS[LR_NUSED_H] += 1.0
+                                if LRS[LR_HGOOD] < 0.5:
+                                    LRS[LR_HGOOD] = 1.0
+                                    nev = _record_event(EV, nev, EV_LR_ALT_USED, t - TIG, alt, vr, vh, rng, mass,
+                                                        F, dH, FR)
+                            else:
+                                LRS[LR_NREJ_H] += 1.0
+                            GPn = lgc_gravity(Rn, MU)
+                    else:
+                        LRS[LR_STIL_H] = K.STILBAD
+                    # velocity (five samples; one antenna axis per pass, X -> Y -> Z)
+                    vrel_n = sub(Vn, cross(WM, Rn))
+                    if norm(vrel_n) < K.LR_VEL_SPEED and v_n == 5 and t_prev > 0.0:
+                        if v_allgood:
+                            if LRS[LR_STIL_V] > 0.5:
+                                LRS[LR_STIL_V] -= 1.0
+                            else:
+                                axis = int(LRS[LR_VSELECT])
+                                VBp = mtxv(CBP_U, LRB[1 + axis])
+                                VU = np.empty(3)
+                                for i in range(3):
+                                    VU[i] = Vprev[i] + dvU[i] + Gprev[i] * (t_U - t_prev)
+                                VREL_U = sub(VU, cross(WM, Rn))
+                                Vn, dVv, accv, WV = lr_velocity_update(Vn, VREL_U, vsum[axis], axis, VBp,
+                                                                       phase == 65 or phase == 66, use, K)
+                                LRS[LR_DV] = dVv
+                                LRS[LR_WV] = WV
+                                if accv:
+                                    LRS[LR_NUSED_V] += 1.0
+                                    if LRS[LR_VGOOD] < 0.5:
+                                        LRS[LR_VGOOD] = 1.0
+                                        nev = _record_event(EV, nev, EV_LR_VEL_USED, t - TIG, alt, vr, vh, rng,
+                                                            mass, F, dVv, FR)
+                                else:
+                                    LRS[LR_NREJ_V] += 1.0
+                                LRS[LR_VSELECT] = float((axis + 1) % 3)
+                        else:
+                            LRS[LR_STIL_V] = K.STILBAD
+            v_n = 0
+            Vprev = Vn.copy()
+            Gprev = GPn.copy()
+            t_prev = t
+            # navigation errors at this PIPA time (nav minus truth)
+            upt = unit(R)
+            alt_site = norm(R) - P.R_SITE
+            nav_alt = norm(Rn) - norm(LP)
+            nav_alt_err = nav_alt - alt_site
+            vrel_truth = sub(V, cross(WM, R))
+            vrel_nav = sub(Vn, cross(WM, Rn))
+            nav_rate_err = dot(vrel_nav, unit(Rn)) - dot(vrel_truth, upt)
+            dvh = sub(vrel_nav, vrel_truth)
+            nav_vh_err = norm(axpy(-dot(dvh, upt), upt, dvh))
+            if phase == 64 and phase_logged == 63:
+                INFO[I_NAV_ALT_P64] = nav_alt_err
+            if alt_site < 100.0 and np.isnan(INFO[I_NAV_ALT_100]) and phase > 0:
+                INFO[I_NAV_ALT_100] = nav_alt_err
             if k == k_zoom:
                 phase = P63
                 # throttle-up: FEXT pulses, FCOLD = 0, dFA = 0 (LGC FLATOUT)
@@ -443,12 +760,15 @@ def fly_kernel(K, P, TGB, TGA, IGN, TLAND, S_TLAND, R0, V0, DR0, DV0, XS, HS,
                 # (6.2) fetch and reset the accumulators (counts outside the window are lost)
                 NCAZ = 0
                 NCEL = 0
+                LP_in = landing_site_update(LP, t - tOLD, WM)
                 AF, UNF, UNW, LP, tOLD, TT, CGP, RG, VG, thetaLPD, galarm = guidance_pass(
                     t, Rn, Vn, GPn, CBP_pip, mest, dAZ, dEL, phase, TG, LP, tOLD, TT, CGP, WM, K)
                 if dAZ != 0.0 or dEL != 0.0:
-                    # the site the LGC now steers to becomes the truth site (a point on the Moon)
-                    S_TLAND = rotate_about(LP, np.array([0.0, 1.0, 0.0]), -P.OMEGA * (t - TLAND))
-                    S_TLAND = scale(P.R_SITE / norm(S_TLAND), S_TLAND)
+                    # the crew designated a new point: the truth site moves by the displacement the
+                    # LGC applied to its site vector (a navigation error stays an error)
+                    S_now = axpy(1.0, sub(LP, LP_in), site_now(S_TLAND, t, TLAND, P.OMEGA))
+                    S_now = scale(P.R_SITE / norm(S_now), S_now)
+                    S_TLAND = rotate_about(S_now, np.array([0.0, 1.0, 0.0]), -P.OMEGA * (t - TLAND))
                 if galarm != 0:
                     nal = _record_alarm(AL, nal, galarm, t - TIG)
                     out_att = False
@@ -468,6 +788,7 @@ def fly_kernel(K, P, TGB, TGA, IGN, TLAND, S_TLAND, R0, V0, DR0, DV0, XS, HS,
                         out_UNWCP = UNW
                     out_att = True
                     out_thr = True
+                T_last = TT
                 if phase == P63:
                     INFO[I_T_LAST_P63] = t - TIG
                     INFO[I_P63_RG_X] = RG[0]
@@ -583,12 +904,15 @@ def fly_kernel(K, P, TGB, TGA, IGN, TLAND, S_TLAND, R0, V0, DR0, DV0, XS, HS,
                 rateRB[:] = 0.0
             thB, rateB = follow_reference(thB, rateB, thRB, rateRB, 0.1, P)
             CBP = gimbal_matrix(thB[0], thB[1], thB[2])
-            uT = mtxv(CBP, u_thr_B)
+            if drift[0] != 0.0 or drift[1] != 0.0 or drift[2] != 0.0:
+                Mpl = small_rotation(axpy(t - t_start, drift, phi0))
+            CBPI = mxm(CBP, Mpl) if not aligned else CBP
+            uT = mtxv(CBPI, u_thr_B)
         # ---------------- history ----------------
         if t >= t_hist_next and nh < HIST.shape[0]:
             t_hist_next += P.DT_HIST
             HIST[nh, H_T] = t - TIG
-            HIST[nh, H_PHASE] = phase
+            HIST[nh, H_PHASE] = phase_logged
             HIST[nh, H_ALT] = alt
             HIST[nh, H_ALTRATE] = vr
             HIST[nh, H_DOWN] = down
@@ -599,40 +923,53 @@ def fly_kernel(K, P, TGB, TGA, IGN, TLAND, S_TLAND, R0, V0, DR0, DV0, XS, HS,
             HIST[nh, H_THRUST] = 100.0 * F / FR
             HIST[nh, H_FC] = GTC
             upv = unit(R)
-            HIST[nh, H_PITCH] = math.degrees(math.acos(min(1.0, max(-1.0, dot(CBP[0], upv)))))
-            HIST[nh, H_LPD] = math.degrees(thetaLPD) if phase == 64 else np.nan
-            HIST[nh, H_TT] = TT if (phase == 63 or phase == 64) else np.nan
+            HIST[nh, H_PITCH] = math.degrees(math.acos(min(1.0, max(-1.0, dot(CBPI[0], upv)))))
+            HIST[nh, H_LPD] = math.degrees(thetaLPD) if phase_logged == 64 else np.nan
+            HIST[nh, H_TT] = T_last if (phase_logged == 63 or phase_logged == 64) else np.nan
             HIST[nh, H_MASS] = mass
             HIST[nh, H_MEST] = mest
             HIST[nh, H_PROP] = prop
-            HIST[nh, H_NAVERR] = (norm(Rn) - norm(R)) if phase > 0 else np.nan
+            HIST[nh, H_NAVERR] = nav_alt_err
             HIST[nh, H_POLICY] = policy
+            HIST[nh, H_DH] = dH_disp
+            HIST[nh, H_LRALT] = hmeas_disp
+            HIST[nh, H_NAVRATEERR] = nav_rate_err
+            HIST[nh, H_NAVVHERR] = nav_vh_err
+            HIST[nh, H_NAVALT] = nav_alt
+            HIST[nh, H_ALTSITE] = norm(R) - P.R_SITE
             nh += 1
         # ---------------- truth: engine, DECA, forces, integration ----------------
         burning = engine_on and prop > 0.0
         Ndeca, pending = deca_step(Ndeca, pending, h, P.FRATE, P.NSAT)
+        F_old = F
         F = engine_step(F, Ndeca, burning, h, P)
         if F > 0.65 * FR and F < 0.93 * FR:
             forbidden_time += h
-        fa = F / mass
+        Fm = 0.5 * (F_old + F)  # mean thrust over the substep (the lag is integrated exactly)
+        fa = Fm / mass
         fu = P.ULLAGE_F / mass if ullage_on else 0.0
         # leapfrog (kick-drift-kick) with the thrust held over the substep; written out in
         # scalars (no temporaries: this is the innermost loop)
         r2 = R[0] * R[0] + R[1] * R[1] + R[2] * R[2]
         gk = -MU / (r2 * math.sqrt(r2))
         for i in range(3):
-            a_i = fa * uT[i] + fu * CBP[0, i]
-            V[i] += 0.5 * h * (gk * R[i] + a_i)
+            aI[i] = fa * uT[i] + fu * CBPI[0, i]
+            V[i] += 0.5 * h * (gk * R[i] + aI[i])
             R[i] += h * V[i]
         r2 = R[0] * R[0] + R[1] * R[1] + R[2] * R[2]
         gk = -MU / (r2 * math.sqrt(r2))
         for i in range(3):
-            a_i = fa * uT[i] + fu * CBP[0, i]
-            V[i] += 0.5 * h * (gk * R[i] + a_i)
-            pipa_acc[i] += h * a_i
-            pipa_rod_acc[i] += h * a_i
+            V[i] += 0.5 * h * (gk * R[i] + aI[i])
+        # PIPAs measure the non-gravitational acceleration in (misaligned) platform axes
+        for i in range(3):
+            if aligned:
+                am = (1.0 + pipa_sf) * aI[i] + pipa_bias[i]
+            else:
+                am = (1.0 + pipa_sf) * (Mpl[i, 0] * aI[0] + Mpl[i, 1] * aI[1] + Mpl[i, 2] * aI[2]) + pipa_bias[i]
+            pipa_acc[i] += h * am
+            pipa_rod_acc[i] += h * am
         if burning:
-            dm = F / P.VEX * h
+            dm = Fm / P.VEX * h
             if dm > prop:
                 dm = prop
             prop -= dm
@@ -664,7 +1001,7 @@ def fly_kernel(K, P, TGB, TGA, IGN, TLAND, S_TLAND, R0, V0, DR0, DV0, XS, HS,
                 upv = unit(R)
                 INFO[I_VV] = vr2
                 INFO[I_VH] = vh2
-                INFO[I_TILT] = math.degrees(math.acos(min(1.0, max(-1.0, dot(CBP[0], upv)))))
+                INFO[I_TILT] = math.degrees(math.acos(min(1.0, max(-1.0, dot(CBPI[0], upv)))))
                 INFO[I_MISS] = rng2
                 landed = True
                 outcome = OUT_LANDED if prop > 0.0 else OUT_PROP
@@ -674,7 +1011,7 @@ def fly_kernel(K, P, TGB, TGA, IGN, TLAND, S_TLAND, R0, V0, DR0, DV0, XS, HS,
     if nh < HIST.shape[0]:
         alt, vr, down, crossr, rng, vh, fwd = truth_obs(R, V, S, NORB, P, XS, HS)
         HIST[nh, H_T] = t + h - TIG
-        HIST[nh, H_PHASE] = phase
+        HIST[nh, H_PHASE] = phase_logged
         HIST[nh, H_ALT] = alt
         HIST[nh, H_ALTRATE] = vr
         HIST[nh, H_DOWN] = down
@@ -684,14 +1021,20 @@ def fly_kernel(K, P, TGB, TGA, IGN, TLAND, S_TLAND, R0, V0, DR0, DV0, XS, HS,
         HIST[nh, H_VFWD] = fwd
         HIST[nh, H_THRUST] = 100.0 * F / FR
         HIST[nh, H_FC] = GTC
-        HIST[nh, H_PITCH] = math.degrees(math.acos(min(1.0, max(-1.0, dot(CBP[0], unit(R))))))
+        HIST[nh, H_PITCH] = math.degrees(math.acos(min(1.0, max(-1.0, dot(CBPI[0], unit(R))))))
         HIST[nh, H_LPD] = np.nan
         HIST[nh, H_TT] = np.nan
         HIST[nh, H_MASS] = mass
         HIST[nh, H_MEST] = mest
         HIST[nh, H_PROP] = prop
-        HIST[nh, H_NAVERR] = norm(Rn) - norm(R)
+        HIST[nh, H_NAVERR] = nav_alt_err
         HIST[nh, H_POLICY] = policy
+        HIST[nh, H_DH] = dH_disp
+        HIST[nh, H_LRALT] = hmeas_disp
+        HIST[nh, H_NAVRATEERR] = nav_rate_err
+        HIST[nh, H_NAVVHERR] = nav_vh_err
+        HIST[nh, H_NAVALT] = nav_alt
+        HIST[nh, H_ALTSITE] = norm(R) - P.R_SITE
         nh += 1
     if not landed:
         outcome = OUT_PROP if prop <= 0.0 else OUT_ABORT
@@ -704,6 +1047,10 @@ def fly_kernel(K, P, TGB, TGA, IGN, TLAND, S_TLAND, R0, V0, DR0, DV0, XS, HS,
     INFO[I_SITE_DOWN] = dot(dS, ALONG)
     INFO[I_SITE_CROSS] = dot(dS, cross(ALONG, up0s))
     INFO[I_PROP_LEFT] = prop
+    INFO[I_LR_NREJ_H] = LRS[LR_NREJ_H]
+    INFO[I_LR_NREJ_V] = LRS[LR_NREJ_V]
+    INFO[I_LR_NUSED_H] = LRS[LR_NUSED_H]
+    INFO[I_LR_NUSED_V] = LRS[LR_NUSED_V]
     INFO[I_PROP_USED] = P.PROP0 - prop
     INFO[I_MEST] = mest
     INFO[I_MASS] = mass

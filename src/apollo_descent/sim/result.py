@@ -42,8 +42,14 @@ HISTORY_COLUMNS = {
     "mass_kg": "kg (truth)",
     "mass_est_kg": "kg (onboard estimate)",
     "propellant_kg": "kg remaining (truth)",
-    "nav_alt_err_m": "m, navigated minus true altitude",
+    "nav_alt_err_m": "m, navigated minus true altitude above the site radius (at PIPA times)",
     "throttle_policy": "THROT policy 1-4 of the last pass",
+    "lr_delta_h_m": "m, displayed Delta-H: landing-radar minus computed altitude (last reading)",
+    "lr_altitude_m": "m, altitude measured by the landing radar along the vertical (last reading)",
+    "nav_alt_rate_err_mps": "m/s, navigated minus true altitude rate",
+    "nav_hvel_err_mps": "m/s, magnitude of the navigated minus true horizontal velocity",
+    "nav_altitude_m": "m, navigated altitude above the landing-site radius (HCALC)",
+    "altitude_above_site_radius_m": "m, true altitude above the landing-site radius",
 }
 
 

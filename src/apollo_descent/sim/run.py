@@ -20,12 +20,17 @@ EVENT_NAMES = {
     L.EV_P65: "p65", L.EV_P66: "p66", L.EV_LOW_LEVEL: "low_level", L.EV_CONTACT: "contact_light",
     L.EV_ENGINE_OFF: "engine_off", L.EV_TOUCHDOWN: "touchdown", L.EV_PROP_OUT: "propellant_depleted",
     L.EV_REDESIGNATION: "redesignation", L.EV_ROD_CLICK: "rod_click", L.EV_ABORT: "aborted",
-    L.EV_IMPACT: "impact",
+    L.EV_IMPACT: "impact", L.EV_HIGH_GATE: "high_gate", L.EV_ANT_POS2: "antenna_position_2",
+    L.EV_LR_ALT_USED: "lr_altitude_update", L.EV_LR_VEL_USED: "lr_velocity_update",
+    L.EV_LR_ALT_GOOD: "lr_altitude_data_good", L.EV_LR_VEL_GOOD: "lr_velocity_data_good",
+    L.EV_V57: "v57_lr_permit", L.EV_V58: "v58_lr_inhibit",
 }
 HISTORY_NAMES = [
     "t", "phase", "altitude_m", "altitude_rate_mps", "downrange_m", "crossrange_m", "range_to_site_m",
     "horizontal_velocity_mps", "forward_velocity_mps", "thrust_pct", "thrust_cmd_pct", "pitch_deg",
     "lpd_deg", "T_s", "mass_kg", "mass_est_kg", "propellant_kg", "nav_alt_err_m", "throttle_policy",
+    "lr_delta_h_m", "lr_altitude_m", "nav_alt_rate_err_mps", "nav_hvel_err_mps", "nav_altitude_m",
+    "altitude_above_site_radius_m",
 ]
 assert len(HISTORY_NAMES) == L.H_NCOL
 
@@ -95,6 +100,55 @@ def plant_params(sc) -> L.PlantParams:
     )
 
 
+def radar_params(sc) -> L.RadarParams:
+    r, nav, K = sc.values["radar"], sc.values["navigation"], sc.K
+    return L.RadarParams(
+        ENABLED=1.0 if r["enabled"] else 0.0, SIG_V=r["velocity_noise"], BIAS_V=r["velocity_bias"],
+        SF_V=r["velocity_scale_error"], SIG_R=r["range_noise"], BIAS_R=r["range_bias"], SF_R=r["range_scale_error"],
+        ACQ=r["acquisition_delay"], NEARZERO=r["near_zero_doppler"], DUST_ALT=r["dust_altitude"],
+        DUST_P=r["dust_probability"], ANT_FAIL=1.0 if r["antenna_fails"] else 0.0,
+        ALPHA1=K.LRALPHA + r["alpha_error"], BETA1=K.LRBETA1 + r["beta_error"],
+        ALPHA2=K.LRALPHA2 + r["alpha_error"], BETA2=K.LRBETA2 + r["beta_error"], SLEW=r["slew_rate"],
+        SETTLE=0.5, LR_PERMIT0=1.0 if nav["lr_permitted"] else 0.0,
+        TERRAIN_MODEL=1.0 if nav["terrain_model"] else 0.0, SEED=float(sc.values["sim"]["seed"]),
+    )
+
+
+def imu_errors(sc) -> np.ndarray:
+    nav = sc.values["navigation"]
+    return np.array([*nav["pipa_bias"], nav["pipa_scale_factor"], *nav["platform_misalignment"],
+                     *nav["platform_drift"]], dtype=float)
+
+
+def initial_nav_errors(sc, R0, V0, S):
+    """Onboard minus true state from the scenario's local-axis errors, as the state vector the
+    LGC carries at the nominal ignition time (spec control_and_radar.md §7.8 states its cases "at
+    TIG"; ``navigation.errors_at = "p63"`` applies them at P63 keying instead). Altitude and
+    altitude rate along the vertical, downrange as a rotation of the state about the orbit normal,
+    crossrange and the horizontal rate errors along the local axes. Returns (dR, dV) at clock 0."""
+    from ..lgc.ignition import kepler
+
+    nav = sc.values["navigation"]
+    t_err = sc.values["orbit"]["keyed_before_ignition"] if nav["errors_at"] == "ignition" else 0.0
+    Rt, Vt, _ = kepler(R0, V0, t_err, MU_MOON)
+    up = Rt / np.linalg.norm(Rt)
+    n = np.cross(Rt, Vt)
+    n /= np.linalg.norm(n)
+    along = np.cross(n, up)
+    right = np.cross(along, up)
+    ang = nav["initial_downrange_error"] / np.linalg.norm(Rt)
+    c, s_ = np.cos(ang), np.sin(ang)
+
+    def rot(v):  # rotate about the orbit normal n by ang (moves the state along the track)
+        return v * c + np.cross(n, v) * s_ + n * np.dot(n, v) * (1 - c)
+
+    Rn = rot(Rt) + nav["initial_altitude_error"] * up + nav["initial_crossrange_error"] * right
+    Vn = (rot(Vt) + nav["initial_altitude_rate_error"] * up + nav["initial_downrange_rate_error"] * along
+          + nav["initial_crossrange_rate_error"] * right)
+    Rn0, Vn0, _ = kepler(Rn, Vn, -t_err, MU_MOON)
+    return Rn0 - R0, Vn0 - V0
+
+
 def target_arrays(sc):
     tg, ig = sc.values["targets"], sc.values["ignition"]
     TGB = np.zeros((4, 3))
@@ -115,7 +169,10 @@ def crew_arrays(sc):
     rod = np.array([[TRIG_KIND[k], v, c] for (k, v), c in crew["rod_clicks"]], dtype=float).reshape(-1, 3)
     to = crew["p66_takeover"]
     take = np.array([-1.0, 0.0]) if to is None else np.array([float(TRIG_KIND[to[0]]), to[1]])
-    return red, rod, take
+    lr = [[TRIG_KIND[crew[key][0]], crew[key][1], permit] for key, permit in (("v57", 1.0), ("v58", 0.0))
+          if crew[key] is not None]
+    lrcmd = np.array(lr, dtype=float).reshape(-1, 3)
+    return red, rod, take, lrcmd
 
 
 def terrain_arrays(sc):
@@ -125,22 +182,40 @@ def terrain_arrays(sc):
     return xs, hs
 
 
+def terrain_pad_load(xs, hs):
+    """The onboard terrain model (L210 ABSC/SLOPE) for the part of the profile before the site,
+    taken relative to the height at the site."""
+    if len(xs) < 2:
+        return np.zeros(0), np.zeros(0)
+    h0 = float(np.interp(0.0, xs, hs))
+    x = [float(v) for v in xs if v < 0.0] + [0.0]
+    hh = [float(np.interp(v, xs, hs)) - h0 for v in x]
+    absc = np.array(x[:-1])
+    slope = np.diff(hh) / np.diff(x)
+    return absc, slope
+
+
 def fly_scenario(sc, dr0=None, dv0=None) -> Result:
     """Fly ``sc`` once. ``dr0``/``dv0``: onboard (navigated minus true) state errors at P63 keying."""
     R0, V0, S, TLAND = initial_state(sc)
     P = plant_params(sc)
     TGB, TGA, IGN = target_arrays(sc)
-    red, rod, take = crew_arrays(sc)
+    red, rod, take, lrcmd = crew_arrays(sc)
     xs, hs = terrain_arrays(sc)
+    absc, slope = terrain_pad_load(xs, hs)
+    if dr0 is None and dv0 is None:
+        dr0, dv0 = initial_nav_errors(sc, R0, V0, S)
     dr0 = np.zeros(3) if dr0 is None else np.asarray(dr0, float)
     dv0 = np.zeros(3) if dv0 is None else np.asarray(dv0, float)
+    RDR = radar_params(sc)
+    drop = np.array(sc.values["radar"]["dropouts"], dtype=float).reshape(-1, 2)
     nh_max = int((P.T_MAX + 120.0) / P.DT_HIST) + 16
     HIST = np.full((nh_max, L.H_NCOL), np.nan)
     EV = np.full((256, 10), np.nan)
     AL = np.full((64, 2), np.nan)
     INFO = np.full(L.I_N, np.nan)
-    nh, nev, nal = L.fly_kernel(sc.K, P, TGB, TGA, IGN, float(TLAND), S, R0, V0, dr0, dv0, xs, hs,
-                                red, rod, take, HIST, EV, AL, INFO)
+    nh, nev, nal = L.fly_kernel(sc.K, P, RDR, TGB, TGA, IGN, float(TLAND), S, R0, V0, dr0, dv0, xs, hs,
+                                red, rod, take, lrcmd, imu_errors(sc), drop, absc, slope, HIST, EV, AL, INFO)
     return build_result(sc, HIST[:nh], EV[:nev], AL[:nal], INFO)
 
 
@@ -176,6 +251,7 @@ def build_result(sc, HIST, EV, AL, INFO) -> Result:
             "horizontal_velocity_mps": row[4], "range_to_site_m": row[5], "mass_kg": row[6],
             "thrust_pct": row[7], "detail": row[8], "detail2": row[9],
         })
+    events.sort(key=lambda e: e["t"])  # stable: same-time events keep their order
     alarms = [{"code": f"{int(c):05o}" if int(c) == 401 else f"{int(c)}", "t": float(tt)} for c, tt in AL]
     info = {
         "constants": sc.constants_name,
@@ -192,6 +268,9 @@ def build_result(sc, HIST, EV, AL, INFO) -> Result:
         "mass_estimate_final_kg": INFO[L.I_MEST], "mass_final_kg": INFO[L.I_MASS],
         "flight_time_s": INFO[L.I_T_END],
         "site_shift_downrange_m": INFO[L.I_SITE_DOWN], "site_shift_crossrange_m": INFO[L.I_SITE_CROSS],
+        "lr_altitude_rejected": INFO[L.I_LR_NREJ_H], "lr_velocity_rejected": INFO[L.I_LR_NREJ_V],
+        "lr_altitude_used": INFO[L.I_LR_NUSED_H], "lr_velocity_used": INFO[L.I_LR_NUSED_V],
+        "nav_alt_err_at_p64_m": INFO[L.I_NAV_ALT_P64], "nav_alt_err_at_100m_m": INFO[L.I_NAV_ALT_100],
     }
     return Result(scenario=sc.name, outcome=outcome, events=events, touchdown=td,
                   propellant_used_kg=float(INFO[L.I_PROP_USED]), alarms=alarms, history_arrays=hist,

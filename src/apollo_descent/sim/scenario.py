@@ -89,7 +89,9 @@ SCHEMA: dict[str, dict[str, tuple[str, object]]] = {
         "pilot_tau": ("time", 5.0),  # s, manual P66 horizontal nulling (Luminary 099)
     },
     "navigation": {
-        # onboard (navigated) minus true state at P63 keying, in local vertical / along-track axes
+        # onboard (navigated) minus true state, in local vertical / along-track axes, at the nominal
+        # ignition time ("ignition", as spec control_and_radar.md §7.8) or at P63 keying ("p63")
+        "errors_at": ("str", "ignition"),
         "initial_altitude_error": ("length", 0.0),
         "initial_downrange_error": ("length", 0.0),  # the true state rotated about the orbit normal
         "initial_crossrange_error": ("length", 0.0),
@@ -123,7 +125,7 @@ SCHEMA: dict[str, dict[str, tuple[str, object]]] = {
     },
     "sim": {
         "seed": ("int", 0),  # noise seed of the flight
-        "substep": ("time", 0.02),
+        "substep": ("time", 0.05),  # truth integration step (converged: 0.01 s changes propellant by ~1 kg)
         "history_interval": ("time", 0.2),
         "computation_delay": ("time", 0.3),  # spec §9.4: 0.3 s from PIPA read to outputs
         "rod_delay": ("time", 0.2),  # spec §9.4: 0.2 s in the ROD pass
@@ -445,6 +447,7 @@ def _check_physics(v: dict, K: LGCConstants) -> None:
     need(0.01 <= sim["history_interval"] <= 10, "sim.history_interval", sim["history_interval"], "0.01-10 s")
     need(0 <= sim["pipa_quantum"] <= 1, "sim.pipa_quantum", sim["pipa_quantum"], "0-1 m/s")
     nav, rad = v["navigation"], v["radar"]
+    need(nav["errors_at"] in ("ignition", "p63"), "navigation.errors_at", nav["errors_at"], "ignition, p63")
     need(abs(nav["initial_altitude_error"]) <= 10e3, "navigation.initial_altitude_error",
          nav["initial_altitude_error"], "|error| <= 10 km")
     need(abs(nav["initial_downrange_error"]) <= 30e3, "navigation.initial_downrange_error",

@@ -18,8 +18,8 @@ import math
 import numpy as np
 
 from ..jit import kernel
-from ..vec import axpy, dot, mxv, unit
 from ..lr_geometry import antenna_to_body, beams_antenna  # noqa: F401  (re-exported)
+from ..vec import axpy, dot, mxv, unit
 from .moon import terrain_height
 
 LAMBDA_V = 0.028524  # m, velocity sensor wavelength (10.51 GHz) [ELEC]
