@@ -201,8 +201,13 @@ def main():
     print()
     print(f"{'kernel':14s} {'compile [s]':>12s} {'cache load [ms]':>16s} {'Python call [us]':>17s}"
           f" {'compiled [us]':>14s}")
+
+    def cell(x, width, fmt):
+        return f"{'-':>{width}s}" if math.isnan(x) else f"{x:{width}{fmt}}"
+
     for name, comp, load, py, inner in rows:
-        print(f"{name:14s} {comp:12.2f} {load * 1e3:16.1f} {py:17.2f} {inner:14.3f}")
+        print(f"{name:14s} {cell(comp, 12, '.2f')} {cell(load * 1e3, 16, '.1f')} {cell(py, 17, '.2f')}"
+              f" {cell(inner, 14, '.3f')}")
     if do_compile:
         print("\ncompile: fresh process, empty NUMBA_CACHE_DIR (each kernel with all its callees);"
               " cache load: fresh process, same cache directory")

@@ -194,7 +194,7 @@ def test_json_with_out_keeps_stdout_clean(capsys, fake_api, tmp_path):
     status, out, err = run(capsys, "fly", "--json", "--out", str(tmp_path / "run"))
     assert status == 0
     assert json.loads(out) == fake_api.result.summary
-    assert "wrote 8 files" in err
+    assert f"wrote {len(ALL_FILES)} files" in err
 
 
 def test_human_report(capsys, fake_api):

@@ -219,9 +219,10 @@ def test_rod_click_changes_rate():
 def test_robust_landing_variants(overrides):
     """spec guidance.md §9.4: the same landing (within 0.1 m/s and ~1 m) with the site 5 km right or
     10 km left of the orbit plane, a windows-down ignition attitude, a 1 deg trim offset, +/-8 %
-    DECA scale error, 0.6 s computation delay, or no horizontal limiting."""
-    base = api.fly("r695")
-    r = api.fly("r695", overrides)
+    DECA scale error, 0.6 s computation delay, or no horizontal limiting. Perfect navigation, as
+    there (the radar off: its noise alone moves the touchdown point by metres)."""
+    base = api.fly("r695", ["radar.enabled=false"])
+    r = api.fly("r695", ["radar.enabled=false", *overrides])
     assert r.outcome == "landed"
     assert r.alarms == []
     assert abs(r.touchdown["vertical_velocity_mps"] - base.touchdown["vertical_velocity_mps"]) < 0.1
@@ -232,8 +233,9 @@ def test_robust_landing_variants(overrides):
 def test_mass_estimate_and_exhaust_velocity_error_cost():
     """spec §9.4: +300 kg initial mass-estimate error with a 2 % low true exhaust velocity costs
     113 kg more propellant and moves throttle recovery 4 s earlier (independent model)."""
-    base = api.fly("r695")
-    r = api.fly("r695", ["vehicle.mass_estimate_error=300", f"vehicle.exhaust_velocity={2955.9 * 0.98}"])
+    base = api.fly("r695", ["radar.enabled=false"])
+    r = api.fly("r695", ["radar.enabled=false", "vehicle.mass_estimate_error=300",
+                         f"vehicle.exhaust_velocity={2955.9 * 0.98}"])
     assert r.outcome == "landed"
     assert r.propellant_used_kg - base.propellant_used_kg == pytest.approx(113.0, abs=25.0)
     early = base.event("throttle_recovery")["t"] - r.event("throttle_recovery")["t"]

@@ -434,3 +434,36 @@ def _navigation(h: _History):
                       fontsize=7, rotation=90, va="bottom", color="0.3")
     _phase_legend(fig, h)
     return fig
+
+
+def comparison_plot(runs, path) -> Path:
+    """Several flights on one figure: true altitude, navigated-minus-true altitude and altitude
+    rate against time. ``runs`` is a list of (label, Result). Used to compare, e.g., the same
+    dispersed flight with the landing radar permitted (V57) and inhibited (V58)."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig, (alt_ax, err_ax, rate_ax) = _figure(3, 9.5, sharex=True)
+    fig.suptitle("flights compared: altitude, and navigated minus true altitude and altitude rate")
+    palette = ("#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#8c564b", "#e377c2")
+    for i, (label, result) in enumerate(runs):
+        h = _History(result)
+        c = palette[i % len(palette)]
+        t = h["t"]
+        alt_ax.plot(t, h["altitude_m"] / 1000.0, color=c, lw=1.5, label=f"{label}: {result.outcome}")
+        err_ax.plot(t, h["nav_alt_err_m"], color=c, lw=1.3, label=label)
+        rate_ax.plot(t, h["nav_alt_rate_err_mps"], color=c, lw=1.3, label=label)
+        for e in h.events:
+            if e["name"] in ("touchdown", "impact", "propellant_depleted") and _finite(e["t"]):
+                alt_ax.plot([float(e["t"])], [h.at("altitude_m", float(e["t"])) / 1000.0], "x", color=c, ms=8)
+    alt_ax.set_ylabel("true altitude [km]")
+    alt_ax.set_ylim(bottom=0.0)
+    alt_ax.legend(loc="upper right", fontsize=8)
+    err_ax.set_yscale("symlog", linthresh=10.0)
+    err_ax.set_ylabel("altitude error [m]\n(log beyond 10 m)")
+    err_ax.axhline(0.0, color="0.3", lw=0.8)
+    rate_ax.set_ylabel("altitude-rate error [m/s]")
+    rate_ax.axhline(0.0, color="0.3", lw=0.8)
+    rate_ax.set_xlabel("time from DPS ignition t [s]")
+    err_ax.legend(loc="upper right", fontsize=8)
+    fig.savefig(path)
+    return path

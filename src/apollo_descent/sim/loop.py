@@ -387,6 +387,8 @@ def fly_kernel(K, P, RDR, TGB, TGA, IGN, TLAND, S_TLAND, R0, V0, DR0, DV0, XS, H
     LRB = lr_beams_nb(False, K)
     lrcmd_done = np.zeros(LRCMD.shape[0], dtype=np.bool_)
     a_valid = False
+    alt_good_seen = False
+    vel_good_seen = False
     a_counts = 0.0
     a_low = False
     a_slant = -1.0
@@ -572,6 +574,9 @@ def fly_kernel(K, P, RDR, TGB, TGA, IGN, TLAND, S_TLAND, R0, V0, DR0, DV0, XS, H
                     else:
                         t_alt_in = -1.0
                     a_valid = inwin and t - t_alt_in >= RDR.ACQ
+                    if a_valid and not alt_good_seen:
+                        alt_good_seen = True
+                        nev = _record_event(EV, nev, EV_LR_ALT_GOOD, t - TIG, alt, vr, vh, rng, mass, F, a_slant, FR)
                     a_counts = cnt
                     a_low = low
                 if dk % s80 == 0 and dk <= 4 * s80:
@@ -593,6 +598,9 @@ def fly_kernel(K, P, RDR, TGB, TGA, IGN, TLAND, S_TLAND, R0, V0, DR0, DV0, XS, H
                         vsum[i] += cnts[i] - 12288.0
                     v_n += 1
                     v_allgood = v_allgood and good
+                    if good and not vel_good_seen:
+                        vel_good_seen = True
+                        nev = _record_event(EV, nev, EV_LR_VEL_GOOD, t - TIG, alt, vr, vh, rng, mass, F, 0.0, FR)
                     if dk == 2 * s80:
                         # mid-sampling: time, CDUs and PIPA counts for the velocity comparison
                         t_U = t
