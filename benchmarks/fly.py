@@ -28,6 +28,17 @@ def main() -> None:
     print(f"scenario {name}: outcome {r.outcome}, flight {r.info['flight_time_s']:.1f} s")
     print(f"first call (compile or cache load, incl. imports): {first:.2f} s")
     print(f"warm full descent: median {np.median(times):.2f} ms, min {times.min():.2f} ms over {n} runs")
+    # the landing radar and its incorporation: the same flight with the radar off
+    sc_off = api.load_scenario(name, ["radar.enabled=false"])
+    run.fly_scenario(sc_off)
+    off = []
+    for _ in range(n):
+        t = time.perf_counter()
+        run.fly_scenario(sc_off)
+        off.append(time.perf_counter() - t)
+    off = np.array(off) * 1e3
+    print(f"warm full descent with the radar off: median {np.median(off):.2f} ms "
+          f"(radar and navigation add {100 * (np.median(times) / np.median(off) - 1):.0f} %)")
 
 
 if __name__ == "__main__":

@@ -97,3 +97,14 @@ def test_radar_comparison_plot(tmp_path):
             ("radar inhibited (V58)", api.fly("r695", case_b(+1) + ["navigation.lr_permitted=false"]))]
     path = comparison_plot(runs, tmp_path / "v57_v58.png")
     assert path.exists() and path.stat().st_size > 20_000
+
+
+def test_platform_misalignment_is_corrected_by_the_radar():
+    """A 0.05 deg platform misalignment on each axis tilts every measured velocity change: 1.4 m/s of
+    velocity error after the braking burn. With the radar the LM still lands; without it, it does not."""
+    mis = ["navigation.platform_misalignment=['0.05 deg', '0.05 deg', '0.05 deg']",
+           "navigation.platform_drift=['0.1 deg/h', '-0.1 deg/h', '0.1 deg/h']"]
+    r = api.fly("r695", mis)
+    assert r.outcome == "landed" and abs(r.info["nav_alt_err_at_100m_m"]) < 3.0
+    bad = api.fly("r695", mis + ["navigation.lr_permitted=false"])
+    assert bad.outcome != "landed"

@@ -180,6 +180,7 @@ I_PROP_LEFT, I_PROP_USED, I_MEST, I_MASS, I_T_END, I_SLANT_TIG, I_IGN_UNFCP_PITC
 I_MAX_FORBIDDEN, I_RBRIG_X, I_RBRIG_Z, I_VBRIG, I_T_LAST_P63, I_P63_RG_X, I_P63_RG_Z, I_P63_VG_X = range(18, 26)
 I_P63_VG_Z, I_P63_MASS, I_P63_T, I_TTHROTA, I_TTHROTA_INTERP, I_SITE_DOWN, I_SITE_CROSS = range(26, 33)
 I_LR_NREJ_H, I_LR_NREJ_V, I_LR_NUSED_H, I_LR_NUSED_V, I_NAV_ALT_P64, I_NAV_ALT_100 = range(33, 39)
+I_P63_RG_Y, I_P63_VG_Y, I_IGN_RG_Y, I_IGN_VG_X, I_IGN_VG_Y, I_IGN_VG_Z = range(39, 45)
 I_N = 48
 
 OUT_LANDED = 0.0
@@ -336,6 +337,10 @@ def fly_kernel(K, P, RDR, TGB, TGA, IGN, TLAND, S_TLAND, R0, V0, DR0, DV0, XS, H
     INFO[I_RBRIG_X] = RGg[0]
     INFO[I_RBRIG_Z] = RGg[2]
     INFO[I_VBRIG] = norm(VGg)
+    INFO[I_IGN_RG_Y] = RGg[1]
+    INFO[I_IGN_VG_X] = VGg[0]
+    INFO[I_IGN_VG_Y] = VGg[1]
+    INFO[I_IGN_VG_Z] = VGg[2]
     if ign_alarm != 0:
         nal = _record_alarm(AL, nal, ign_alarm, 0.0)
         INFO[I_OUTCOME] = OUT_IGN_FAIL
@@ -471,6 +476,8 @@ def fly_kernel(K, P, RDR, TGB, TGA, IGN, TLAND, S_TLAND, R0, V0, DR0, DV0, XS, H
     dth_first = np.nan
     phase_logged = 0
     T_last = -1e9
+    gtc_prev = np.nan
+    T_prev_pass = np.nan
     # integer clock: substeps of DT_SUB; DAP every 0.1 s; SERVICER every 2 s
     h = P.DT_SUB
     n_dap = int(round(0.1 / h))
@@ -803,6 +810,8 @@ def fly_kernel(K, P, RDR, TGB, TGA, IGN, TLAND, S_TLAND, R0, V0, DR0, DV0, XS, H
                     INFO[I_P63_RG_Z] = RG[2]
                     INFO[I_P63_VG_X] = VG[0]
                     INFO[I_P63_VG_Z] = VG[2]
+                    INFO[I_P63_RG_Y] = RG[1]
+                    INFO[I_P63_VG_Y] = VG[1]
                     INFO[I_P63_MASS] = mest
                     INFO[I_P63_T] = TT
                 # phase switching: the next pass runs the next program
@@ -847,7 +856,15 @@ def fly_kernel(K, P, RDR, TGB, TGA, IGN, TLAND, S_TLAND, R0, V0, DR0, DV0, XS, H
                     recovered = True
                     nev = _record_event(EV, nev, EV_THROTTLE_RECOVERY, t - TIG, alt, vr, vh, rng, mass, F,
                                         GTC, FR)
-                    INFO[I_TTHROTA] = TT
+                    INFO[I_TTHROTA] = T_last
+                    # where the guidance thrust command crossed LOWCRIT, linear between the last
+                    # maximum-thrust pass and this one (removes the 2-s pass quantisation)
+                    if gtc_prev == gtc_prev and GTC != gtc_prev:
+                        INFO[I_TTHROTA_INTERP] = T_prev_pass + (K.LOWCRIT - gtc_prev) / (GTC - gtc_prev) * (
+                            T_last - T_prev_pass)
+                if phase_logged == P63:
+                    gtc_prev = GTC
+                    T_prev_pass = T_last
             if out_att or out_thr:
                 out_pending = True
                 k_out = k + n_delay
