@@ -1,10 +1,12 @@
 """Closed-loop flights of the built-in scenarios against R-695's typical values.
 
-Tolerances are stated in physical units with their reasons. Both scenarios fly the Apollo 11
-targets (issue 3 allows it until the targeting program lands), so the report's typical P64 state
-(2.2 km, 7.5 km, -44 m/s, 129 m/s, a 146 s P64) is matched only as closely as those targets allow;
-the independent model of spec guidance.md §9.4 reached 2.27-2.33 km, 7.8-8.0 km, -43 m/s,
-153-157 m/s with them.
+Tolerances are stated in physical units with their reasons. `apollo11` flies the flown Apollo 11
+targets; the independent model of spec guidance.md §9.4 reached 2.27-2.33 km, 7.8-8.0 km, -43 m/s,
+153-157 m/s at P64 start with them, against R-695's typical 2.2 km, 7.5 km, -44 m/s, 129 m/s.
+`r695` flies the targets the ground targeting program computes from the report's typical
+constraint set; their designed P64 initial state is RAPIG = (2150.6, 0, -7500) m, VAPIG =
+(-36.7, 0, 145.6) m/s (spec §6: the report's -44/129 m/s "does not come from this constraint set"),
+and that is what its P64 start is checked against.
 """
 
 from __future__ import annotations
@@ -19,6 +21,9 @@ from apollo_descent import api
 pytestmark = pytest.mark.slow
 
 F_RATED = 46706.0
+#: P64 initial altitude, ground range, altitude rate, forward speed: R-695 typical (apollo11);
+#: the design state of the computed targets (r695, spec guidance.md §6)
+P64_START = {"apollo11": (2200.0, 7500.0, -44.0, 129.0), "r695": (2150.6, 7500.0, -36.7, 145.6)}
 
 
 @pytest.fixture(scope="module")
@@ -60,8 +65,11 @@ def test_braking_phase_typical_values(flights, name):
     assert at_max.thrust_pct.min() > 92.5 and at_max.thrust_pct.max() < 93.6
     assert (at_max.thrust_cmd_pct.dropna() > 57.0).all()
     assert rec["detail"] <= 57.0  # the GTC on the recovery pass
-    # "then about two minutes of throttling": with the Apollo 11 targets, 100-104 s (spec §9.4: 100 s)
+    # "then about two minutes of throttling": the r695 targets are designed for 120 s; with the
+    # Apollo 11 targets 100-104 s (spec §9.4: 100 s)
     assert 95.0 < p64["t"] - rec["t"] < 140.0
+    if name == "r695":
+        assert abs(p64["t"] - rec["t"] - 120.0) < 5.0
     # thrust near 57 % at P63 terminus
     p63 = h[h.phase == 63]
     assert abs(p63.thrust_pct.iloc[-1] - 57.0) < 3.0
@@ -74,10 +82,11 @@ def test_approach_phase_typical_values(flights, name):
     r = flights[name]
     h = r.history()
     p64 = ev(r, "p64")
-    assert abs(p64["altitude_m"] - 2200.0) < 0.15 * 2200.0
-    assert abs(p64["range_to_site_m"] - 7500.0) < 0.15 * 7500.0
-    assert abs(p64["altitude_rate_mps"] - -44.0) < 0.15 * 44.0
-    assert abs(p64["horizontal_velocity_mps"] - 129.0) < 0.25 * 129.0
+    alt0, rng0, vx0, vz0 = P64_START[name]
+    assert abs(p64["altitude_m"] - alt0) < 0.15 * alt0
+    assert abs(p64["range_to_site_m"] - rng0) < 0.15 * rng0
+    assert abs(p64["altitude_rate_mps"] - vx0) < 0.15 * abs(vx0)
+    assert abs(p64["horizontal_velocity_mps"] - vz0) < 0.25 * vz0
     m = h.phase == 64
     # within the permitted region 11-65 % throughout P64
     assert h.thrust_pct[m].min() > 11.0 and h.thrust_pct[m].max() < 65.0

@@ -29,3 +29,106 @@ def fly(scenario: Scenario | str = "apollo11", overrides=None) -> Result:
     from .sim.run import fly_scenario
 
     return fly_scenario(scenario)
+
+
+def constraint_set_names() -> list[str]:
+    """Built-in targeting constraint sets (``r695``, ``apollo11``)."""
+    from importlib import resources
+
+    d = resources.files("apollo_descent") / "scenarios" / "constraints"
+    return sorted(p.name[:-5] for p in d.iterdir() if p.name.endswith(".toml"))
+
+
+def load_constraints(name_or_path: str | dict = "r695") -> dict:
+    """A targeting constraint set: a built-in name, a TOML path or an already-read table.
+
+    Returns {"scenario", "approach": ApproachConstraints, "braking": BrakingConstraints,
+    "TAPM", "TAPI"} (TAPM/TAPI None: swept).
+    """
+    import tomllib
+    from importlib import resources
+    from pathlib import Path
+
+    from .ground.targeting import BrakingConstraints
+    from .ground.targeting_approach import ApproachConstraints
+
+    if isinstance(name_or_path, dict):
+        raw, src = name_or_path, "<dict>"
+    elif name_or_path in constraint_set_names():
+        f = resources.files("apollo_descent") / "scenarios" / "constraints" / f"{name_or_path}.toml"
+        raw, src = tomllib.loads(f.read_text(encoding="utf-8")), name_or_path
+    else:
+        p = Path(name_or_path)
+        if not p.is_file():
+            raise InputError(f"constraints: {name_or_path!r} is neither a built-in constraint set "
+                             f"({', '.join(constraint_set_names())}) nor an existing file")
+        try:
+            raw, src = tomllib.loads(p.read_text(encoding="utf-8")), str(p)
+        except tomllib.TOMLDecodeError as e:
+            raise InputError(f"constraints: {p} is not valid TOML: {e}") from None
+    bad = set(raw) - {"scenario", "approach", "braking", "sweep"}
+    if bad:
+        raise InputError(f"constraints: unknown key {sorted(bad)[0]!r} in {src}; allowed: scenario, approach, "
+                         "braking, sweep")
+    sweep = raw.get("sweep", {})
+    if not isinstance(sweep, dict) or set(sweep) - {"TAPM", "TAPI"}:
+        raise InputError("constraints.sweep: allowed keys are TAPM and TAPI (fixed times, s; omit both to sweep)")
+    from .units import parse_quantity
+
+    def t(key):
+        if key not in sweep:
+            return None
+        try:
+            return parse_quantity(sweep[key], "time")
+        except ValueError as e:
+            raise InputError(f"constraints.sweep.{key}: {e}") from None
+
+    return {"scenario": raw.get("scenario", "r695"), "approach": ApproachConstraints.from_dict(raw.get("approach", {})),
+            "braking": BrakingConstraints.from_dict(raw.get("braking", {})), "TAPM": t("TAPM"), "TAPI": t("TAPI"),
+            "source": src}
+
+
+def target(constraints: str | dict = "r695", scenario: str | None = None, overrides=None, progress=None,
+           fit_coefficients: bool = True, terminal_pitch_deg: float | None = None):
+    """Run the ground targeting program (R-695 Figs 21 and 22) for a constraint set.
+
+    The descent simulated in the loop is ``scenario`` (default: the constraint set's) with perfect
+    navigation. Returns a :class:`apollo_descent.ground.targeting.TargetingResult`; its
+    ``scenario_tables()`` are what ``fly --targets`` reads.
+    """
+    import copy
+    import dataclasses
+    import math
+
+    from .ground.targeting import run_targeting
+    from .sim.run import fly_scenario
+    from .sim.scenario import apply_overrides, build_scenario, read_scenario_file
+
+    c = load_constraints(constraints)
+    b = c["braking"]
+    if terminal_pitch_deg is not None:
+        b = dataclasses.replace(b, theta_PBRF=math.radians(terminal_pitch_deg))
+        b.check()
+    raw, src = read_scenario_file(scenario or c["scenario"])
+    raw = apply_overrides(raw, overrides)
+    base = build_scenario(raw, src)  # validates the base scenario once, with clear errors
+
+    def simulate(tables, extra=None):
+        r = copy.deepcopy(raw)
+        r["targets"] = dict(tables["targets"])
+        r["ignition"] = dict(tables["ignition"])
+        r.setdefault("constants_override", {}).update(tables["constants_override"])
+        r.setdefault("radar", {})["enabled"] = False  # perfect navigation in the targeting loop
+        for sec, vals in (extra or {}).items():
+            r.setdefault(sec, {}).update(vals)
+        return fly_scenario(build_scenario(r, "<targeting>"))
+
+    orbit = {"perilune_altitude": base["orbit.perilune_altitude"], "apolune_altitude": base["orbit.apolune_altitude"],
+             "crossrange": base["site.crossrange"], "site_radius": base["site.radius"]}
+    # cold start from Apollo 11's ignition inputs (spec guidance.md §7.1), whatever targets the base
+    # scenario carries, so that the result depends on the constraints only
+    from .sim.scenario import APOLLO11_IGNITION
+
+    ignition0 = dict(APOLLO11_IGNITION)
+    return run_targeting(simulate, orbit, c["approach"], b, c["TAPM"], c["TAPI"], ignition0, fit_coefficients,
+                         progress)

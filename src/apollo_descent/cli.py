@@ -158,6 +158,44 @@ def build_parser() -> argparse.ArgumentParser:
             "are replaced, all others are left alone"
         ),
     )
+    target = commands.add_parser(
+        "target",
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+        help="run the ground targeting program (R-695 Figs 21, 22): P63/P64 targets and ignition inputs",
+        description=(
+            "Compute P64 approach targets in closed form from a constraint set (R-695 Fig 21,\n"
+            "sweeping TAPM and TAPI for site visibility and thrust), then P63 braking targets by\n"
+            "iterating with the descent simulation in the loop (Fig 22), the ignition inputs\n"
+            "RBRIG, VBRIG and the correction coefficients K_X, K_Y, K_V (by finite differences\n"
+            "over simulated descents). Prints each iteration and the converged targets."
+        ),
+        epilog=(
+            "examples:\n"
+            f"  {PROG} target                                 R-695's typical constraint set\n"
+            f"  {PROG} target apollo11                        an Apollo 11-like set (55 deg terminal pitch)\n"
+            f"  {PROG} target my_constraints.toml --out targets.toml\n"
+            f"  {PROG} fly r695 --targets targets.toml       fly what it computed\n"
+            f"  {PROG} target --sweep-pitch 50:70:2 --plot pitch.png   propellant vs terminal pitch\n"
+            "\n"
+            "A constraint file has a top-level 'scenario' (the descent flown in the loop) and the\n"
+            "tables [approach] (RAPFG_X, VAPFG_X, TAU, RAPMG_X, VAPMG_X, path_angle, approach_length,\n"
+            "TAPF, mass_P64, ...), [braking] (TBRF, terminal_pitch, terminal_thrust_pct,\n"
+            "initial_mass_estimate, KJ, throttle_duration) and optionally [sweep] (TAPM, TAPI fixed)."
+        ),
+    )
+    target.add_argument("constraints", nargs="?", default="r695", metavar="CONSTRAINTS",
+                        help="built-in constraint set (r695, apollo11) or a TOML file (default: r695)")
+    target.add_argument("--scenario", metavar="SCENARIO|FILE",
+                        help="the descent simulated in the loop (default: the constraint set's 'scenario')")
+    target.add_argument("--set", action="append", type=_override, default=[], metavar="KEY=VALUE",
+                        help="override a field of that scenario (as for fly)")
+    target.add_argument("--out", metavar="FILE", help="write the targets as a TOML file that 'fly --targets' reads")
+    target.add_argument("--force", action="store_true", help="let --out/--plot replace an existing file")
+    target.add_argument("--sweep-pitch", metavar="FROM:TO:STEP",
+                        help="target and fly each terminal pitch (deg) in the range and report the propellant")
+    target.add_argument("--plot", metavar="FILE", help="with --sweep-pitch: write the propellant-vs-pitch plot (PNG)")
+    target.add_argument("--no-coefficients", action="store_true",
+                        help="keep the scenario's K_X, K_Y, K_V instead of fitting them (faster)")
     return parser
 
 
@@ -173,7 +211,9 @@ def main(argv: list[str] | None = None) -> int:
         except SystemExit as stop:  # --help, --version
             return stop.code if isinstance(stop.code, int) else 0
         if args.command is None:
-            raise _UsageError(f"choose a command: fly (see '{PROG} --help')")
+            raise _UsageError(f"choose a command: fly, target (see '{PROG} --help')")
+        if args.command == "target":
+            return _target(args, sys.stdout, sys.stderr)
         return _fly(args, sys.stdout, sys.stderr)
     except (_UsageError, InputError, ValueError) as exc:
         return _fail(str(exc))
@@ -209,6 +249,154 @@ def _fly(args, out, err) -> int:
         out.write(render_text(summary, _constant_set_name(scenario, result), outdir, files))
     out.flush()  # a closed pipe shows up here, inside main's handlers
     return 0
+
+
+def _check_outfile(path: str | None, force: bool) -> Path | None:
+    if path is None:
+        return None
+    p = Path(path)
+    if p.exists() and not force:
+        raise InputError(f"--out/--plot: {path!r} exists; give a new file name or add --force to replace it")
+    if p.exists() and p.is_dir():
+        raise InputError(f"--out/--plot: {path!r} is a directory; give a file name")
+    return p
+
+
+def _pitch_range(text: str) -> list[float]:
+    try:
+        a, b, st = (float(x) for x in text.split(":"))
+    except ValueError:
+        raise InputError(f"--sweep-pitch: {text!r} is not FROM:TO:STEP in degrees, e.g. 50:70:2") from None
+    if not (st > 0 and 20 <= a <= b <= 85):
+        raise InputError(f"--sweep-pitch: {text!r}: need 20 <= FROM <= TO <= 85 deg and STEP > 0")
+    n = int(math.floor((b - a) / st + 1e-9)) + 1
+    if n > 60:
+        raise InputError(f"--sweep-pitch: {text!r} gives {n} cases; at most 60")
+    return [a + i * st for i in range(n)]
+
+
+def _target(args, out, err) -> int:
+    outfile = _check_outfile(args.out, args.force)
+    plotfile = _check_outfile(args.plot, args.force)
+    if args.plot and not args.sweep_pitch:
+        raise InputError("--plot: only with --sweep-pitch")
+    pitches = _pitch_range(args.sweep_pitch) if args.sweep_pitch else None
+    api = importlib.import_module("apollo_descent.api")
+    c = api.load_constraints(args.constraints)  # validates before any compile
+    _maybe_announce_compile(err)
+    fit = not args.no_coefficients
+    if pitches is None:
+        print(f"{PROG} {__version__}: targeting for constraint set {c['source']}, descent "
+              f"{args.scenario or c['scenario']} in the loop", file=out)
+        print("  sim  TTHROTA-TTHROT   RBRIG_Z      e1      e2      e3    dR_X    dV_X     MBRF  jerk |JA/J-1|",
+              file=out)
+        print("             s            km     1e-3    1e-3    1e-3       m     m/s       kg", file=out)
+        tth = c["braking"].TTHROT
+
+        def show(it):
+            e1, e2, e3 = (1e3 * x for x in it.e)
+            print(f"  {it.sim:3d}  {it.TTHROTA - tth:+13.2f}  {it.RBRIG_Z / 1e3:8.2f}  {e1:6.2f}  {e2:6.2f}  {e3:6.2f}"
+                  f"  {it.dR_X:+6.1f}  {it.dV_X:+6.2f}  {it.MBRF:7.1f}  {it.jerk_ratio:.1e}", file=out, flush=True)
+
+        res = api.target(c["source"] if isinstance(args.constraints, str) else args.constraints,
+                         scenario=args.scenario, overrides=args.set or None, progress=show, fit_coefficients=fit)
+        out.write(_render_targets(res))
+        if outfile is not None:
+            from apollo_descent.ground.targeting import targets_toml
+
+            header = (f"Targets computed by '{PROG} target {args.constraints}' ({PROG} {__version__}).\n"
+                      f"Fly them with: {PROG} fly {args.scenario or c['scenario']} --targets {outfile}")
+            outfile.write_text(targets_toml(res, header), encoding="utf-8")
+            print(f"targets written to {outfile}", file=out)
+        out.flush()
+        return 0 if res.converged else 1
+    rows = []
+    print(f"{PROG}: terminal-pitch study, constraint set {c['source']}", file=out)
+    print("  pitch  sims  converged  propellant to TBRF  to touchdown  RBRTG_X  JBRTG_Z     outcome", file=out)
+    print("    deg                                  kg            kg        m    m/s^3", file=out)
+    for p in pitches:
+        res = api.target(args.constraints, scenario=args.scenario, overrides=args.set or None,
+                         fit_coefficients=False, terminal_pitch_deg=p)
+        f = res.flight
+        to_tbrf = _propellant_at_T(f, c["braking"].TBRF)
+        rows.append((p, res, to_tbrf))
+        print(f"  {p:5.1f}  {len(res.iterations):4d}  {str(res.converged):>9}  {to_tbrf:18.1f}"
+              f"  {f.propellant_used_kg:12.1f}  {res.XBRTG[0, 0]:7.0f}  {res.XBRTG[3, 2]:.5f}  {f.outcome:>10}",
+              file=out, flush=True)
+    ok = [(p, r, m) for p, r, m in rows if r.converged and math.isfinite(m)]
+    if ok:
+        best = min(ok, key=lambda x: x[2])
+        print(f"minimum propellant to the braking terminus at {best[0]:.1f} deg ({best[2]:.1f} kg); "
+              "R-695 chose about 60 deg", file=out)
+    if plotfile is not None:
+        from apollo_descent.report.plots import pitch_sweep_plot
+
+        pitch_sweep_plot([(p, m, r.flight.propellant_used_kg, r.converged) for p, r, m in rows], plotfile)
+        print(f"plot written to {plotfile}", file=out)
+    return 0
+
+
+def _propellant_at_T(result, T_end) -> float:
+    """Propellant used until the braking phase's target-referenced time reaches T_end: the last P63
+    pass at (t, T) puts T = T_end at t + (T_end - T); the history is interpolated there."""
+    import numpy as np
+
+    last = result.info.get("last_p63_pass", {})
+    t_last, T_last = last.get("t"), last.get("T")
+    if t_last is None or not (math.isfinite(t_last) and math.isfinite(T_last)):
+        return float("nan")
+    h = result.history_arrays
+    t_star = t_last + (T_end - T_last)
+    prop = np.asarray(h["propellant_kg"], float)
+    return float(prop[0] - np.interp(t_star, np.asarray(h["t"], float), prop))
+
+
+def _render_targets(res) -> str:
+    import numpy as np
+
+    A = res.approach
+    lines = [f"converged: {res.converged} after {len(res.iterations)} simulations "
+             f"(TAPM = {res.TAPM:g} s, TAPI = {res.TAPI:g} s, MBRF = {res.MBRF:.1f} kg)", ""]
+
+    def vec(name, v, unit, ftunit):
+        v = np.asarray(v, float)
+        return (f"  {name:9s} ({v[0]:12.5f}, {v[1]:9.5f}, {v[2]:12.5f}) {unit:6s}  "
+                f"[({v[0] / FT:12.4f}, {v[1] / FT:8.4f}, {v[2] / FT:12.4f}) {ftunit}]")
+
+    X = res.XBRTG
+    lines += ["braking phase (P63) targets, guidance frame (X up, Z downrange):",
+              vec("RBRTG", X[0], "m", "ft"), vec("VBRTG", X[1], "m/s", "ft/s"), vec("ABRTG", X[2], "m/s^2", "ft/s^2"),
+              f"  JBRTG_Z   {X[3, 2]:.7f} m/s^3  [{X[3, 2] / FT:.7f} ft/s^3]",
+              "approach phase (P64) targets:",
+              vec("RAPTG", A.XAPTG[0], "m", "ft"), vec("VAPTG", A.XAPTG[1], "m/s", "ft/s"),
+              vec("AAPTG", A.XAPTG[2], "m/s^2", "ft/s^2"),
+              f"  JAPTG_Z   {A.XAPTG[3, 2]:.7f} m/s^3  [{A.XAPTG[3, 2] / FT:.7f} ft/s^3]",
+              vec("RAPIG", A.XAPIG[0], "m", "ft") + "  (P64 initial position)",
+              vec("VAPIG", A.XAPIG[1], "m/s", "ft/s") + "  (P64 initial velocity)"]
+    ig = res.ignition
+    lines += ["ignition inputs (Fig 11):",
+              f"  RBRIG_X {ig['RBRIG_X']:.1f} m [{ig['RBRIG_X'] / FT:.1f} ft]   RBRIG_Z {ig['RBRIG_Z']:.1f} m "
+              f"[{ig['RBRIG_Z'] / FT:.1f} ft]   VBRIG {ig['VBRIG']:.3f} m/s [{ig['VBRIG'] / FT:.2f} ft/s]",
+              f"  K_X {ig['K_X']:.6f}   K_Y {ig['K_Y']:.6e} 1/m   K_V {ig['K_V']:.2f} s"]
+    if res.coefficients:
+        c = res.coefficients
+        lines.append(f"  (fitted over {c['runs']} dispersed descents; fit residual {c['fit_residual_m']:.1f} m of "
+                     f"ignition range; dTTHROTA/dRBRIG_Z = 1 s per {1 / c['dT_dRBRIG_Z_s_per_m']:.0f} m)")
+    co = res.constants_override
+    lines.append(f"LGC phase constants: TENDBRAK {co['TENDBRAK']:g} s, DELTTFAP {co['DELTTFAP']:g} s, "
+                 f"TENDAPPR {co['TENDAPPR']:g} s")
+    f = res.flight
+    if f is not None:
+        rec, p64 = f.event("throttle_recovery"), f.event("p64")
+        td = f.touchdown
+        lines += ["", f"flight with these targets: {f.outcome}; throttle recovery at TIG + {rec['t']:.0f} s, "
+                      f"P64 at TIG + {p64['t']:.0f} s ({p64['t'] - rec['t']:.0f} s of throttling), "
+                      f"{p64['altitude_m']:.0f} m altitude, {p64['range_to_site_m']:.0f} m range, "
+                      f"{p64['thrust_pct']:.1f} % thrust",
+                  f"  touchdown {td['vertical_velocity_mps']:.2f} m/s vertical, "
+                  f"{td['horizontal_velocity_mps']:.2f} m/s horizontal, {td['miss_distance_m']:.1f} m from the site; "
+                  f"propellant {f.propellant_used_kg:.0f} kg"]
+    return "\n".join(lines) + "\n"
 
 
 def _check_outdir(path: str, force: bool) -> Path:

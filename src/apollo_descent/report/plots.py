@@ -467,3 +467,33 @@ def comparison_plot(runs, path) -> Path:
     err_ax.legend(loc="upper right", fontsize=8)
     fig.savefig(path)
     return path
+
+
+def pitch_sweep_plot(rows, path) -> Path:
+    """Propellant against the P63 terminal pitch (R-695 chose about 60 deg by trial for minimum
+    propellant). ``rows``: (pitch_deg, propellant_to_TBRF_kg, propellant_to_touchdown_kg, converged)."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig, (a1, a2) = _figure(2, 7.0, sharex=True)
+    fig.suptitle("terminal-pitch study: each case targeted (Figs 21, 22) and flown")
+    p = np.array([r[0] for r in rows], float)
+    m1 = np.array([r[1] for r in rows], float)
+    m2 = np.array([r[2] for r in rows], float)
+    conv = np.array([bool(r[3]) for r in rows])
+    for ax, m, label in ((a1, m1, "propellant to the braking terminus T = TBRF [kg]"),
+                         (a2, m2, "propellant to touchdown [kg]")):
+        ax.plot(p, m, "-", color="#1f77b4", lw=1.5)
+        ax.plot(p[conv], m[conv], "o", color="#1f77b4", ms=5, label="targeting converged")
+        if (~conv).any():
+            ax.plot(p[~conv], m[~conv], "x", color="#d62728", ms=7, label="not converged")
+        if np.isfinite(m).any():
+            i = int(np.nanargmin(m))
+            ax.annotate(f"minimum {m[i]:.0f} kg at {p[i]:g} deg", (p[i], m[i]), xytext=(8, 12),
+                        textcoords="offset points", fontsize=8, arrowprops={"arrowstyle": "->", "lw": 0.8})
+        ax.axvline(60.0, color="0.5", ls="--", lw=0.9)
+        ax.set_ylabel(label)
+        ax.legend(loc="upper right", fontsize=8)
+    a1.text(60.0, 0.98, " R-695: about 60 deg", transform=a1.get_xaxis_transform(), fontsize=8, va="top", color="0.3")
+    a2.set_xlabel("P63 terminal pitch from vertical theta_PBRF [deg]")
+    fig.savefig(path)
+    return path

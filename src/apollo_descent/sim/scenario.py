@@ -488,10 +488,14 @@ def load_scenario(name_or_path: str = "apollo11", overrides=None, targets: str |
     raw, source = read_scenario_file(name_or_path)
     if targets is not None:
         traw, tsrc = read_scenario_file(targets)
-        for sec in ("targets", "ignition"):
-            if sec in traw:
-                raw.setdefault(sec, {}).update(traw[sec])
+        unknown = set(traw) - {"targets", "ignition", "constants_override", "targeting"}
+        if unknown:
+            raise InputError(f"--targets: {tsrc} has an unknown table {sorted(unknown)[0]!r}; allowed: targets, "
+                             "ignition, constants_override, targeting")
         if "targets" not in traw and "ignition" not in traw:
             raise InputError(f"--targets: {tsrc} has no [targets] or [ignition] table")
+        for sec in ("targets", "ignition", "constants_override"):
+            if sec in traw:
+                raw.setdefault(sec, {}).update(traw[sec])
     raw = apply_overrides(raw, overrides)
     return build_scenario(raw, source)
