@@ -245,7 +245,7 @@ def test_out_writes_all_files(capsys, fake_api, tmp_path):
     status, out, _ = run(capsys, "fly", "--out", str(outdir))
     assert status == 0
     assert {p.name for p in outdir.iterdir()} == ALL_FILES
-    assert f"files: 8 written to {outdir}" in out
+    assert f"files: {len(ALL_FILES)} written to {outdir}" in out
     history = pd.read_parquet(outdir / "history.parquet")
     assert list(history.columns) == list(HISTORY_COLUMNS)
     assert len(history) == len(fake_api.result.history_arrays["t"])

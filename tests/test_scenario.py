@@ -22,7 +22,8 @@ def test_builtins_load():
     assert a11["ignition.K_V"] == -410.0
     r = load_scenario("r695")
     assert r.K.HIGHCRIT == R695.HIGHCRIT == 65.0
-    assert r.K.DELTTFAP == -110.0  # the override in r695.toml
+    assert r.K.DELTTFAP == -120.0  # TAPI - TBRF of the computed targets (the set default)
+    assert r["targets.set"] == "custom"
     assert r["vehicle.engine_lag"] == pytest.approx(0.08)  # default = THROTLAG of the set
 
 
