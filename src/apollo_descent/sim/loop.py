@@ -181,7 +181,29 @@ I_MAX_FORBIDDEN, I_RBRIG_X, I_RBRIG_Z, I_VBRIG, I_T_LAST_P63, I_P63_RG_X, I_P63_
 I_P63_VG_Z, I_P63_MASS, I_P63_T, I_TTHROTA, I_TTHROTA_INTERP, I_SITE_DOWN, I_SITE_CROSS = range(26, 33)
 I_LR_NREJ_H, I_LR_NREJ_V, I_LR_NUSED_H, I_LR_NUSED_V, I_NAV_ALT_P64, I_NAV_ALT_100 = range(33, 39)
 I_P63_RG_Y, I_P63_VG_Y, I_IGN_RG_Y, I_IGN_VG_X, I_IGN_VG_Y, I_IGN_VG_Z = range(39, 45)
-I_N = 48
+# truth state snapshots, site-centred local axes (up, downrange, right), surface-relative velocity, mass, t
+I_SNAP_UP, I_SNAP_P64, I_SNAP_TD = 48, 56, 64  # 8 slots each
+I_N = 72
+
+
+@kernel
+def snapshot(INFO, i0, R, V, S, NORB, OMEGA, mass, t):
+    """Truth state relative to the site S in its local axes (up, downrange, right): position,
+    surface-relative velocity, mass and time, into INFO[i0:i0 + 8]."""
+    up = unit(S)
+    along = unit(cross(NORB, up))
+    right = cross(along, up)
+    d = sub(R, S)
+    w = np.array([0.0, OMEGA, 0.0])
+    v = sub(V, cross(w, R))
+    INFO[i0] = dot(d, up)
+    INFO[i0 + 1] = dot(d, along)
+    INFO[i0 + 2] = dot(d, right)
+    INFO[i0 + 3] = dot(v, up)
+    INFO[i0 + 4] = dot(v, along)
+    INFO[i0 + 5] = dot(v, right)
+    INFO[i0 + 6] = mass
+    INFO[i0 + 7] = t
 
 OUT_LANDED = 0.0
 OUT_PROP = 1.0
@@ -469,7 +491,6 @@ def fly_kernel(K, P, RDR, TGB, TGA, IGN, TLAND, S_TLAND, R0, V0, DR0, DV0, XS, H
     to_p66 = False  # crew asked for P66 (takeover or ROD click)
     landed = False
     outcome = OUT_ABORT
-    t_hist_next = t
     S = site_now(S_TLAND, t, TLAND, P.OMEGA)
     forbidden_time = 0.0
     first_pass = True
@@ -481,7 +502,7 @@ def fly_kernel(K, P, RDR, TGB, TGA, IGN, TLAND, S_TLAND, R0, V0, DR0, DV0, XS, H
     # integer clock: substeps of DT_SUB; DAP every 0.1 s; SERVICER every 2 s
     h = P.DT_SUB
     n_dap = int(round(0.1 / h))
-    n_obs = 2 * n_dap
+    n_hist = max(1, int(round(P.DT_HIST / h)))
     n_serv = int(round(2.0 / h))
     n_delay = int(round(P.DELAY / h))
     n_rod_delay = int(round(P.ROD_DELAY / h))
@@ -506,8 +527,9 @@ def fly_kernel(K, P, RDR, TGB, TGA, IGN, TLAND, S_TLAND, R0, V0, DR0, DV0, XS, H
     k = 0
     while k <= k_end:
         t = t_start + k * h
-        if k % n_obs == 0 or near_surface:
-            # truth observables every 0.2 s (every substep close to the surface)
+        hist_due = k % n_hist == 0 and nh < HIST.shape[0]
+        if hist_due or k % n_serv == 0 or near_surface or k == k_ign or k == k_ullage:
+            # truth observables for the history, the SERVICER events and close to the surface
             S = site_now(S_TLAND, t, TLAND, P.OMEGA)
             alt, vr, down, crossr, rng, vh, fwd = truth_obs(R, V, S, NORB, P, XS, HS)
             h_terr = terrain_height(down, XS, HS)
@@ -523,6 +545,8 @@ def fly_kernel(K, P, RDR, TGB, TGA, IGN, TLAND, S_TLAND, R0, V0, DR0, DV0, XS, H
             INFO[I_SLANT_TIG] = norm(sub(R, S))
         # ---------------- crew inputs (checked every DAP cycle) ----------------
         if k % n_dap == 0:
+            # between full observations, the altitude from the radius and the last terrain height
+            alt = math.sqrt(R[0] * R[0] + R[1] * R[1] + R[2] * R[2]) - P.R_SITE - h_terr
             t_ign = t - TIG
             tp64 = t - t_p64 if t_p64 >= 0.0 else -1.0
             tterm = t - t_term0 if t_term0 >= 0.0 else -1.0
@@ -738,6 +762,7 @@ def fly_kernel(K, P, RDR, TGB, TGA, IGN, TLAND, S_TLAND, R0, V0, DR0, DV0, XS, H
                 dFApct = 0.0
                 t_last_cmd = t
                 nev = _record_event(EV, nev, EV_THROTTLE_UP, t - TIG, alt, vr, vh, rng, mass, F, 0.0, FR)
+                snapshot(INFO, I_SNAP_UP, R, V, site_now(S_TLAND, t, TLAND, P.OMEGA), NORB, P.OMEGA, mass, t - TIG)
             if to_p66 and (phase == 64 or phase == 65):
                 phase = 66
             if phase != phase_logged:
@@ -748,6 +773,8 @@ def fly_kernel(K, P, RDR, TGB, TGA, IGN, TLAND, S_TLAND, R0, V0, DR0, DV0, XS, H
                     nev = _record_event(EV, nev, code, t - TIG, alt, vr, vh, rng, mass, F, 0.0, FR)
                 if phase == 64:
                     t_p64 = t
+                    snapshot(INFO, I_SNAP_P64, R, V, site_now(S_TLAND, t, TLAND, P.OMEGA), NORB, P.OMEGA, mass,
+                             t - TIG)
                 if phase == 65 or phase == 66:
                     if t_term0 < 0.0:
                         t_term0 = t
@@ -934,8 +961,7 @@ def fly_kernel(K, P, RDR, TGB, TGA, IGN, TLAND, S_TLAND, R0, V0, DR0, DV0, XS, H
             CBPI = mxm(CBP, Mpl) if not aligned else CBP
             uT = mtxv(CBPI, u_thr_B)
         # ---------------- history ----------------
-        if t >= t_hist_next and nh < HIST.shape[0]:
-            t_hist_next += P.DT_HIST
+        if hist_due:
             HIST[nh, H_T] = t - TIG
             HIST[nh, H_PHASE] = phase_logged
             HIST[nh, H_ALT] = alt
@@ -1028,6 +1054,7 @@ def fly_kernel(K, P, RDR, TGB, TGA, IGN, TLAND, S_TLAND, R0, V0, DR0, DV0, XS, H
                 INFO[I_VH] = vh2
                 INFO[I_TILT] = math.degrees(math.acos(min(1.0, max(-1.0, dot(CBPI[0], upv)))))
                 INFO[I_MISS] = rng2
+                snapshot(INFO, I_SNAP_TD, R, V, S, NORB, P.OMEGA, mass, t + h - TIG)
                 landed = True
                 outcome = OUT_LANDED if prop > 0.0 else OUT_PROP
                 break

@@ -219,6 +219,14 @@ def fly_scenario(sc, dr0=None, dv0=None) -> Result:
     return build_result(sc, HIST[:nh], EV[:nev], AL[:nal], INFO)
 
 
+def _snap(INFO, i0) -> dict:
+    """A truth-state snapshot: site-centred local axes (up, downrange, right), m and m/s relative
+    to the surface, mass kg, t s from ignition."""
+    v = INFO[i0:i0 + 8]
+    return {"position_m": [float(x) for x in v[0:3]], "velocity_mps": [float(x) for x in v[3:6]],
+            "mass_kg": float(v[6]), "t": float(v[7])}
+
+
 def build_result(sc, HIST, EV, AL, INFO) -> Result:
     hist = {name: HIST[:, i].copy() for i, name in enumerate(HISTORY_NAMES)}
     for nm in ("phase", "throttle_policy"):
@@ -267,6 +275,9 @@ def build_result(sc, HIST, EV, AL, INFO) -> Result:
                           "mass_est": INFO[L.I_P63_MASS]},
         "ignition_pass": {"RG": [INFO[L.I_RBRIG_X], INFO[L.I_IGN_RG_Y], INFO[L.I_RBRIG_Z]],
                           "VG": [INFO[L.I_IGN_VG_X], INFO[L.I_IGN_VG_Y], INFO[L.I_IGN_VG_Z]]},
+        "state_at_throttle_up": _snap(INFO, L.I_SNAP_UP),
+        "state_at_p64": _snap(INFO, L.I_SNAP_P64),
+        "state_at_touchdown": _snap(INFO, L.I_SNAP_TD),
         "T_at_throttle_recovery": INFO[L.I_TTHROTA],
         "T_at_throttle_recovery_interpolated": INFO[L.I_TTHROTA_INTERP],
         "mass_estimate_final_kg": INFO[L.I_MEST], "mass_final_kg": INFO[L.I_MASS],
