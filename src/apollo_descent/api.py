@@ -132,3 +132,51 @@ def target(constraints: str | dict = "r695", scenario: str | None = None, overri
     ignition0 = dict(APOLLO11_IGNITION)
     return run_targeting(simulate, orbit, c["approach"], b, c["TAPM"], c["TAPI"], ignition0, fit_coefficients,
                          progress)
+
+
+def monte_carlo(outdir, scenario: str = "apollo11", spec: str = "apollo11", runs: int = 100, seed: int = 0,
+                overrides=None, workers: int | None = None, scheduler=None, resume: bool = False,
+                batch_size: int = 25, progress_stream=None) -> dict:
+    """Run (or resume) a dispersed campaign into ``outdir`` (see :mod:`apollo_descent.campaign`).
+
+    ``scheduler``: a Dask scheduler address (tcp://HOST:PORT) or a distributed.Client. Returns
+    {"done", "new", "seconds", "rate"}; the rows are in ``outdir/runs/*.parquet``.
+    """
+    from .campaign.dispersions import load_spec
+    from .campaign.runner import CampaignConfig, run_campaign
+    from .sim.scenario import apply_overrides, build_scenario, read_scenario_file
+
+    if isinstance(runs, bool) or not isinstance(runs, int) or not 1 <= runs <= 10_000_000:
+        raise InputError(f"--runs: {runs!r} is not a run count; allowed: 1 to 10 000 000")
+    if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
+        raise InputError(f"--seed: {seed!r} is not a non-negative integer")
+    if workers is not None and (not isinstance(workers, int) or workers < 1):
+        raise InputError(f"--workers: {workers!r} is not a positive integer")
+    if not isinstance(batch_size, int) or not 1 <= batch_size <= 10_000:
+        raise InputError(f"--batch: {batch_size!r} is not a batch size; allowed: 1 to 10 000")
+    raw, src = read_scenario_file(scenario)
+    raw = apply_overrides(raw, overrides)
+    build_scenario(raw, src)  # one-line errors before anything is written
+    sp = load_spec(spec)
+    cfg = CampaignConfig(raw, src, sp.raw, sp.source, seed, runs)
+    return run_campaign(outdir, cfg, workers=workers, scheduler=scheduler, resume=resume, batch_size=batch_size,
+                        progress_stream=progress_stream)
+
+
+def campaign_summary(outdir) -> dict:
+    """Statistics of a campaign directory (see :func:`apollo_descent.campaign.summary.summarize`)."""
+    from .campaign.runner import load_runs
+    from .campaign.summary import summarize
+
+    return summarize(load_runs(outdir))
+
+
+def campaign_run_scenario(outdir, run_id: int) -> Scenario:
+    """The scenario of run ``run_id`` of a campaign, to fly it again alone with its full history."""
+    from .campaign.runner import read_manifest, scenario_for_run
+
+    m = read_manifest(outdir)
+    if isinstance(run_id, bool) or not isinstance(run_id, int) or not 0 <= run_id < m["runs"]:
+        raise InputError(f"--run: {run_id!r} is not a run of this campaign; allowed: 0 to {m['runs'] - 1}")
+    sc, _drawn, _noise = scenario_for_run(m["scenario"], m["scenario_source"], m["spec"], m["seed"], run_id)
+    return sc

@@ -151,6 +151,9 @@ def build_parser() -> argparse.ArgumentParser:
             "does not apply); messages go to stderr"
         ),
     )
+    fly.add_argument("--from-campaign", metavar="DIR",
+                     help="fly one run of a Monte Carlo campaign again, alone, with its full history (with --run)")
+    fly.add_argument("--run", type=int, metavar="ID", help="the run id for --from-campaign")
     fly.add_argument(
         "--force", action="store_true",
         help=(
@@ -158,6 +161,45 @@ def build_parser() -> argparse.ArgumentParser:
             "are replaced, all others are left alone"
         ),
     )
+    mc = commands.add_parser(
+        "montecarlo",
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+        help="run a dispersed Monte Carlo campaign, or summarise one ('montecarlo summary DIR')",
+        description=(
+            "Fly many dispersed descents: each run draws its inputs from the dispersion spec with its own\n"
+            "seed (a child of the master seed), flies the closed loop, and adds one row (inputs, outcome,\n"
+            "touchdown, events, alarms) to a Parquet dataset in DIR as each batch finishes. Interrupted\n"
+            "campaigns continue with --resume. 'montecarlo summary DIR' prints the statistics and writes\n"
+            "plots (landing scatter with ellipses, histograms, influential inputs)."
+        ),
+        epilog=(
+            "examples:\n"
+            f"  {PROG} montecarlo apollo11 --runs 1000 --out mc/a11\n"
+            f"  {PROG} montecarlo apollo11 --runs 1000 --out mc/a11 --resume      continue after Ctrl-C\n"
+            f"  {PROG} montecarlo --set navigation.lr_permitted=false --runs 200 --out mc/v58\n"
+            f"  {PROG} montecarlo --scheduler tcp://10.0.0.5:8786 --runs 100000 --out mc/big\n"
+            f"  {PROG} montecarlo summary mc/a11\n"
+            f"  {PROG} fly --from-campaign mc/a11 --run 123 --out run123     one run again, with plots"
+        ),
+    )
+    mc.add_argument("scenario", nargs="?", default=DEFAULT_SCENARIO, metavar="SCENARIO|FILE|summary",
+                    help="built-in scenario or TOML file (default apollo11), or the word 'summary'")
+    mc.add_argument("dir", nargs="?", metavar="DIR", help="with 'summary': the campaign directory")
+    mc.add_argument("--spec", default="apollo11", metavar="SPEC|FILE",
+                    help="dispersion spec: built-in (apollo11) or a TOML file (default apollo11)")
+    mc.add_argument("--runs", type=int, default=100, metavar="N", help="number of runs (default 100)")
+    mc.add_argument("--seed", type=int, default=0, help="master seed (default 0)")
+    mc.add_argument("--out", metavar="DIR", help="campaign directory (required to run)")
+    mc.add_argument("--set", action="append", type=_override, default=[], metavar="KEY=VALUE",
+                    help="override a field of the scenario for every run (as for fly)")
+    mc.add_argument("--workers", type=int, metavar="N", help="local worker processes (default: all cores)")
+    mc.add_argument("--scheduler", metavar="tcp://HOST:PORT",
+                    help="run the batches on a Dask distributed cluster (pip install 'apollo-descent[cluster]')")
+    mc.add_argument("--batch", type=int, default=25, metavar="N", help="runs per batch (default 25)")
+    mc.add_argument("--resume", action="store_true", help="continue an interrupted campaign in DIR")
+    mc.add_argument("--json", action="store_true", help="summary: print the statistics as JSON")
+    mc.add_argument("--plots", metavar="DIR", help="summary: write the plots here (default DIR/plots)")
+
     target = commands.add_parser(
         "target",
         formatter_class=argparse.RawDescriptionHelpFormatter,
@@ -211,9 +253,11 @@ def main(argv: list[str] | None = None) -> int:
         except SystemExit as stop:  # --help, --version
             return stop.code if isinstance(stop.code, int) else 0
         if args.command is None:
-            raise _UsageError(f"choose a command: fly, target (see '{PROG} --help')")
+            raise _UsageError(f"choose a command: fly, target, montecarlo (see '{PROG} --help')")
         if args.command == "target":
             return _target(args, sys.stdout, sys.stderr)
+        if args.command == "montecarlo":
+            return _montecarlo(args, sys.stdout, sys.stderr)
         return _fly(args, sys.stdout, sys.stderr)
     except (_UsageError, InputError, ValueError) as exc:
         return _fail(str(exc))
@@ -236,7 +280,14 @@ def _fail(message: str, status: int = 2) -> int:
 def _fly(args, out, err) -> int:
     outdir = _check_outdir(args.out, args.force) if args.out else None
     api = importlib.import_module("apollo_descent.api")
-    scenario = api.load_scenario(args.scenario, overrides=args.set or None, targets=args.targets)
+    if args.from_campaign is not None or args.run is not None:
+        if args.from_campaign is None or args.run is None:
+            raise InputError("--from-campaign and --run go together: --from-campaign DIR --run ID")
+        if args.set or args.targets:
+            raise InputError("--from-campaign: the run's scenario is fixed by the campaign; drop --set/--targets")
+        scenario = api.campaign_run_scenario(args.from_campaign, args.run)
+    else:
+        scenario = api.load_scenario(args.scenario, overrides=args.set or None, targets=args.targets)
     _maybe_announce_compile(err)
     result = api.fly(scenario)
     summary = result.summary
@@ -248,6 +299,38 @@ def _fly(args, out, err) -> int:
     else:
         out.write(render_text(summary, _constant_set_name(scenario, result), outdir, files))
     out.flush()  # a closed pipe shows up here, inside main's handlers
+    return 0
+
+
+def _montecarlo(args, out, err) -> int:
+    api = importlib.import_module("apollo_descent.api")
+    if args.scenario == "summary":
+        if not args.dir:
+            raise InputError("montecarlo summary: give the campaign directory: montecarlo summary DIR")
+        from apollo_descent.campaign.runner import load_runs, read_manifest
+        from apollo_descent.campaign.summary import plots, render, summarize
+
+        m = read_manifest(args.dir)
+        df = load_runs(args.dir)
+        s = summarize(df)
+        if args.json:
+            print(json.dumps(s, default=float), file=out)
+        else:
+            out.write(render(s, m))
+        pdir = Path(args.plots) if args.plots else Path(args.dir) / "plots"
+        files = plots(df, s, pdir)
+        print(f"plots: {', '.join(str(f) for f in files)}", file=err if args.json else out)
+        return 0
+    if args.dir:
+        raise InputError(f"montecarlo: unexpected argument {args.dir!r} (campaigns go to --out DIR)")
+    if not args.out:
+        raise InputError("montecarlo: --out DIR is required (where the campaign's rows are stored)")
+    _maybe_announce_compile(err)
+    res = api.monte_carlo(args.out, scenario=args.scenario, spec=args.spec, runs=args.runs, seed=args.seed,
+                          overrides=args.set or None, workers=args.workers, scheduler=args.scheduler,
+                          resume=args.resume, batch_size=args.batch, progress_stream=err)
+    print(f"{res['done']} runs in {args.out} ({res['new']} new, {res['rate']:.1f} runs/s); "
+          f"summary: {PROG} montecarlo summary {args.out}", file=out)
     return 0
 
 

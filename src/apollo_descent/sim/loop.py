@@ -65,13 +65,13 @@ from ..lgc.navigation import (
 )
 from ..lgc.terminal import p65_velocity_nulling, p66_horizontal, rod_pass
 from ..lgc.throttle import throt
-from ..lr_geometry import antenna_to_body
+from ..lr_geometry import antenna_to_body, beams_antenna
 from ..vec import axpy, cross, dot, mtxv, mxm, norm, rotate_about, scale, sub, unit
 from ..world.attitude import follow_reference
 from ..world.engine import deca_step, engine_step
 from ..world.imu import pipa_read
 from ..world.moon import terrain_height
-from ..world.radar import sample_altimeter, sample_velocity
+from ..world.radar import LAMBDA_BEAM, XI, sample_altimeter, sample_velocity
 
 
 class RadarParams(NamedTuple):
@@ -410,6 +410,7 @@ def fly_kernel(K, P, RDR, TGB, TGA, IGN, TLAND, S_TLAND, R0, V0, DR0, DV0, XS, H
     t_alt_in = -1.0
     t_vel_in = -1.0
     M_NB_A = antenna_to_body(alpha_t, beta_t)
+    B_ANT = beams_antenna(LAMBDA_BEAM, XI)
     LRS = lr_init(RDR.LR_PERMIT0 > 0.5, K)
     LRB = lr_beams_nb(False, K)
     lrcmd_done = np.zeros(LRCMD.shape[0], dtype=np.bool_)
@@ -502,6 +503,8 @@ def fly_kernel(K, P, RDR, TGB, TGA, IGN, TLAND, S_TLAND, R0, V0, DR0, DV0, XS, H
     # integer clock: substeps of DT_SUB; DAP every 0.1 s; SERVICER every 2 s
     h = P.DT_SUB
     n_dap = int(round(0.1 / h))
+    eng_decay = math.exp(-h / P.ENG_TAU)
+    rateRB = np.zeros(3)
     n_hist = max(1, int(round(P.DT_HIST / h)))
     n_serv = int(round(2.0 / h))
     n_delay = int(round(P.DELAY / h))
@@ -597,7 +600,7 @@ def fly_kernel(K, P, RDR, TGB, TGA, IGN, TLAND, S_TLAND, R0, V0, DR0, DV0, XS, H
                         usable = False
                 if dk == s_alt:
                     S = site_now(S_TLAND, t, TLAND, P.OMEGA)
-                    cnt, low, inwin, a_slant = sample_altimeter(R, CBPI, M_NB_A, S, NORB, XS, HS, P.R_SITE,
+                    cnt, low, inwin, a_slant = sample_altimeter(R, CBPI, M_NB_A, B_ANT, S, NORB, XS, HS, P.R_SITE,
                                                                 usable, RDR)
                     if inwin:
                         if t_alt_in < 0.0:
@@ -614,7 +617,7 @@ def fly_kernel(K, P, RDR, TGB, TGA, IGN, TLAND, S_TLAND, R0, V0, DR0, DV0, XS, H
                     wv = np.array([0.0, P.OMEGA, 0.0])
                     vrel_t = sub(V, cross(wv, R))
                     altv = alt if not near_surface else alt
-                    cnts, inwin = sample_velocity(vrel_t, CBPI, M_NB_A, altv, usable, RDR)
+                    cnts, inwin = sample_velocity(vrel_t, CBPI, M_NB_A, B_ANT, altv, usable, RDR)
                     if inwin:
                         if t_vel_in < 0.0:
                             t_vel_in = t
@@ -945,7 +948,7 @@ def fly_kernel(K, P, RDR, TGB, TGA, IGN, TLAND, S_TLAND, R0, V0, DR0, DV0, XS, H
             k_rod_out = -1
         # ---------------- DAP: reference increments, body follows (10 Hz) ----------------
         if k % n_dap == 0:
-            rateRB = np.zeros(3)
+            rateRB[:] = 0.0
             if ramp_left > 0:
                 for i in range(3):
                     thRB[i] += dGramp[i]
@@ -993,7 +996,7 @@ def fly_kernel(K, P, RDR, TGB, TGA, IGN, TLAND, S_TLAND, R0, V0, DR0, DV0, XS, H
         burning = engine_on and prop > 0.0
         Ndeca, pending = deca_step(Ndeca, pending, h, P.FRATE, P.NSAT)
         F_old = F
-        F = engine_step(F, Ndeca, burning, h, P)
+        F = engine_step(F, Ndeca, burning, eng_decay, P)
         if F > 0.65 * FR and F < 0.93 * FR:
             forbidden_time += h
         Fm = 0.5 * (F_old + F)  # mean thrust over the substep (the lag is integrated exactly)

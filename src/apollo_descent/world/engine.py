@@ -10,8 +10,6 @@ first-order lag. The forbidden 65-93 % band is not enforced by the engine: only 
 
 from __future__ import annotations
 
-import math
-
 from ..jit import kernel
 
 
@@ -34,10 +32,11 @@ def deca_step(N, pending, h, FRATE, NSAT):
 
 
 @kernel
-def engine_step(F, N, on, h, P):
-    """Advance the actual thrust F (N) over h toward what the DECA count N commands.
+def engine_step(F, N, on, decay, P):
+    """Advance the actual thrust F (N) over one step toward what the DECA count N commands.
 
     ``on``: engine burning (False after engine stop or propellant depletion: thrust decays).
+    ``decay`` = exp(-h / P.ENG_TAU) for the step h (the first-order lag integrated exactly).
     """
     if on:
         # scale errors act on the throttled thrust; the mechanical stop is its own setting (FMAX_N)
@@ -46,4 +45,4 @@ def engine_step(F, N, on, h, P):
             Fcmd = P.FMAX_N
     else:
         Fcmd = 0.0
-    return Fcmd + (F - Fcmd) * math.exp(-h / P.ENG_TAU)
+    return Fcmd + (F - Fcmd) * decay

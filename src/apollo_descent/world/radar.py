@@ -138,16 +138,16 @@ def body_to_antenna_velocity(Vrel_P, CBP, M_NB_A):
 
 
 @kernel
-def sample_velocity(Vrel_P, CBPI, M_NB_A, alt, usable, RDR):
+def sample_velocity(Vrel_P, CBPI, M_NB_A, B, alt, usable, RDR):
     """One velocity sample: counts of the three antenna axes, and whether every beam's tracker
     has a return (the data-good window before the acquisition delay, which the caller applies).
 
+    ``B``: the beams in antenna axes (beams_antenna(LAMBDA_BEAM, XI), computed once by the caller).
     ``usable``: False while the antenna slews or settles, or in a scripted dropout. Also no signal
     outside 5-25 000 ft altitude, outside the article's velocity capability, when a beam's Doppler is
     near zero, or (with probability dust_probability) below dust_altitude.
     """
     V_A = body_to_antenna_velocity(Vrel_P, CBPI, M_NB_A)
-    B = beams_antenna(LAMBDA_BEAM, XI)
     D = np.empty(3)
     ok = usable and 5.0 * 0.3048 <= alt <= 25000.0 * 0.3048 and in_velocity_capability(V_A)
     for i in range(3):
@@ -163,14 +163,14 @@ def sample_velocity(Vrel_P, CBPI, M_NB_A, alt, usable, RDR):
 
 
 @kernel
-def sample_altimeter(R, CBPI, M_NB_A, S, NORB, XS, HS, R_SITE, usable, RDR):
+def sample_altimeter(R, CBPI, M_NB_A, B, S, NORB, XS, HS, R_SITE, usable, RDR):
     """One altimeter reading: (counts, low_scale, in_window, true slant range).
 
     The slant range is measured along the altimeter beam to the terrain; the range converter's
     K(D1 + D2) term removes the beam Doppler, so the output is the range with its errors
     (spec §6.3). In the window for 10-40 000 ft slant range.
     """
-    b4 = beams_antenna(LAMBDA_BEAM, XI)[3]
+    b4 = B[3]
     hb = np.empty(3)
     for i in range(3):
         hb[i] = M_NB_A[i, 0] * b4[0] + M_NB_A[i, 1] * b4[1] + M_NB_A[i, 2] * b4[2]

@@ -1,0 +1,313 @@
+"""Dispersion specs: which scenario parameters vary from run to run, and how.
+
+A spec is a TOML file with a list of ``[[disperse]]`` tables, each naming a scenario key (dotted,
+as for ``--set``; one component of a vector as ``navigation.pipa_bias[0]``) and a distribution:
+
+    [[disperse]]
+    key = "navigation.initial_altitude_error"
+    dist = "normal"            # normal | uniform | truncnormal | choice
+    sigma = "500 m"            # normal, truncnormal: about the scenario's value unless mean is given
+    # mean = "0 m"
+    # low = "-1500 m", high = "1500 m"   (uniform, truncnormal: absolute bounds)
+    # half_width = "1 deg"     (uniform about the scenario's value)
+    # values = [..], weights = [..]      (choice)
+
+and optionally ``groups = ["state_vector", "imu", ...]`` naming ready-made groups (``GROUPS``),
+with ``scale = 1.0`` multiplying every sigma and half-width of the groups. Quantities may carry
+units. Each run draws from its own generator (one child of a NumPy SeedSequence per run), so run i
+draws the same values whatever the number of workers or the order of completion.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+import tomllib
+from dataclasses import dataclass
+from importlib import resources
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import InputError
+from ..sim.scenario import SCHEMA
+from ..units import parse_quantity
+
+DISTS = ("normal", "uniform", "truncnormal", "choice")
+_KEY = re.compile(r"^([a-z_]+)\.([A-Za-z_0-9]+)(?:\[(\d)\])?$")
+
+#: Ready-made groups: (key, dist, parameters). Magnitudes are plausible Apollo-era values, each
+#: justified in scenarios/apollo11-dispersions.toml where the built-in spec uses them.
+GROUPS: dict[str, list[dict]] = {
+    "state_vector": [
+        {"key": "navigation.initial_altitude_error", "dist": "normal", "sigma": 500.0, "mean": 0.0},
+        {"key": "navigation.initial_downrange_error", "dist": "normal", "sigma": 600.0, "mean": 0.0},
+        {"key": "navigation.initial_crossrange_error", "dist": "normal", "sigma": 300.0, "mean": 0.0},
+        {"key": "navigation.initial_altitude_rate_error", "dist": "normal", "sigma": 0.5, "mean": 0.0},
+        {"key": "navigation.initial_downrange_rate_error", "dist": "normal", "sigma": 0.3, "mean": 0.0},
+        {"key": "navigation.initial_crossrange_rate_error", "dist": "normal", "sigma": 0.3, "mean": 0.0},
+    ],
+    "imu": [
+        *({"key": f"navigation.pipa_bias[{i}]", "dist": "normal", "sigma": 50e-6 * 9.80665, "mean": 0.0}
+          for i in range(3)),
+        {"key": "navigation.pipa_scale_factor", "dist": "normal", "sigma": 50e-6, "mean": 0.0},
+        *({"key": f"navigation.platform_misalignment[{i}]", "dist": "normal", "sigma": math.radians(0.01),
+           "mean": 0.0} for i in range(3)),
+        *({"key": f"navigation.platform_drift[{i}]", "dist": "normal", "sigma": math.radians(0.05) / 3600.0,
+           "mean": 0.0} for i in range(3)),
+    ],
+    "propulsion": [
+        {"key": "vehicle.thrust_scale_error", "dist": "normal", "sigma": 0.01, "mean": 0.0},
+        {"key": "vehicle.deca_scale_error", "dist": "normal", "sigma": 0.02, "mean": 0.0},
+        {"key": "vehicle.exhaust_velocity", "dist": "normal", "sigma": 0.005 * 2955.9},
+        {"key": "vehicle.max_thrust_pct", "dist": "truncnormal", "sigma": 0.5, "low": 91.5, "high": 94.5},
+    ],
+    "mass": [
+        {"key": "vehicle.mass", "dist": "normal", "sigma": 50.0},
+        {"key": "vehicle.mass_estimate_error", "dist": "normal", "sigma": 30.0, "mean": 0.0},
+    ],
+    "trim": [
+        {"key": "vehicle.trim_offset[0]", "dist": "normal", "sigma": math.radians(0.3), "mean": 0.0},
+        {"key": "vehicle.trim_offset[1]", "dist": "normal", "sigma": math.radians(0.3), "mean": 0.0},
+    ],
+    "radar": [
+        {"key": "radar.range_bias", "dist": "normal", "sigma": 1.5, "mean": 0.0},
+        {"key": "radar.range_scale_error", "dist": "normal", "sigma": 0.002, "mean": 0.0},
+        {"key": "radar.velocity_bias", "dist": "normal", "sigma": 0.05, "mean": 0.0},
+        {"key": "radar.velocity_scale_error", "dist": "normal", "sigma": 0.002, "mean": 0.0},
+        {"key": "radar.acquisition_delay", "dist": "uniform", "low": 0.5, "high": 4.0},
+        {"key": "radar.beta_error", "dist": "normal", "sigma": math.radians(0.05), "mean": 0.0},
+    ],
+    "crew": [
+        {"key": "crew.engine_off_delay", "dist": "uniform", "low": 1.0, "high": 3.5},
+    ],
+}
+
+
+@dataclass
+class Dispersion:
+    key: str  # dotted scenario key, with an optional [i] component
+    dist: str
+    params: dict  # SI numbers: mean, sigma, low, high, half_width, values, weights
+
+    @property
+    def section(self) -> str:
+        return _KEY.match(self.key).group(1)
+
+    @property
+    def name(self) -> str:
+        return _KEY.match(self.key).group(2)
+
+    @property
+    def index(self) -> int | None:
+        i = _KEY.match(self.key).group(3)
+        return None if i is None else int(i)
+
+    def draw(self, rng: np.random.Generator, nominal: float) -> float:
+        p = self.params
+        if self.dist == "normal":
+            return float(p.get("mean", nominal) + p["sigma"] * rng.standard_normal())
+        if self.dist == "uniform":
+            if "half_width" in p:
+                return float(nominal + p["half_width"] * (2.0 * rng.random() - 1.0))
+            return float(p["low"] + (p["high"] - p["low"]) * rng.random())
+        if self.dist == "truncnormal":
+            mean = p.get("mean", nominal)
+            lo, hi = p.get("low", -math.inf), p.get("high", math.inf)
+            for _ in range(1000):  # rejection: bounds are at least half a sigma from the mean (checked)
+                x = mean + p["sigma"] * rng.standard_normal()
+                if lo <= x <= hi:
+                    return float(x)
+            return float(min(max(mean, lo), hi))
+        values, weights = p["values"], p.get("weights")
+        i = rng.choice(len(values), p=None if weights is None else np.asarray(weights) / np.sum(weights))
+        return values[int(i)]
+
+
+@dataclass
+class DispersionSpec:
+    items: list[Dispersion]
+    source: str = "<dict>"
+    raw: dict | None = None
+
+    @property
+    def keys(self) -> list[str]:
+        return [d.key for d in self.items]
+
+
+def _dimension(key: str) -> tuple[str, bool]:
+    """(dimension for unit parsing, is_bool_or_str) of a scenario key."""
+    m = _KEY.match(key)
+    if not m:
+        raise InputError(f"disperse.key: {key!r} is not a dotted scenario key such as 'vehicle.mass' or "
+                         "'navigation.pipa_bias[0]'")
+    sec, name, idx = m.group(1), m.group(2), m.group(3)
+    if sec not in SCHEMA or name not in SCHEMA[sec]:
+        allowed = ", ".join(f"{s}.{k}" for s, t in SCHEMA.items() for k, (kind, _) in t.items()
+                            if kind not in ("str", "actions", "trigger", "profile", "windows"))
+        raise InputError(f"disperse.key: {key!r} is not a scenario parameter; allowed: {allowed}")
+    kind = SCHEMA[sec][name][0]
+    if kind.startswith(("vec3:", "pair:")):
+        n = 3 if kind.startswith("vec3") else 2
+        if idx is None or int(idx) >= n:
+            raise InputError(f"disperse.key: {key!r} is a {n}-vector; name one component, e.g. {sec}.{name}[0]")
+        return kind[5:], False
+    if idx is not None:
+        raise InputError(f"disperse.key: {key!r}: {sec}.{name} is not a vector")
+    if kind in ("bool", "str", "int"):
+        return kind, True
+    if kind in ("actions", "trigger", "profile", "windows"):
+        raise InputError(f"disperse.key: {key!r} cannot be dispersed (a {kind}); disperse a number instead")
+    return kind, False
+
+
+def _item(tbl: dict, where: str) -> Dispersion:
+    if not isinstance(tbl, dict):
+        raise InputError(f"{where}: {tbl!r} is not a table with key and dist")
+    allowed = {"key", "dist", "mean", "sigma", "low", "high", "half_width", "values", "weights", "comment"}
+    bad = set(tbl) - allowed
+    if bad:
+        raise InputError(f"{where}.{sorted(bad)[0]}: unknown field; allowed: {', '.join(sorted(allowed))}")
+    key = tbl.get("key")
+    if not isinstance(key, str):
+        raise InputError(f"{where}.key: missing or not a string")
+    dim, discrete = _dimension(key)
+    dist = tbl.get("dist", "normal")
+    if dist not in DISTS:
+        raise InputError(f"{where}.dist: {dist!r} is not a distribution; allowed: {', '.join(DISTS)}")
+    if discrete and dist != "choice":
+        raise InputError(f"{where}: {key} is a {dim}; only dist = 'choice' applies")
+
+    def q(name):
+        v = tbl[name]
+        if dim == "float" or (isinstance(v, (int, float)) and not isinstance(v, bool)):
+            if isinstance(v, bool) or not isinstance(v, (int, float)):
+                raise InputError(f"{where}.{name}: {v!r} is not a number")
+            return float(v)
+        try:
+            return parse_quantity(v, dim)
+        except ValueError as e:
+            raise InputError(f"{where}.{name}: {e}") from None
+
+    p: dict = {}
+    if dist == "choice":
+        vals = tbl.get("values")
+        if not isinstance(vals, list) or not vals:
+            raise InputError(f"{where}.values: a non-empty list is required for dist = 'choice'")
+        p["values"] = vals if discrete else [q_val(v, dim, f"{where}.values") for v in vals]
+        if "weights" in tbl:
+            w = tbl["weights"]
+            if (not isinstance(w, list) or len(w) != len(vals) or any(not isinstance(x, (int, float)) or x < 0
+                                                                        for x in w) or sum(w) <= 0):
+                raise InputError(f"{where}.weights: {w!r} must be {len(vals)} non-negative numbers, not all zero")
+            p["weights"] = [float(x) for x in w]
+        return Dispersion(key, dist, p)
+    for name in ("mean", "sigma", "low", "high", "half_width"):
+        if name in tbl:
+            p[name] = q(name)
+    if dist in ("normal", "truncnormal"):
+        if "sigma" not in p or not p["sigma"] > 0:
+            raise InputError(f"{where}.sigma: a positive sigma is required for dist = '{dist}'")
+    if dist == "uniform":
+        if "half_width" in p:
+            if not p["half_width"] > 0:
+                raise InputError(f"{where}.half_width: {p['half_width']!r} must be positive")
+        elif not ("low" in p and "high" in p and p["high"] > p["low"]):
+            raise InputError(f"{where}: dist = 'uniform' needs low < high, or half_width")
+    if dist == "truncnormal":
+        lo, hi = p.get("low", -math.inf), p.get("high", math.inf)
+        if not lo < hi:
+            raise InputError(f"{where}: truncnormal needs low < high")
+    return Dispersion(key, dist, p)
+
+
+def q_val(v, dim, where):
+    if isinstance(v, (int, float)) and not isinstance(v, bool):
+        return float(v)
+    try:
+        return parse_quantity(v, dim)
+    except ValueError as e:
+        raise InputError(f"{where}: {e}") from None
+
+
+def builtin_specs() -> list[str]:
+    d = resources.files("apollo_descent") / "scenarios"
+    return sorted(p.name[: -len("-dispersions.toml")] for p in d.iterdir() if p.name.endswith("-dispersions.toml"))
+
+
+def load_spec(name_or_path: str | dict) -> DispersionSpec:
+    """A built-in spec (``apollo11``), a TOML path, or a table."""
+    if isinstance(name_or_path, dict):
+        raw, src = name_or_path, "<dict>"
+    elif name_or_path in builtin_specs():
+        f = resources.files("apollo_descent") / "scenarios" / f"{name_or_path}-dispersions.toml"
+        raw, src = tomllib.loads(f.read_text(encoding="utf-8")), f"<built-in {name_or_path}>"
+    else:
+        p = Path(name_or_path)
+        if not p.is_file():
+            raise InputError(f"--spec: {name_or_path!r} is neither a built-in dispersion spec "
+                             f"({', '.join(builtin_specs())}) nor an existing file")
+        try:
+            raw, src = tomllib.loads(p.read_text(encoding="utf-8")), str(p)
+        except tomllib.TOMLDecodeError as e:
+            raise InputError(f"--spec: {p} is not valid TOML: {e}") from None
+    bad = set(raw) - {"disperse", "groups", "scale", "description"}
+    if bad:
+        raise InputError(f"dispersions: unknown key {sorted(bad)[0]!r}; allowed: disperse, groups, scale, description")
+    scale = raw.get("scale", 1.0)
+    if isinstance(scale, bool) or not isinstance(scale, (int, float)) or not 0 <= scale <= 10:
+        raise InputError(f"dispersions.scale: {scale!r} is not a number in 0-10")
+    items: dict[str, Dispersion] = {}
+    groups = raw.get("groups", [])
+    if not isinstance(groups, list):
+        raise InputError(f"dispersions.groups: {groups!r} is not a list of group names")
+    for g in groups:
+        if g not in GROUPS:
+            raise InputError(f"dispersions.groups: {g!r} is not a group; allowed: {', '.join(GROUPS)}")
+        for entry in GROUPS[g]:
+            d = Dispersion(entry["key"], entry["dist"], {k: v for k, v in entry.items() if k not in ("key", "dist")})
+            for k in ("sigma", "half_width"):
+                if k in d.params:
+                    d.params[k] *= scale
+            items[d.key] = d
+    tables = raw.get("disperse", [])
+    if not isinstance(tables, list):
+        raise InputError("dispersions.disperse: write each as a [[disperse]] table")
+    for i, tbl in enumerate(tables):
+        d = _item(tbl, f"disperse[{i}]")
+        items[d.key] = d  # an explicit entry replaces the group's
+    if not items:
+        raise InputError("dispersions: the spec disperses nothing; add groups or [[disperse]] tables")
+    return DispersionSpec(list(items.values()), src, raw)
+
+
+def draw(spec: DispersionSpec, rng: np.random.Generator, nominal: dict) -> dict:
+    """Draw one run's inputs: {key: value (SI)}. ``nominal`` maps key -> the scenario's value."""
+    return {d.key: d.draw(rng, nominal[d.key]) for d in spec.items}
+
+
+def nominal_values(spec: DispersionSpec, scenario) -> dict:
+    out = {}
+    for d in spec.items:
+        v = scenario.values[d.section][d.name]
+        out[d.key] = v[d.index] if d.index is not None else v
+    return out
+
+
+def apply(raw: dict, drawn: dict, scenario_values: dict) -> dict:
+    """The raw scenario table with the drawn values (SI numbers) written in."""
+    import copy
+
+    raw = copy.deepcopy(raw)
+    for key, value in drawn.items():
+        m = _KEY.match(key)
+        sec, name, idx = m.group(1), m.group(2), m.group(3)
+        tbl = raw.setdefault(sec, {})
+        if idx is not None:
+            vec = list(scenario_values[sec][name]) if name not in tbl else [
+                parse_quantity(x, SCHEMA[sec][name][0][5:]) for x in tbl[name]]
+            vec[int(idx)] = value
+            tbl[name] = vec
+        else:
+            tbl[name] = value
+    return raw

@@ -1,0 +1,344 @@
+"""Monte Carlo campaigns: dispersed closed-loop descents in batches, on local cores or a Dask cluster,
+stored one row per run in a Parquet dataset that survives interruption.
+
+Layout of a campaign directory::
+
+    DIR/manifest.json            package version, scenario (its full table), spec, master seed, count
+    DIR/runs/part-000000-000049.parquet   one file per finished batch (written atomically)
+
+Run i draws its inputs from ``SeedSequence(seed, spawn_key=(i, 0))`` and its flight noise from
+``spawn_key=(i, 1)``: the i-th children of the master seed, the same whatever the number of
+workers, the batch size or the order in which batches finish.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import InputError
+
+MANIFEST = "manifest.json"
+RUNS = "runs"
+EVENT_COLUMNS = ("ignition", "throttle_up", "throttle_recovery", "p64", "high_gate", "antenna_position_2",
+                 "p65", "p66", "lr_altitude_update", "lr_velocity_update", "low_level", "contact_light",
+                 "touchdown", "impact", "propellant_depleted")
+#: the history is not stored in campaigns: sample it coarsely (the kernel runs faster)
+CAMPAIGN_HISTORY_INTERVAL = 10.0
+
+
+def run_seeds(master_seed: int, run_id: int) -> tuple[np.random.SeedSequence, int]:
+    """(input-drawing SeedSequence, flight noise seed) of run ``run_id``."""
+    draw_ss = np.random.SeedSequence(master_seed, spawn_key=(run_id, 0))
+    noise = int(np.random.SeedSequence(master_seed, spawn_key=(run_id, 1)).generate_state(1, np.uint32)[0])
+    return draw_ss, noise
+
+
+@dataclass
+class CampaignConfig:
+    scenario_raw: dict
+    scenario_source: str
+    spec_raw: dict
+    spec_source: str
+    seed: int
+    runs: int
+
+    def manifest(self) -> dict:
+        from .. import __version__
+
+        return {"package": "apollo-descent", "version": __version__, "scenario": self.scenario_raw,
+                "scenario_source": self.scenario_source, "spec": self.spec_raw, "spec_source": self.spec_source,
+                "seed": self.seed, "runs": self.runs, "created": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())}
+
+    def same_campaign(self, m: dict) -> bool:
+        return m.get("scenario") == self.scenario_raw and m.get("spec") == self.spec_raw and m.get("seed") == self.seed
+
+
+class _Worker:
+    """Per-process state of a batch: the validated base scenario and spec (built once)."""
+
+    cache: dict = {}
+
+    @classmethod
+    def get(cls, scenario_raw, scenario_source, spec_raw):
+        key = json.dumps([scenario_raw, spec_raw], sort_keys=True, default=str)
+        if key not in cls.cache:
+            from ..sim.scenario import build_scenario
+            from .dispersions import load_spec, nominal_values
+
+            base = build_scenario(scenario_raw, scenario_source)
+            spec = load_spec(spec_raw)
+            cls.cache = {key: (base, spec, nominal_values(spec, base))}
+        return cls.cache[key]
+
+
+def scenario_for_run(scenario_raw, scenario_source, spec_raw, seed, run_id, history_interval=None):
+    """The scenario of run ``run_id`` (drawn inputs applied, its noise seed) and the drawn inputs."""
+    from ..sim.scenario import build_scenario
+    from .dispersions import apply, draw
+
+    base, spec, nominal = _Worker.get(scenario_raw, scenario_source, spec_raw)
+    draw_ss, noise = run_seeds(seed, run_id)
+    drawn = draw(spec, np.random.default_rng(draw_ss), nominal)
+    raw = apply(scenario_raw, drawn, base.values)
+    raw.setdefault("sim", {})["seed"] = noise
+    if history_interval is not None:
+        raw["sim"]["history_interval"] = history_interval
+    return build_scenario(raw, f"{scenario_source} run {run_id}"), drawn, noise
+
+
+def fly_run(scenario_raw, scenario_source, spec_raw, seed, run_id) -> dict:
+    """Fly one dispersed run and return its row (a run that raises is recorded with its error)."""
+    from ..sim.run import fly_scenario
+
+    row: dict = {"run_id": int(run_id)}
+    try:
+        sc, drawn, noise = scenario_for_run(scenario_raw, scenario_source, spec_raw, seed, run_id,
+                                            CAMPAIGN_HISTORY_INTERVAL)
+        row["seed"] = noise
+        row.update({f"in.{k}": float(v) if not isinstance(v, (str, bool)) else str(v) for k, v in drawn.items()})
+        r = fly_scenario(sc)
+        row.update(result_row(r))
+    except Exception as exc:  # noqa: BLE001 - a failing run is data, the campaign goes on
+        row.setdefault("seed", run_seeds(seed, run_id)[1])
+        row["outcome"] = "error"
+        row["error"] = f"{type(exc).__name__}: {exc}"
+    return row
+
+
+def result_row(r) -> dict:
+    td = r.touchdown
+    st = r.info.get("state_at_touchdown", {})
+    pos = st.get("position_m", [math.nan] * 3)
+    row = {
+        "outcome": r.outcome, "error": "",
+        "vertical_velocity_mps": _f(td["vertical_velocity_mps"]),
+        "horizontal_velocity_mps": _f(td["horizontal_velocity_mps"]),
+        "tilt_deg": _f(td["tilt_deg"]), "miss_distance_m": _f(td["miss_distance_m"]),
+        "landing_downrange_m": _f(pos[1]), "landing_crossrange_m": _f(pos[2]),
+        "propellant_remaining_kg": _f(td["propellant_remaining_kg"]), "propellant_used_kg": _f(r.propellant_used_kg),
+        "alarms": ",".join(sorted({a["code"] for a in r.alarms})),
+        "n_alarms": len(r.alarms),
+        "nav_alt_err_p64_m": _f(r.info.get("nav_alt_err_at_p64_m")),
+        "throttle_duration_s": _f(_event_t(r, "p64") - _event_t(r, "throttle_recovery")),
+    }
+    for name in EVENT_COLUMNS:
+        row[f"t.{name}"] = _event_t(r, name)
+    return row
+
+
+def _f(x) -> float:
+    try:
+        return float(x) if x is not None else math.nan
+    except (TypeError, ValueError):
+        return math.nan
+
+
+def _event_t(r, name) -> float:
+    e = r.event(name)
+    return float(e["t"]) if e is not None else math.nan
+
+
+def run_batch(job) -> list[dict]:
+    scenario_raw, scenario_source, spec_raw, seed, run_ids = job
+    return [fly_run(scenario_raw, scenario_source, spec_raw, seed, i) for i in run_ids]
+
+
+# ---------------------------------------------------------------------------------------------
+# storage
+# ---------------------------------------------------------------------------------------------
+
+
+def finished_ids(outdir: Path) -> set[int]:
+    import pyarrow.parquet as pq
+
+    ids: set[int] = set()
+    d = Path(outdir) / RUNS
+    if d.is_dir():
+        for f in sorted(d.glob("part-*.parquet")):
+            ids.update(int(i) for i in pq.read_table(f, columns=["run_id"]).column("run_id").to_pylist())
+    return ids
+
+
+def write_batch(outdir: Path, rows: list[dict]) -> Path:
+    """Write one finished batch atomically (temporary file, then rename)."""
+    import pandas as pd
+
+    d = Path(outdir) / RUNS
+    d.mkdir(parents=True, exist_ok=True)
+    ids = [r["run_id"] for r in rows]
+    path = d / f"part-{min(ids):06d}-{max(ids):06d}.parquet"
+    tmp = path.with_suffix(".parquet.tmp")
+    pd.DataFrame(rows).sort_values("run_id").to_parquet(tmp, index=False)
+    os.replace(tmp, path)
+    return path
+
+
+def load_runs(outdir) -> pd.DataFrame:  # noqa: F821
+    """All finished rows of a campaign, sorted by run id."""
+    import pandas as pd
+
+    d = Path(outdir) / RUNS
+    files = sorted(d.glob("part-*.parquet")) if d.is_dir() else []
+    if not files:
+        raise InputError(f"campaign: {outdir} holds no finished runs (no {RUNS}/part-*.parquet)")
+    df = pd.concat([pd.read_parquet(f) for f in files], ignore_index=True)
+    return df.sort_values("run_id").reset_index(drop=True)
+
+
+def read_manifest(outdir) -> dict:
+    p = Path(outdir) / MANIFEST
+    if not p.is_file():
+        raise InputError(f"campaign: {outdir} is not a campaign directory (no {MANIFEST})")
+    return json.loads(p.read_text(encoding="utf-8"))
+
+
+# ---------------------------------------------------------------------------------------------
+# execution
+# ---------------------------------------------------------------------------------------------
+
+
+class Progress:
+    """A one-line progress bar on a stream: runs done, runs/s, ETA."""
+
+    def __init__(self, total, done=0, stream=None, width=30):
+        self.total, self.done, self.start_done = total, done, done
+        self.t0 = time.perf_counter()
+        self.stream, self.width = stream, width
+        self._last = 0.0
+
+    def update(self, n, force=False):
+        self.done += n
+        now = time.perf_counter()
+        if self.stream is None or (not force and now - self._last < 0.2 and self.done < self.total):
+            return
+        self._last = now
+        rate = (self.done - self.start_done) / max(now - self.t0, 1e-9)
+        left = (self.total - self.done) / rate if rate > 0 else math.inf
+        frac = self.done / max(self.total, 1)
+        bar = "#" * int(self.width * frac) + "-" * (self.width - int(self.width * frac))
+        eta = f"{left:5.0f} s" if math.isfinite(left) else "    ?"
+        self.stream.write(f"\r[{bar}] {self.done}/{self.total} runs  {rate:6.1f} runs/s  ETA {eta} ")
+        self.stream.flush()
+
+    def close(self):
+        if self.stream is not None:
+            self.update(0, force=True)
+            self.stream.write("\n")
+            self.stream.flush()
+
+    @property
+    def rate(self) -> float:
+        return (self.done - self.start_done) / max(time.perf_counter() - self.t0, 1e-9)
+
+
+def run_campaign(outdir, config: CampaignConfig, workers: int | None = None, scheduler: str | None = None,
+                 resume: bool = False, batch_size: int = 25, progress_stream=None) -> dict:
+    """Run (or resume) a campaign into ``outdir``. Returns {"done", "new", "seconds", "rate"}."""
+    outdir = Path(outdir)
+    mpath = outdir / MANIFEST
+    if mpath.exists():
+        if not resume:
+            raise InputError(f"--out: {outdir} already holds a campaign; add --resume to continue it, or give a "
+                             "new directory")
+        m = read_manifest(outdir)
+        if not config.same_campaign(m):
+            raise InputError(f"--resume: {outdir} holds a different campaign (scenario, spec or seed differ)")
+        if config.runs < m["runs"]:
+            config.runs = m["runs"]
+    elif outdir.exists() and any(outdir.iterdir()):
+        raise InputError(f"--out: {outdir} is not empty and holds no campaign; give a new or empty directory")
+    outdir.mkdir(parents=True, exist_ok=True)
+    m = config.manifest()
+    tmp = mpath.with_suffix(".json.tmp")
+    tmp.write_text(json.dumps(m, indent=2, default=str) + "\n", encoding="utf-8")
+    os.replace(tmp, mpath)
+    # remove partial writes of an interrupted run
+    for f in (outdir / RUNS).glob("*.tmp") if (outdir / RUNS).is_dir() else []:
+        f.unlink()
+    done = finished_ids(outdir)
+    todo = [i for i in range(config.runs) if i not in done]
+    jobs = [(config.scenario_raw, config.scenario_source, config.spec_raw, config.seed, todo[k:k + batch_size])
+            for k in range(0, len(todo), batch_size)]
+    bar = Progress(config.runs, len(done), progress_stream)
+    t0 = time.perf_counter()
+    new = 0
+    try:
+        for rows in _execute(jobs, workers, scheduler):
+            write_batch(outdir, rows)
+            new += len(rows)
+            bar.update(len(rows))
+    finally:
+        bar.close()
+    secs = time.perf_counter() - t0
+    return {"done": len(done) + new, "new": new, "seconds": secs, "rate": new / secs if secs > 0 else math.nan}
+
+
+def _execute(jobs, workers, scheduler):
+    """Yield each batch's rows as it finishes."""
+    if not jobs:
+        return
+    if scheduler:
+        yield from _execute_dask(jobs, scheduler)
+        return
+    workers = workers or os.cpu_count() or 1
+    if workers == 1:
+        for job in jobs:
+            yield run_batch(job)
+        return
+    import concurrent.futures as cf
+    import multiprocessing as mp
+
+    # the first batch in this process: compiles (or loads) the flight software once, before the
+    # workers fork and would each compile it
+    yield run_batch(jobs[0])
+    jobs = jobs[1:]
+    if not jobs:
+        return
+
+    ctx = mp.get_context("fork") if hasattr(os, "fork") else mp.get_context("spawn")
+    pool = cf.ProcessPoolExecutor(max_workers=workers, mp_context=ctx)
+    try:
+        futures = [pool.submit(run_batch, job) for job in jobs]
+        for fut in cf.as_completed(futures):
+            yield fut.result()
+    except BaseException:
+        for f in futures:
+            f.cancel()
+        pool.shutdown(wait=False, cancel_futures=True)
+        for p in list(getattr(pool, "_processes", {}).values()):
+            p.terminate()
+        raise
+    else:
+        pool.shutdown()
+
+
+def _execute_dask(jobs, scheduler):
+    try:
+        from distributed import Client, as_completed
+    except ImportError:
+        raise InputError("--scheduler: dask.distributed is not installed; "
+                         "pip install 'apollo-descent[cluster]'") from None
+    if isinstance(scheduler, str):
+        if not scheduler.startswith(("tcp://", "tls://", "inproc://", "ucx://")):
+            raise InputError(f"--scheduler: {scheduler!r} is not a scheduler address such as tcp://HOST:8786")
+        try:
+            client = Client(scheduler, timeout="20s")
+        except OSError as e:
+            raise InputError(f"--scheduler: cannot reach {scheduler}: {e}") from None
+        own = True
+    else:  # a Client given by the caller (tests: a LocalCluster on loopback)
+        client, own = scheduler, False
+    try:
+        futures = client.map(run_batch, jobs, pure=False)
+        for fut in as_completed(futures):
+            yield fut.result()
+    finally:
+        if own:
+            client.close()
