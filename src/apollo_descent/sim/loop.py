@@ -959,7 +959,8 @@ def fly_kernel(K, P, RDR, TGB, TGA, IGN, TLAND, S_TLAND, R0, V0, DR0, DV0, XS, H
                 rateRB[:] = 0.0
             thB, rateB = follow_reference(thB, rateB, thRB, rateRB, 0.1, P)
             CBP = gimbal_matrix(thB[0], thB[1], thB[2])
-            if drift[0] != 0.0 or drift[1] != 0.0 or drift[2] != 0.0:
+            if k % n_serv == 0 and (drift[0] != 0.0 or drift[1] != 0.0 or drift[2] != 0.0):
+                # the platform drifts by micro-radians per pass: updated every 2 s
                 Mpl = small_rotation(axpy(t - t_start, drift, phi0))
             CBPI = mxm(CBP, Mpl) if not aligned else CBP
             uT = mtxv(CBPI, u_thr_B)
