@@ -151,6 +151,8 @@ def build_parser() -> argparse.ArgumentParser:
             "does not apply); messages go to stderr"
         ),
     )
+    fly.add_argument("--report", action="store_true",
+                     help="with --out: also write DIR/report.html, a self-contained page with tables and plots")
     fly.add_argument("--from-campaign", metavar="DIR",
                      help="fly one run of a Monte Carlo campaign again, alone, with its full history (with --run)")
     fly.add_argument("--run", type=int, metavar="ID", help="the run id for --from-campaign")
@@ -198,7 +200,20 @@ def build_parser() -> argparse.ArgumentParser:
     mc.add_argument("--batch", type=int, default=25, metavar="N", help="runs per batch (default 25)")
     mc.add_argument("--resume", action="store_true", help="continue an interrupted campaign in DIR")
     mc.add_argument("--json", action="store_true", help="summary: print the statistics as JSON")
+    mc.add_argument("--report", action="store_true", help="also write DIR/report.html (statistics and plots)")
     mc.add_argument("--plots", metavar="DIR", help="summary: write the plots here (default DIR/plots)")
+
+    rep = commands.add_parser(
+        "report", formatter_class=argparse.RawDescriptionHelpFormatter,
+        help="write a self-contained HTML report of a flight (fly --out) or campaign (montecarlo --out) directory",
+        description=("Write one self-contained HTML file (no network needed to open it) with the tables and\n"
+                     "inline SVG plots of a flight directory written by 'fly --out', or the statistics and\n"
+                     "plots of a campaign directory written by 'montecarlo --out'."),
+        epilog=f"examples:\n  {PROG} fly r695 --out runs/r695 && {PROG} report runs/r695\n"
+               f"  {PROG} report mc/a11 --out a11-campaign.html")
+    rep.add_argument("dir", metavar="DIR", help="a flight or campaign directory")
+    rep.add_argument("--out", metavar="FILE", help="the HTML file (default DIR/report.html)")
+    rep.add_argument("--force", action="store_true", help="replace an existing report file")
 
     target = commands.add_parser(
         "target",
@@ -253,11 +268,13 @@ def main(argv: list[str] | None = None) -> int:
         except SystemExit as stop:  # --help, --version
             return stop.code if isinstance(stop.code, int) else 0
         if args.command is None:
-            raise _UsageError(f"choose a command: fly, target, montecarlo (see '{PROG} --help')")
+            raise _UsageError(f"choose a command: fly, target, montecarlo, report (see '{PROG} --help')")
         if args.command == "target":
             return _target(args, sys.stdout, sys.stderr)
         if args.command == "montecarlo":
             return _montecarlo(args, sys.stdout, sys.stderr)
+        if args.command == "report":
+            return _report(args, sys.stdout, sys.stderr)
         return _fly(args, sys.stdout, sys.stderr)
     except (_UsageError, InputError, ValueError) as exc:
         return _fail(str(exc))
@@ -288,10 +305,18 @@ def _fly(args, out, err) -> int:
         scenario = api.campaign_run_scenario(args.from_campaign, args.run)
     else:
         scenario = api.load_scenario(args.scenario, overrides=args.set or None, targets=args.targets)
+    if args.report and outdir is None:
+        raise InputError("--report: give --out DIR too (the report is written to DIR/report.html)")
     _maybe_announce_compile(err)
     result = api.fly(scenario)
     summary = result.summary
-    files = write_outputs(result, outdir) if outdir is not None else []
+    meta = {"source": getattr(scenario, "source", ""), "description": getattr(scenario, "description", ""),
+            "constants": getattr(scenario, "constants_name", "")}
+    files = write_outputs(result, outdir, meta) if outdir is not None else []
+    if args.report and outdir is not None:
+        from apollo_descent.report.html import write_report
+
+        files.append(write_report(outdir))
     if args.json:
         print(json.dumps(summary), file=out)
         if files:
@@ -299,6 +324,18 @@ def _fly(args, out, err) -> int:
     else:
         out.write(render_text(summary, _constant_set_name(scenario, result), outdir, files))
     out.flush()  # a closed pipe shows up here, inside main's handlers
+    return 0
+
+
+def _report(args, out, err) -> int:
+    from apollo_descent.report.html import write_report
+
+    d = Path(args.dir)
+    if not d.is_dir():
+        raise InputError(f"report: {args.dir!r} is not a directory (give a 'fly --out' or 'montecarlo --out' DIR)")
+    target = _check_outfile(args.out or str(d / "report.html"), args.force)
+    path = write_report(d, target)
+    print(f"report written to {path}", file=out)
     return 0
 
 
@@ -320,6 +357,10 @@ def _montecarlo(args, out, err) -> int:
         pdir = Path(args.plots) if args.plots else Path(args.dir) / "plots"
         files = plots(df, s, pdir)
         print(f"plots: {', '.join(str(f) for f in files)}", file=err if args.json else out)
+        if args.report:
+            from apollo_descent.report.html import write_report
+
+            print(f"report written to {write_report(args.dir)}", file=err if args.json else out)
         return 0
     if args.dir:
         raise InputError(f"montecarlo: unexpected argument {args.dir!r} (campaigns go to --out DIR)")
@@ -331,6 +372,10 @@ def _montecarlo(args, out, err) -> int:
                           resume=args.resume, batch_size=args.batch, progress_stream=err)
     print(f"{res['done']} runs in {args.out} ({res['new']} new, {res['rate']:.1f} runs/s); "
           f"summary: {PROG} montecarlo summary {args.out}", file=out)
+    if args.report:
+        from apollo_descent.report.html import write_report
+
+        print(f"report written to {write_report(args.out)}", file=out)
     return 0
 
 
@@ -496,8 +541,10 @@ def _check_outdir(path: str, force: bool) -> Path:
     return outdir
 
 
-def write_outputs(result, outdir) -> list[Path]:
-    """Write the time histories, the summary and the plots of ``result`` into ``outdir``."""
+def write_outputs(result, outdir, meta: dict | None = None) -> list[Path]:
+    """Write the time histories, the summary, result.json (what 'report' needs) and the plots of
+    ``result`` into ``outdir``."""
+    from apollo_descent.report.html import save_flight
     from apollo_descent.report.plots import flight_plots
 
     outdir = Path(outdir)
@@ -507,7 +554,8 @@ def write_outputs(result, outdir) -> list[Path]:
     history.to_parquet(parquet, index=False)
     history.to_csv(csv, index=False)
     summary.write_text(json.dumps(result.summary, indent=2) + "\n", encoding="utf-8")
-    return [parquet, csv, summary, *flight_plots(result, outdir)]
+    saved = save_flight(result, outdir, meta or {})
+    return [parquet, csv, summary, saved, *flight_plots(result, outdir)]
 
 
 def _maybe_announce_compile(stream=None) -> bool:

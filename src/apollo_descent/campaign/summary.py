@@ -143,15 +143,29 @@ def render(s: dict, manifest: dict | None = None) -> str:
 
 def plots(df, s: dict, outdir) -> list[Path]:
     """landing.png (scatter with the ellipses over the site), histograms.png, influence.png."""
+    outdir = Path(outdir)
+    outdir.mkdir(parents=True, exist_ok=True)
+    paths = []
+    for name, _caption, fig in figures(df, s):
+        paths.append(outdir / f"{name}.png")
+        fig.savefig(paths[-1])
+    return paths
+
+
+FIGURE_CAPTIONS = {"landing": "landing points with the 1- and 3-sigma ellipses over the site",
+                   "histograms": "touchdown statistics of the landed runs",
+                   "influence": "outcome against the most influential dispersed inputs"}
+
+
+def figures(df, s: dict) -> list:
+    """(name, caption, Figure) of the campaign plots."""
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
     from matplotlib.patches import Ellipse
 
-    outdir = Path(outdir)
-    outdir.mkdir(parents=True, exist_ok=True)
     colors = {"landed": "#2ca02c", "hard_landing": "#ff7f0e", "crashed": "#d62728", "out_of_propellant": "#9467bd",
               "aborted": "#7f7f7f", "error": "#000000"}
-    paths = []
+    figs = []
     fig = Figure(figsize=(8.5, 7.5), dpi=110, layout="constrained")
     FigureCanvasAgg(fig)
     ax = fig.subplots()
@@ -174,8 +188,7 @@ def plots(df, s: dict, outdir) -> list[Path]:
     ax.grid(True, color="0.85")
     ax.legend(loc="best", fontsize=8)
     ax.set_title(f"landing dispersion, {s['runs']} runs: {100 * s['success_rate']:.1f} % landed safely")
-    paths.append(outdir / "landing.png")
-    fig.savefig(paths[-1])
+    figs.append(("landing", FIGURE_CAPTIONS["landing"], fig))
 
     fig = Figure(figsize=(10, 7), dpi=110, layout="constrained")
     FigureCanvasAgg(fig)
@@ -195,8 +208,7 @@ def plots(df, s: dict, outdir) -> list[Path]:
         ax.set_ylabel("runs")
         ax.grid(True, color="0.85")
     fig.suptitle("touchdown statistics of the landed runs")
-    paths.append(outdir / "histograms.png")
-    fig.savefig(paths[-1])
+    figs.append(("histograms", FIGURE_CAPTIONS["histograms"], fig))
 
     infl = s["influence"][:4]
     fig = Figure(figsize=(10, 3.2 * max(1, (len(infl) + 1) // 2)), dpi=110, layout="constrained")
@@ -218,6 +230,5 @@ def plots(df, s: dict, outdir) -> list[Path]:
     for ax in axes[len(infl):]:
         ax.set_visible(False)
     fig.suptitle("outcome against the most influential dispersed inputs")
-    paths.append(outdir / "influence.png")
-    fig.savefig(paths[-1])
-    return paths
+    figs.append(("influence", FIGURE_CAPTIONS["influence"], fig))
+    return figs

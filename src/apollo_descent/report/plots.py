@@ -36,6 +36,18 @@ LOWCRIT_PCT = 57.0
 LPD_VISIBILITY_DEG = 65.0
 
 
+PLOT_TITLES = ("descent profile (cf. R-695 Fig 2)", "thrust and guidance thrust command (cf. R-695 Fig 5)",
+               "altitude and altitude rate", "pitch and LPD angle", "propellant and mass estimate",
+               "landing radar: Delta-H and radar altitude", "navigation errors")
+
+
+def flight_figures(result) -> list:
+    """(file name, title, matplotlib Figure) of each flight plot, in the order of PLOT_FILES."""
+    h = _History(result)
+    makers = (_profile, _thrust, _altitude_rate, _attitude, _propellant, _radar, _navigation)
+    return [(name, title, make(h)) for name, title, make in zip(PLOT_FILES, PLOT_TITLES, makers, strict=True)]
+
+
 def flight_plots(result, outdir) -> list[Path]:
     """Write the PNG plots of ``result`` (a :class:`~apollo_descent.sim.result.Result`) into ``outdir``.
 
@@ -44,11 +56,8 @@ def flight_plots(result, outdir) -> list[Path]:
     """
     outdir = Path(outdir)
     outdir.mkdir(parents=True, exist_ok=True)
-    h = _History(result)
-    makers = (_profile, _thrust, _altitude_rate, _attitude, _propellant, _radar, _navigation)
     paths = []
-    for name, make in zip(PLOT_FILES, makers, strict=True):
-        fig = make(h)
+    for name, _title, fig in flight_figures(result):
         path = outdir / name
         fig.savefig(path)
         paths.append(path)
