@@ -25,7 +25,7 @@ from apollo_descent.sim.result import EVENT_FIELDS, HISTORY_COLUMNS, TOUCHDOWN_F
 from test_plots import PNG_SIGNATURE, fake_result
 
 SUMMARY_KEYS = {"scenario", "outcome", "events", "touchdown", "propellant_used_kg", "alarms"}
-ALL_FILES = {"history.parquet", "history.csv", "summary.json", *PLOT_FILES}
+ALL_FILES = {"history.parquet", "history.csv", "summary.json", "result.json", *PLOT_FILES}
 
 
 class FakeScenario:
