@@ -151,6 +151,15 @@ def build_parser() -> argparse.ArgumentParser:
             "does not apply); messages go to stderr"
         ),
     )
+    fly.add_argument("--live", action="store_true",
+                     help="show the descent as the crew saw it (DSKY program, verb/noun, registers, alarms, "
+                          "cross-pointers, thrust, propellant, a picture of the approach) at real time or faster")
+    fly.add_argument("--speed", type=float, default=1.0, metavar="X", help="with --live: X times real time (default 1)")
+    fly.add_argument("--pilot", action="store_true",
+                     help="with --live: fly it yourself: arrows redesignate in P64, p takes over in P66, "
+                          "up/down step the ROD switch in P66")
+    fly.add_argument("--from", dest="t_from", type=float, default=-10.0, metavar="T",
+                     help="with --live: start the view T seconds after ignition (default -10)")
     fly.add_argument("--report", action="store_true",
                      help="with --out: also write DIR/report.html, a self-contained page with tables and plots")
     fly.add_argument("--from-campaign", metavar="DIR",
@@ -215,6 +224,12 @@ def build_parser() -> argparse.ArgumentParser:
     rep.add_argument("--out", metavar="FILE", help="the HTML file (default DIR/report.html)")
     rep.add_argument("--force", action="store_true", help="replace an existing report file")
 
+    rp = commands.add_parser("replay", help="fly a recorded flight (a result.json of fly --out) again, exactly",
+                             description="Fly again the scenario recorded in a result.json written by "
+                                         "'fly --out DIR' (a live, piloted flight included: its inputs are in "
+                                         "the record) and check that the flight is the same.")
+    rp.add_argument("file", metavar="FILE", help="DIR/result.json of a flight")
+
     target = commands.add_parser(
         "target",
         formatter_class=argparse.RawDescriptionHelpFormatter,
@@ -268,13 +283,15 @@ def main(argv: list[str] | None = None) -> int:
         except SystemExit as stop:  # --help, --version
             return stop.code if isinstance(stop.code, int) else 0
         if args.command is None:
-            raise _UsageError(f"choose a command: fly, target, montecarlo, report (see '{PROG} --help')")
+            raise _UsageError(f"choose a command: fly, target, montecarlo, report, replay (see '{PROG} --help')")
         if args.command == "target":
             return _target(args, sys.stdout, sys.stderr)
         if args.command == "montecarlo":
             return _montecarlo(args, sys.stdout, sys.stderr)
         if args.command == "report":
             return _report(args, sys.stdout, sys.stderr)
+        if args.command == "replay":
+            return _replay(args, sys.stdout, sys.stderr)
         return _fly(args, sys.stdout, sys.stderr)
     except (_UsageError, InputError, ValueError) as exc:
         return _fail(str(exc))
@@ -305,13 +322,15 @@ def _fly(args, out, err) -> int:
         scenario = api.campaign_run_scenario(args.from_campaign, args.run)
     else:
         scenario = api.load_scenario(args.scenario, overrides=args.set or None, targets=args.targets)
+    if args.live or args.pilot:
+        return _fly_live(args, scenario, outdir, out, err)
     if args.report and outdir is None:
         raise InputError("--report: give --out DIR too (the report is written to DIR/report.html)")
     _maybe_announce_compile(err)
     result = api.fly(scenario)
     summary = result.summary
     meta = {"source": getattr(scenario, "source", ""), "description": getattr(scenario, "description", ""),
-            "constants": getattr(scenario, "constants_name", "")}
+            "constants": getattr(scenario, "constants_name", ""), "scenario_raw": getattr(scenario, "raw", {})}
     files = write_outputs(result, outdir, meta) if outdir is not None else []
     if args.report and outdir is not None:
         from apollo_descent.report.html import write_report
@@ -325,6 +344,58 @@ def _fly(args, out, err) -> int:
         out.write(render_text(summary, _constant_set_name(scenario, result), outdir, files))
     out.flush()  # a closed pipe shows up here, inside main's handlers
     return 0
+
+
+def _fly_live(args, scenario, outdir, out, err) -> int:
+    from apollo_descent.crew.live import LiveFlight, run_live
+
+    if not args.live:
+        raise InputError("--pilot: only with --live")
+    if not (0.05 <= args.speed <= 1000.0) or not math.isfinite(args.speed):
+        raise InputError(f"--speed: {args.speed!r} is out of range; allowed: 0.05 to 1000 times real time")
+    if not -700.0 <= args.t_from <= 1500.0:
+        raise InputError(f"--from: {args.t_from!r} is out of range; allowed: -700 to 1500 s from ignition")
+    tty = out.isatty() and sys.stdin.isatty()
+    if args.pilot and not tty:
+        raise InputError("--pilot needs a terminal (stdin and stdout a TTY); without one, --live prints lines")
+    _maybe_announce_compile(err)
+    flight = LiveFlight(scenario.raw, scenario.source)
+    run_live(flight, speed=args.speed, pilot=args.pilot, t_start=args.t_from, stream=out, tty=tty)
+    result = flight.result
+    meta = {"source": scenario.source, "description": scenario.description, "constants": scenario.constants_name,
+            "scenario_raw": flight.scenario_raw()}
+    files = write_outputs(result, outdir, meta) if outdir is not None else []
+    out.write(render_text(result.summary, _constant_set_name(scenario, result), outdir, files))
+    if result.info.get("crew_inputs"):
+        out.write(f"crew inputs: {len(result.info['crew_inputs'])} recorded"
+                  + (f"; replay with: {PROG} replay {Path(outdir) / 'result.json'}\n" if outdir else
+                     " (add --out DIR to keep them for replay)\n"))
+    out.flush()
+    return 0
+
+
+def _replay(args, out, err) -> int:
+    api = importlib.import_module("apollo_descent.api")
+    from apollo_descent.sim.scenario import build_scenario
+
+    p = Path(args.file)
+    if not p.is_file():
+        raise InputError(f"replay: {args.file!r} is not a file (give the result.json written by 'fly --out DIR')")
+    try:
+        data = json.loads(p.read_text(encoding="utf-8"))
+        raw = data["meta"]["scenario_raw"]
+    except (ValueError, KeyError, TypeError):
+        raise InputError(f"replay: {args.file} holds no recorded scenario (it must be a result.json of "
+                         "'fly --out DIR', version 0.1 or later)") from None
+    _maybe_announce_compile(err)
+    result = api.fly(build_scenario(raw, f"<replay of {p}>"))
+    out.write(render_text(result.summary, result.info.get("constants", "n/a"), None, []))
+    rec = {k: data.get(k) for k in ("outcome", "propellant_used_kg")}
+    same = (result.outcome == rec["outcome"] and abs(result.propellant_used_kg - rec["propellant_used_kg"]) < 1e-6
+            and [e["name"] for e in result.events] == [e["name"] for e in data.get("events", [])])
+    out.write("replayed exactly: same events, outcome and propellant as recorded\n" if same else
+              "WARNING: the replay differs from the record (different package version?)\n")
+    return 0 if same else 1
 
 
 def _report(args, out, err) -> int:

@@ -55,10 +55,23 @@ def _configure_numba(numba) -> None:
     if not os.environ.get("NUMBA_CACHE_DIR"):
         d = cache_dir()
         try:
+            if not d.exists():
+                _prune(d.parent, keep=4)
             d.mkdir(parents=True, exist_ok=True)
             numba.config.CACHE_DIR = str(d)
         except OSError:
             pass  # unwritable home: numba falls back to its own locations
+
+
+def _prune(parent: Path, keep: int) -> None:
+    """Remove the caches of older source versions, keeping the ``keep`` most recently used."""
+    import shutil
+
+    if not parent.is_dir() or os.environ.get("APOLLO_DESCENT_CACHE"):
+        return
+    dirs = sorted((p for p in parent.iterdir() if p.is_dir() and len(p.name) == 16), key=lambda p: p.stat().st_mtime)
+    for old in dirs[:-keep] if len(dirs) > keep else []:
+        shutil.rmtree(old, ignore_errors=True)
 
 
 def kernel(fn=None, **options):
