@@ -19,6 +19,7 @@ from pathlib import Path
 
 from apollo_descent import __version__
 from apollo_descent.errors import InputError
+from apollo_descent.radar_signal import commands as radar_commands
 from apollo_descent.units import FT, LBM
 
 PROG = "apollo-descent"
@@ -224,6 +225,8 @@ def build_parser() -> argparse.ArgumentParser:
     rep.add_argument("--out", metavar="FILE", help="the HTML file (default DIR/report.html)")
     rep.add_argument("--force", action="store_true", help="replace an existing report file")
 
+    radar_commands.add_parsers(commands, _Parser)
+
     rp = commands.add_parser("replay", help="fly a recorded flight (a result.json of fly --out) again, exactly",
                              description="Fly again the scenario recorded in a result.json written by "
                                          "'fly --out DIR' (a live, piloted flight included: its inputs are in "
@@ -283,7 +286,8 @@ def main(argv: list[str] | None = None) -> int:
         except SystemExit as stop:  # --help, --version
             return stop.code if isinstance(stop.code, int) else 0
         if args.command is None:
-            raise _UsageError(f"choose a command: fly, target, montecarlo, report, replay (see '{PROG} --help')")
+            raise _UsageError(f"choose a command: fly, target, montecarlo, report, replay, radar-test, radar-sim "
+                              f"(see '{PROG} --help')")
         if args.command == "target":
             return _target(args, sys.stdout, sys.stderr)
         if args.command == "montecarlo":
@@ -292,6 +296,8 @@ def main(argv: list[str] | None = None) -> int:
             return _report(args, sys.stdout, sys.stderr)
         if args.command == "replay":
             return _replay(args, sys.stdout, sys.stderr)
+        if args.command in radar_commands.COMMANDS:
+            return radar_commands.run(args, sys.stdout, sys.stderr)
         return _fly(args, sys.stdout, sys.stderr)
     except (_UsageError, InputError, ValueError) as exc:
         return _fail(str(exc))
