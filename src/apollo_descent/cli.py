@@ -226,6 +226,9 @@ def build_parser() -> argparse.ArgumentParser:
     rep.add_argument("--force", action="store_true", help="replace an existing report file")
 
     radar_commands.add_parsers(commands, _Parser)
+    from apollo_descent.ground import optimal_commands
+
+    optimal_commands.add_parser(commands, _Parser)
 
     rp = commands.add_parser("replay", help="fly a recorded flight (a result.json of fly --out) again, exactly",
                              description="Fly again the scenario recorded in a result.json written by "
@@ -286,8 +289,8 @@ def main(argv: list[str] | None = None) -> int:
         except SystemExit as stop:  # --help, --version
             return stop.code if isinstance(stop.code, int) else 0
         if args.command is None:
-            raise _UsageError(f"choose a command: fly, target, montecarlo, report, replay, radar-test, radar-sim "
-                              f"(see '{PROG} --help')")
+            raise _UsageError("choose a command: fly, target, montecarlo, report, replay, optimal, radar-test, "
+                              f"radar-sim (see '{PROG} --help')")
         if args.command == "target":
             return _target(args, sys.stdout, sys.stderr)
         if args.command == "montecarlo":
@@ -296,6 +299,10 @@ def main(argv: list[str] | None = None) -> int:
             return _report(args, sys.stdout, sys.stderr)
         if args.command == "replay":
             return _replay(args, sys.stdout, sys.stderr)
+        if args.command == "optimal":
+            from apollo_descent.ground import optimal_commands
+
+            return optimal_commands.run(args, sys.stdout, sys.stderr)
         if args.command in radar_commands.COMMANDS:
             return radar_commands.run(args, sys.stdout, sys.stderr)
         return _fly(args, sys.stdout, sys.stderr)

@@ -17,7 +17,13 @@ Method: lossless convexification (Acikmese and Ploen, 2007).
   * Discretisation: N intervals, acceleration linear in time on each interval (first-order hold):
     ``v+ = v + h (a + a+)/2``, ``r+ = r + h v + h^2 (2 a + a+)/6``, ``z+ = z - h (sigma + sigma+)/(2 ve)``.
   * The relaxation is "lossless" when ``|u| = sigma`` at the optimum; every solution reports the
-    largest relative slack (``relaxation_gap``) so that this is checked, not assumed.
+    largest slack ``(sigma - |u|) m / T_max`` (``relaxation_gap``: thrust lost, as a fraction of the
+    maximum thrust) so that this is checked, not assumed. On the
+    flights it is below 1e-4. Where a slack shows (in practice: one node at the start of a
+    minimum-thrust arc, where the thrust direction barely matters), the propellant is still that of
+    ``sigma`` (the floor thrust burns), and the delivered ``|u| < sigma`` is the average over the
+    node interval of a flyable thrust of magnitude ``sigma`` whose direction varies: the
+    propellant is honest; ``thrust_N`` reports the delivered (average) thrust.
   * Each fixed-final-time problem is one second-order cone programme (cvxpy, Clarabel solver);
     the final time is found by a golden-section search on the propellant of those problems.
 
@@ -36,7 +42,10 @@ flight snapshots give them: ``[up, downrange, right]`` (up radial through the si
 along the track, negative before the site). Note that this triad is left-handed (right =
 downrange x up); cross products are taken in the right-handed ``[up, downrange, -right]`` and
 mapped back. The Moon spins about ``+right`` (the simulator's +YP) at 2.66169947e-6 rad/s, and
-velocities are relative to the surface. Times are seconds from the initial state.
+velocities are relative to the surface. The simulator erects the snapshot axes at the site at each
+snapshot time; they rotate with the Moon to within (crossrange / R) x (spin angle over the
+descent), about 1e-5 rad for a 5 km crossrange: the frame is taken as Moon-fixed. Times are
+seconds from the initial state.
 
 Constraint options (see :class:`Options` and :data:`CONSTRAINT_SETS`):
   * ``throttle="bounds"``: ``T_min <= |T| <= T_max`` (11 % to the 93 % maximum-thrust point): the
@@ -46,20 +55,25 @@ Constraint options (see :class:`Options` and :data:`CONSTRAINT_SETS`):
     assign each node to the maximum-thrust point (thrust above the middle of the forbidden band,
     ``(65 + 93)/2`` %) or to the permitted region (below it); re-solve with every node held on its
     side (``sigma = T_max e^-z`` or ``T_min e^-z <= sigma <= T_band e^-z``: convex again), final
-    time searched again; repeat the assignment until it no longer changes. The result satisfies the
-    band at every node (the thrust passes through the band only inside the one node interval of a
-    switch, as the real DPS does while its throttle moves) and lies between the ``bounds``
-    optimum (a lower bound on the true band optimum) and the true band optimum plus that bound's
-    gap; a mixed-integer programme was not used because Clarabel is not a mixed-integer solver and
-    the relaxed optimum is bang-bang, so the assignment is almost always already right.
+    time searched again (the assignment is re-made from that solution until it no longer changes).
+    The result satisfies the band at every node (the thrust passes through the band only inside
+    the one node interval of a switch, as the real DPS does while its throttle moves). It is a
+    feasible point of the band problem, so at least the true band optimum, and the relaxed optimum
+    is a lower bound: ``propellant_kg - lower_bound_kg`` certifies how close it is (0.0 kg on the
+    built-in flights, whose relaxed optimum is bang-bang, maximum thrust with a short
+    minimum-thrust arc). A mixed-integer programme was not used: Clarabel is not a mixed-integer
+    solver, no mixed-integer conic solver is among the dependencies, and the certificate shows
+    that none is needed here.
   * ``throttle="apollo"``: R-695's throttling constraint: the maximum-thrust point until
     ``tf - throttle_window_s`` (120 s, "the final two minutes"), the permitted region after it.
     The time grid has a node at ``tf - throttle_window_s`` and a short throttle-down interval
     (``throttle_down_s``, 1 s) after it, like the flown DPS.
   * ``pointing_max_deg``: thrust within that angle of the local vertical (``u . n >= sigma cos``).
-  * ``glide_slope_deg``: elevation seen from the site at least that angle (a cone with its apex at
-    the site, ``up >= tan(gamma) |(downrange, right)|``), at nodes whose reference path is within
-    ``glide_slope_range_m`` of the site (far out the site's horizon is below the LM anyway).
+  * ``glide_slope_deg``: elevation seen from the terminal point (the touchdown point, or the P64
+    terminus) at least that angle: a cone with its apex there, ``(r - r_f)_up >= tan(gamma)
+    |(r - r_f)_(downrange, right)|``, at the interior nodes whose reference path is within
+    ``glide_slope_range_m`` of it horizontally (far out the curvature puts the LM below the apex's
+    horizon plane, where the cone has no meaning).
   * ``min_altitude_m``: the path stays above the site's radius (interior nodes; ``rho . n_ref >=
     R + h``, conservative since ``|rho| >= rho . n`` for any unit ``n``).
 
@@ -76,6 +90,7 @@ from __future__ import annotations
 import dataclasses
 import math
 import time
+import warnings
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -95,7 +110,7 @@ YANG_GAP_KG = 16.0  # kg, R-695: Apollo guidance + targeting within 16 kg of the
 _PHI = (math.sqrt(5.0) - 1.0) / 2.0  # golden ratio conjugate, 0.618...
 
 
-class InfeasibleDescent(InputError):
+class InfeasibleDescentError(InputError):
     """No thrust history within the bounds reaches the terminal state (for any final time searched).
 
     A subclass of :class:`~apollo_descent.errors.InputError`: the CLI prints its one-line message and
@@ -144,11 +159,12 @@ class Vehicle:
 
     @classmethod
     def from_scenario(cls, scenario) -> Vehicle:
-        """The DPS of a :class:`~apollo_descent.sim.scenario.Scenario` (exhaust velocity, maximum-thrust
-        point, thrust floor; its thrust scale error applied to both thrusts, as the simulator does)."""
+        """The DPS of a :class:`~apollo_descent.sim.scenario.Scenario`: exhaust velocity, the maximum-thrust
+        point (the mechanical stop, not scaled) and the thrust floor (scaled by the thrust scale error,
+        as the simulated engine does)."""
         v = scenario.values["vehicle"]
         k = 1.0 + float(v.get("thrust_scale_error", 0.0))
-        return cls(exhaust_velocity_mps=float(v["exhaust_velocity"]), max_thrust_pct=k * float(v["max_thrust_pct"]),
+        return cls(exhaust_velocity_mps=float(v["exhaust_velocity"]), max_thrust_pct=float(v["max_thrust_pct"]),
                    min_thrust_pct=k * float(v["thrust_floor_pct"]))
 
 
@@ -161,19 +177,24 @@ class Options:
     throttle_window_s: float = 120.0  # apollo: permitted region during the last ... s
     throttle_down_s: float = 1.0  # apollo: duration of the throttle-down from maximum thrust
     pointing_max_deg: float | None = None  # thrust within this angle of the local vertical
-    glide_slope_deg: float | None = None  # elevation from the site at least this angle ...
-    glide_slope_range_m: float = 20000.0  # ... at nodes within this range of the site
+    glide_slope_deg: float | None = None  # elevation from the terminal point at least this angle ...
+    glide_slope_range_m: float = 20000.0  # ... at nodes within this horizontal range of it
     min_altitude_m: float | None = 0.0  # interior nodes above the site radius + this (None: off)
     nodes: int = 150  # number of intervals N (N + 1 nodes)
     tf_bounds: tuple[float, float] | None = None  # final-time search interval (s); None: around tf_guess
-    tf_tol_s: float = 0.05  # golden-section tolerance on the final time
+    # golden-section tolerance on the final time; None: 2e-4 of the first guess (0.1 s on the braking
+    # phase, where +-0.5 s about the optimum change the propellant by < 0.01 kg)
+    tf_tol_s: float | None = None
     site_radius_m: float = R_SITE
     mu: float = MU_MOON
     omega: float = OMEGA_MOON  # rad/s about +right; central model only
     g_uniform: float | None = None  # uniform model; None: mu / site_radius^2
     max_iterations: int = 8  # linearisation updates (and band re-assignments)
-    path_tol_m: float = 1.0  # linearisation converged when the path moves less than this ...
-    mass_tol: float = 1e-6  # ... and ln(mass) less than this
+    # linearisation converged when the path moves less than path_tol_m and ln(mass) less than mass_tol
+    # from the reference it was linearised about: the gravity error is then ~3 mu/r^4 dr^2 < 1e-8 m/s^2
+    # and the thrust-bound error ~dz^2/2 < 1e-8 relative
+    path_tol_m: float = 50.0
+    mass_tol: float = 1e-4
 
     def __post_init__(self):
         def bad(name, value, allowed):
@@ -197,6 +218,8 @@ class Options:
             lo, hi = self.tf_bounds
             if not (math.isfinite(lo) and math.isfinite(hi) and 0 < lo < hi):
                 bad("tf_bounds", self.tf_bounds, "need 0 < lo < hi seconds")
+        if self.tf_tol_s is not None and not (math.isfinite(self.tf_tol_s) and self.tf_tol_s > 0):
+            bad("tf_tol_s", self.tf_tol_s, "need a positive number of seconds, or None")
         if not (self.site_radius_m > 0 and self.mu > 0 and math.isfinite(self.omega)):
             bad("site_radius_m/mu/omega", (self.site_radius_m, self.mu, self.omega), "need positive radius and mu")
 
@@ -207,15 +230,16 @@ class Options:
 
 #: The constraint sets compared with a flight: name -> (description, Options fields).
 #: The pointing limit (100 deg: thrust at most 10 deg below the local horizontal) and the glide
-#: slope (10 deg from the site within 20 km of it) are chosen so that the flown R-695 and Apollo 11
-#: descents satisfy them (the flown thrust axis reaches 98.4 deg from the vertical early in P63;
-#: the P64 approach path is 16 deg): the comparison stays like with like.
+#: slope (5 deg above the terminal point within 20 km of it) are chosen so that the flown R-695 and
+#: Apollo 11 descents satisfy them, keeping the comparison like with like: the flown thrust axis
+#: reaches 98.4 deg from the vertical early in P63; the flown path stays at least 7.5 deg above the
+#: P64 terminus (9.9 deg for Apollo 11) and 11.6 deg above the touchdown point within 20 km.
 CONSTRAINT_SETS: dict[str, tuple[str, dict]] = {
     "bounds": ("11 % <= thrust <= 93 % (forbidden band ignored)", {"throttle": "bounds"}),
     "band": ("thrust 11-65 % or at the 93 % point (forbidden band, sequential)", {"throttle": "band"}),
     "apollo": ("R-695 throttling: 93 % until the last window, then 11-65 %", {"throttle": "apollo"}),
-    "apollo+cones": ("apollo + thrust <= 100 deg from vertical + 10 deg glide slope",
-                     {"throttle": "apollo", "pointing_max_deg": 100.0, "glide_slope_deg": 10.0}),
+    "apollo+cones": ("apollo + thrust <= 100 deg from vertical + 5 deg glide slope",
+                     {"throttle": "apollo", "pointing_max_deg": 100.0, "glide_slope_deg": 5.0}),
 }
 
 
@@ -241,9 +265,13 @@ class OptimalSolution:
     terminal: dict
     n_socp: int = 0
     iterations: int = 0
-    relaxation_gap: float = 0.0  # max over nodes of (sigma - |u|) / sigma: 0 = lossless
+    relaxation_gap: float = 0.0  # max over nodes of slack: 0 = lossless
+    slack: np.ndarray | None = None  # (sigma - |u|) m / T_max at each node
     tf_search: list = field(default_factory=list)  # (tf, propellant or inf) of every evaluation
     t0: float = 0.0  # time of the initial state on the caller's clock (e.g. s from ignition)
+    # band: the optimum with the band relaxed, a lower bound on the true band optimum; the gap
+    # propellant_kg - lower_bound_kg bounds how far the sequential answer can be from the optimum
+    lower_bound_kg: float | None = None
 
     @property
     def thrust_magnitude_N(self) -> np.ndarray:
@@ -274,8 +302,8 @@ class OptimalSolution:
     def summary(self) -> dict:
         return {"status": self.status, "propellant_kg": self.propellant_kg, "tf_s": self.tf,
                 "solve_time_s": self.solve_time_s, "n_socp": self.n_socp, "iterations": self.iterations,
-                "relaxation_gap": self.relaxation_gap, "throttle": self.options.throttle,
-                "gravity": self.options.gravity}
+                "relaxation_gap": self.relaxation_gap, "lower_bound_kg": self.lower_bound_kg,
+                "throttle": self.options.throttle, "gravity": self.options.gravity}
 
 
 # -- geometry and models --------------------------------------------------------------------------
@@ -556,16 +584,20 @@ class _Problem:
         U = cp.vstack([x[oU + i * n: oU + (i + 1) * n] for i in range(3)])
         cons = [A_eq @ x == b_eq, G_in @ x <= h_in, cp.SOC(x[oS: oS + n], U, axis=0)]
         if opt.glide_slope_deg is not None:
-            near = np.flatnonzero(np.hypot(rbar[:, 1], rbar[:, 2]) <= opt.glide_slope_range_m)
-            near = near[near > 0]  # the initial state is given
+            # cone with its apex at the terminal point, at interior nodes near it
+            a = self.rf / Lu
+            near = np.flatnonzero(np.hypot(rbar[:, 1] - self.rf[1], rbar[:, 2] - self.rf[2]) <= opt.glide_slope_range_m)
+            near = near[(near > 0) & (near < N)]
             if near.size:
                 tg = math.tan(math.radians(opt.glide_slope_deg))
-                H = cp.vstack([x[oR + n + near], x[oR + 2 * n + near]])
-                cons.append(cp.SOC(x[oR + near] / tg, H, axis=0))
+                H = cp.vstack([x[oR + n + near] - a[1], x[oR + 2 * n + near] - a[2]])
+                cons.append(cp.SOC((x[oR + near] - a[0]) / tg, H, axis=0))
         prob = cp.Problem(cp.Maximize(x[oZ + N]), cons)
         t_start = time.perf_counter()
         try:
-            prob.solve(solver=cp.CLARABEL)
+            with warnings.catch_warnings():  # an inaccurate solve is reported in the status instead
+                warnings.simplefilter("ignore")
+                prob.solve(solver=cp.CLARABEL)
         except cp.error.SolverError:
             self.n_socp += 1
             self.socp_time += time.perf_counter() - t_start
@@ -670,7 +702,7 @@ def _search_tf(prob: _Problem, ref: _Reference, tf_guess: float, step: float, li
 # -- the public solver ----------------------------------------------------------------------------
 
 
-def _default_reference(r0, rf, m0, veh: Vehicle) -> _Reference:
+def _default_reference(r0, rf) -> _Reference:
     tau = np.linspace(0.0, 1.0, 11)
     r = r0[None] + tau[:, None] * (rf - r0)[None]
     # mass: a guess between the minimum- and maximum-thrust flows, refined by the iterations
@@ -699,11 +731,12 @@ def _solve_linearised(prob: _Problem, ref: _Reference, tf_guess: float, limits, 
     """Search the final time, update the linearisation, repeat until the path stops moving."""
     opt = prob.opt
     evals_all = []
-    step = max(0.04 * tf_guess, 4 * opt.tf_tol_s)
+    tol = opt.tf_tol_s if opt.tf_tol_s is not None else max(2e-4 * tf_guess, 1e-4)
+    step = max(0.04 * tf_guess, 4 * tol)
     best = None
     it = 0
     for it in range(1, opt.max_iterations + 1):
-        sol, evals = _search_tf(prob, ref, tf_guess, step, limits, split, opt.tf_tol_s)
+        sol, evals = _search_tf(prob, ref, tf_guess, step, limits, split, tol)
         evals_all += evals
         if sol is None:
             return None, evals_all, it
@@ -713,7 +746,7 @@ def _solve_linearised(prob: _Problem, ref: _Reference, tf_guess: float, limits, 
         tf_guess = sol["tf"]
         if dr < opt.path_tol_m and dz < opt.mass_tol:
             break
-        step = max(0.006 * tf_guess, 4 * opt.tf_tol_s)
+        step = max(0.002 * tf_guess, 4 * tol)
     return best, evals_all, it
 
 
@@ -729,10 +762,11 @@ def optimal_descent(initial: dict, terminal: dict, vehicle: Vehicle | None = Non
     ``tf_guess`` / ``options.tf_bounds``: where to search the final time (one of them, or
     ``reference``, is needed).
 
-    Raises :class:`InfeasibleDescent` when no final time searched gives a feasible problem.
+    Raises :class:`InfeasibleDescentError` when no final time searched gives a feasible problem.
     """
     veh = vehicle or Vehicle()
     opt = options or Options()
+    _import_cvxpy()  # not timed: importing cvxpy takes about 2 s once per process
     t_start = time.perf_counter()
     r0, v0, m0 = _as_state(initial, "initial", True)
     rf, vf, _ = _as_state(terminal, "terminal", False)
@@ -741,7 +775,7 @@ def optimal_descent(initial: dict, terminal: dict, vehicle: Vehicle | None = Non
         if tf_guess is None:
             tf_guess = float(reference["t"][-1] - reference["t"][0])
     else:
-        ref0 = _default_reference(r0, rf, m0, veh)
+        ref0 = _default_reference(r0, rf)
     if opt.tf_bounds is not None:
         limits = (float(opt.tf_bounds[0]), float(opt.tf_bounds[1]))
         if tf_guess is None or not (limits[0] < tf_guess < limits[1]):
@@ -753,13 +787,14 @@ def optimal_descent(initial: dict, terminal: dict, vehicle: Vehicle | None = Non
     if opt.throttle == "apollo":
         limits = (max(limits[0], opt.throttle_window_s + 2.0), limits[1])
         if limits[0] >= limits[1]:
-            raise InfeasibleDescent(f"optimal: the final-time interval {limits} is shorter than the "
-                                    f"{opt.throttle_window_s:g} s throttling window")
+            raise InfeasibleDescentError(f"optimal: the final-time interval {limits} is shorter than the "
+                                         f"{opt.throttle_window_s:g} s throttling window")
         tf_guess = min(max(tf_guess, limits[0] + 1e-3), limits[1] - 1e-3)
 
     n_socp = 0
     iterations = 0
     evals = []
+    lower_bound = None
     if opt.throttle == "band":
         relaxed = dataclasses.replace(opt, throttle="bounds")
         prob = _Problem(r0, v0, m0, rf, vf, veh, relaxed)
@@ -767,6 +802,7 @@ def optimal_descent(initial: dict, terminal: dict, vehicle: Vehicle | None = Non
         n_socp += prob.n_socp
         iterations += it
         evals += ev
+        lower_bound = sol["propellant"] if sol is not None else None
         classes = None
         for _ in range(opt.max_iterations):
             if sol is None:
@@ -789,7 +825,7 @@ def optimal_descent(initial: dict, terminal: dict, vehicle: Vehicle | None = Non
     if sol is None:
         tried = [e[0] for e in evals]
         span = f"{min(tried):.1f}-{max(tried):.1f} s" if tried else "none"
-        raise InfeasibleDescent(
+        raise InfeasibleDescentError(
             f"optimal: no thrust history within {veh.min_thrust_pct:g}-{veh.max_thrust_pct:.4g} % "
             f"({opt.throttle} throttling) reaches the terminal state from the initial state for any final "
             f"time tried ({span}, {len(tried)} tries); check the states, the mass and the constraints")
@@ -797,15 +833,28 @@ def optimal_descent(initial: dict, terminal: dict, vehicle: Vehicle | None = Non
     thrust = sol["u"] * m[:, None]
     un = np.linalg.norm(sol["u"], axis=1)
     s = sol["sigma"]
-    gap = float(np.max(np.where(s > 1e-9, (s - un) / np.maximum(s, 1e-12), 0.0)))
+    slack = (s - un) * m / veh.thrust_max_N  # thrust the relaxation loses, in units of the maximum thrust
+    gap = float(np.max(slack))
     return OptimalSolution(
         status=sol["status"], propellant_kg=float(sol["propellant"]), tf=float(sol["tf"]), t=sol["t"],
         position_m=sol["r"], velocity_mps=sol["v"], mass_kg=m, thrust_N=thrust,
         solve_time_s=time.perf_counter() - t_start, options=opt, vehicle=veh,
         initial={"position_m": r0.tolist(), "velocity_mps": v0.tolist(), "mass_kg": m0},
         terminal={"position_m": rf.tolist(), "velocity_mps": vf.tolist()}, n_socp=n_socp,
-        iterations=iterations, relaxation_gap=gap, tf_search=evals, t0=float(initial.get("t", 0.0)),
+        iterations=iterations, relaxation_gap=gap, slack=slack, tf_search=evals, t0=float(initial.get("t", 0.0)),
+        lower_bound_kg=lower_bound,
     )
+
+
+def _import_cvxpy():
+    try:
+        import cvxpy as cp
+    except ImportError:
+        raise InputError("optimal: needs cvxpy and the Clarabel solver; install them with "
+                         "pip install 'apollo-descent[optimal]'") from None
+    if "CLARABEL" not in cp.installed_solvers():
+        raise InputError("optimal: cvxpy cannot find the Clarabel solver; pip install clarabel")
+    return cp
 
 
 def _coarse_guess(r0, v0, m0, rf, vf, veh, opt, ref0, limits) -> float:
@@ -824,7 +873,7 @@ def _coarse_guess(r0, v0, m0, rf, vf, veh, opt, ref0, limits) -> float:
 # -- verification -----------------------------------------------------------------------------------
 
 
-def propagate(sol: OptimalSolution, rtol: float = 1e-10) -> dict:
+def propagate(sol: OptimalSolution, rtol: float = 1e-9) -> dict:
     """Fly the optimal thrust history (thrust vector linear between nodes) through the exact
     dynamics of the solution's model (point-mass central field in the rotating Moon-fixed frame,
     or uniform gravity) and report the terminal miss against the solution's terminal state.
@@ -836,19 +885,32 @@ def propagate(sol: OptimalSolution, rtol: float = 1e-10) -> dict:
 
     opt, veh = sol.options, sol.vehicle
     t, T = sol.t, sol.thrust_N
+    dT = np.diff(T, axis=0) / np.maximum(np.diff(t), 1e-12)[:, None]
+    C, K = _rotation_matrices(opt.omega)
+    central = opt.gravity == "central"
+    Rvec = np.array([opt.site_radius_m, 0.0, 0.0])
+    g_flat = np.array([-opt.g0, 0.0, 0.0])
+    ve = veh.exhaust_velocity_mps
 
     def rhs(tt, y):
         r, v, m = y[:3], y[3:6], y[6]
-        F = np.array([np.interp(tt, t, T[:, i]) for i in range(3)])
-        if opt.gravity == "central":
-            a = _central_accel(r, v, opt)[0]
+        k = min(max(int(np.searchsorted(t, tt, side="right")) - 1, 0), len(dT) - 1)
+        F = T[k] + (tt - t[k]) * dT[k]
+        if central:
+            rho = r + Rvec
+            d = math.sqrt(rho @ rho)
+            a = -opt.mu / (d * d * d) * rho + C @ v + K @ rho
         else:
-            a = np.array([-opt.g0, 0.0, 0.0])
-        return np.concatenate([v, a + F / m, [-np.linalg.norm(F) / veh.exhaust_velocity_mps]])
+            a = g_flat
+        dy = np.empty(7)
+        dy[:3] = v
+        dy[3:6] = a + F / m
+        dy[6] = -math.sqrt(F @ F) / ve
+        return dy
 
     y0 = np.concatenate([sol.initial["position_m"], sol.initial["velocity_mps"], [sol.initial["mass_kg"]]])
-    out = solve_ivp(rhs, (0.0, sol.tf), y0, method="DOP853", rtol=rtol, atol=1e-9, t_eval=[sol.tf],
-                    max_step=max(sol.tf / 400.0, 1e-3))
+    out = solve_ivp(rhs, (0.0, sol.tf), y0, method="DOP853", rtol=rtol, atol=1e-8, t_eval=[sol.tf],
+                    max_step=max(float(np.min(np.diff(t))), 1e-3))
     y = out.y[:, -1]
     return {"position_error_m": (y[:3] - np.asarray(sol.terminal["position_m"])).tolist(),
             "velocity_error_mps": (y[3:6] - np.asarray(sol.terminal["velocity_mps"])).tolist(),
@@ -977,11 +1039,11 @@ def flown_violations(seg: dict, opt: Options, veh: Vehicle) -> list[str]:
     if opt.pointing_max_deg is not None and np.max(p["pitch_deg"]) > opt.pointing_max_deg:
         out.append(f"thrust {np.max(p['pitch_deg']):.1f} deg from the vertical")
     if opt.glide_slope_deg is not None:
-        r = p["position_m"]
-        hr = np.hypot(r[:, 1], r[:, 2])
-        near = (hr <= opt.glide_slope_range_m) & (hr > 1.0)
+        d = p["position_m"][:-1] - np.asarray(seg["terminal"]["position_m"])[None]
+        hr = np.hypot(d[:, 1], d[:, 2])
+        near = hr <= opt.glide_slope_range_m
         if np.any(near):
-            el = np.degrees(np.arctan2(r[near, 0], hr[near]))
+            el = np.degrees(np.arctan2(d[near, 0], hr[near]))
             if np.min(el) < opt.glide_slope_deg:
                 out.append(f"elevation {np.min(el):.1f} deg below the glide slope")
     if opt.min_altitude_m is not None and np.any(p["altitude_m"][1:-1] < opt.min_altitude_m - 0.5):
@@ -1010,10 +1072,12 @@ def compare_with_flight(result, terminal: str = "p64", constraint_sets=None, veh
     flat-Moon model (``bounds`` set), which is not comparable over the braking phase (it has no
     centrifugal relief) and is shown for that reason only.
 
-    Returns one dict per row: constraint_set, description, gravity, flown_kg, optimal_kg,
+    Returns one dict per row: constraint_set, description, gravity, terminal, flown_kg, optimal_kg,
     difference_kg (flown - optimal), tf_flown_s, tf_optimal_s, solve_time_s, n_socp, relaxation_gap,
-    flown_violations (list), terminal_miss_m / terminal_miss_mps (the optimal thrust propagated through
-    the exact dynamics), solution (:class:`OptimalSolution`), segment (:func:`flight_segment`).
+    lower_bound_kg (band: the relaxed optimum), flown_violations (list: the set's constraints the
+    flight breaks; empty = like with like), terminal_miss_m / terminal_miss_mps (the optimal thrust
+    propagated through the exact dynamics), solution (:class:`OptimalSolution`), segment
+    (:func:`flight_segment`).
     """
     if vehicle is None:
         sc = scenario if scenario is not None else _scenario_of(result)
@@ -1030,7 +1094,8 @@ def compare_with_flight(result, terminal: str = "p64", constraint_sets=None, veh
         sets = {}
         for name in constraint_sets:
             if name not in CONSTRAINT_SETS:
-                raise InputError(f"optimal: constraint set {name!r} is unknown; choose from {', '.join(CONSTRAINT_SETS)}")
+                raise InputError(f"optimal: constraint set {name!r} is unknown; choose from "
+                                 f"{', '.join(CONSTRAINT_SETS)}")
             sets[name] = CONSTRAINT_SETS[name]
     rows = []
     runs = [(name, desc, fields, "central") for name, (desc, fields) in sets.items()]
@@ -1051,7 +1116,7 @@ def compare_with_flight(result, terminal: str = "p64", constraint_sets=None, veh
                "flown_kg": seg["propellant_kg"], "optimal_kg": sol.propellant_kg,
                "difference_kg": seg["propellant_kg"] - sol.propellant_kg, "tf_flown_s": seg["tf"],
                "tf_optimal_s": sol.tf, "solve_time_s": sol.solve_time_s, "n_socp": sol.n_socp,
-               "relaxation_gap": sol.relaxation_gap,
+               "relaxation_gap": sol.relaxation_gap, "lower_bound_kg": sol.lower_bound_kg,
                "flown_violations": flown_violations(seg, opt, vehicle) if grav == "central" else ["flat-Moon model"],
                "terminal_miss_m": float(np.linalg.norm(chk["position_error_m"])),
                "terminal_miss_mps": float(np.linalg.norm(chk["velocity_error_mps"])),
@@ -1089,7 +1154,7 @@ def _flat_path(path: dict, R: float) -> dict:
 
 
 __all__ = [
-    "CONSTRAINT_SETS", "FBAND_PCT", "FMAX_PCT", "FMIN_PCT", "InfeasibleDescent", "MU_MOON", "OMEGA_MOON",
+    "CONSTRAINT_SETS", "FBAND_PCT", "FMAX_PCT", "FMIN_PCT", "InfeasibleDescentError", "MU_MOON", "OMEGA_MOON",
     "OptimalSolution", "Options", "R_SITE", "VEX_DPS", "Vehicle", "YANG_GAP_KG", "compare_with_flight",
     "flight_path", "flight_segment", "flown_violations", "optimal_descent", "propagate",
 ]
