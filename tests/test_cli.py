@@ -110,7 +110,7 @@ def test_no_command_is_a_one_line_error(capsys):
 
 
 def test_unknown_option_is_a_one_line_error(capsys):
-    assert_one_line_error(*run(capsys, "fly", "--speed", "3"), "--speed")
+    assert_one_line_error(*run(capsys, "fly", "--warp", "3"), "--warp")
 
 
 @pytest.mark.parametrize("bad", ["vehicle.mass", "=15100", "vehicle.mass=", "a b=1", "x..y=2", ".x=1"])

@@ -25,7 +25,7 @@ def test_live_flight_refly_is_exact():
     f = LiveFlight(raw, src)
     before = f.state(600.0)
     assert f.state(640.0)["program"] == 64
-    assert f.act("redesignate", 640.0, az=1, el=1) == "site redesignated"
+    assert f.act("redesignate", 640.0, az=1, el=1).startswith("site redesignated")
     assert f.state(600.0) == {**before, "info": f.state(600.0)["info"], "alarms": before["alarms"]}
     assert f.result.event("redesignation") is not None
     # not permitted outside P64
@@ -68,6 +68,7 @@ def test_piloted_descent_in_a_terminal(tmp_path):
         _wait(session, r"PROG 64\s+VERB 06\s+NOUN 64")
         _tmux("send-keys", "-t", session, "Up")  # +1 elevation click: site farther
         _wait(session, "site redesignated", 20)
+        _wait(session, "last event: redesignation", 20)  # the LGC took it on its next pass
         _tmux("send-keys", "-t", session, "p")  # take over: P66
         _wait(session, r"PROG 66\s+VERB 06\s+NOUN 60", 20)
         _tmux("send-keys", "-t", session, "Up")  # ROD switch up

@@ -20,6 +20,7 @@ from pathlib import Path
 from apollo_descent import __version__
 from apollo_descent.errors import InputError
 from apollo_descent.radar_signal import commands as radar_commands
+from apollo_descent.study import commands as study_commands
 from apollo_descent.units import FT, LBM
 
 PROG = "apollo-descent"
@@ -226,6 +227,7 @@ def build_parser() -> argparse.ArgumentParser:
     rep.add_argument("--force", action="store_true", help="replace an existing report file")
 
     radar_commands.add_parsers(commands, _Parser)
+    study_commands.add_parser(commands, _Parser)
     from apollo_descent.ground import optimal_commands
 
     optimal_commands.add_parser(commands, _Parser)
@@ -289,8 +291,8 @@ def main(argv: list[str] | None = None) -> int:
         except SystemExit as stop:  # --help, --version
             return stop.code if isinstance(stop.code, int) else 0
         if args.command is None:
-            raise _UsageError("choose a command: fly, target, montecarlo, report, replay, optimal, radar-test, "
-                              f"radar-sim (see '{PROG} --help')")
+            raise _UsageError("choose a command: fly, target, montecarlo, report, replay, optimal, study, "
+                              f"radar-test, radar-sim (see '{PROG} --help')")
         if args.command == "target":
             return _target(args, sys.stdout, sys.stderr)
         if args.command == "montecarlo":
@@ -299,6 +301,8 @@ def main(argv: list[str] | None = None) -> int:
             return _report(args, sys.stdout, sys.stderr)
         if args.command == "replay":
             return _replay(args, sys.stdout, sys.stderr)
+        if args.command == "study":
+            return study_commands.run(args, sys.stdout, sys.stderr)
         if args.command == "optimal":
             from apollo_descent.ground import optimal_commands
 

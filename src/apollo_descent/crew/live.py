@@ -85,7 +85,8 @@ class LiveFlight:
         else:
             raise ValueError(kind)
         self._fly()
-        return {"redesignate": "site redesignated", "rod": "ROD click", "takeover": "P66: commander in control"}[kind]
+        return {"redesignate": "site redesignated (the LGC applies it on its next 2-s pass)", "rod": "ROD click",
+                "takeover": "P66: commander in control"}[kind]
 
     # -- what the crew sees ----------------------------------------------------------------------
     @property
@@ -199,7 +200,8 @@ def screen_lines(flight: LiveFlight, t: float, speed: float, message: str, pilot
     redes = f"{st['redes_left_s']:.0f} s left" if st["redes_left_s"] else "not available"
     lines = [
         f" APOLLO-DESCENT LIVE   t = {t:+8.1f} s from ignition   speed x{speed:g}   [{flight.result.scenario}]",
-        "",
+        f" {message}",
+        f" {KEYS_HELP if pilot else 'watching (add --pilot to fly it yourself) | q: quit'}",
         " +----------- DSKY -----------+",
         f" |  PROG {prog}    VERB 06  NOUN {noun} |",
         f" |  R1 {regs[0]:>8}                |",
@@ -207,7 +209,6 @@ def screen_lines(flight: LiveFlight, t: float, speed: float, message: str, pilot
         f" |  R3 {regs[2]:>8}                |",
         " +----------------------------+",
         f" PROG ALARM: {alarms}",
-        "",
         f" cross-pointers  forward {_f(st['forward_mps'], 7.1)} m/s [{cross_pointer(st['forward_mps'], 30.0)}]",
         f"                 lateral {_f(_lateral(flight, t), 7.2)} m/s [{cross_pointer(_lateral(flight, t), 3.0)}]",
         f" altitude {_f(st['altitude_m'], 8.1)} m "
@@ -217,15 +218,11 @@ def screen_lines(flight: LiveFlight, t: float, speed: float, message: str, pilot
         + ("   LOW LEVEL" if any(e["name"] == "low_level" and e["t"] <= t for e in flight.result.events) else ""),
         f" LPD angle {_f(st['lpd_deg'], 5.1)} deg   redesignation {redes}   pitch {_f(st['pitch_deg'], 5.1)} deg",
         f" last event: {st['last_event']}",
-        "",
-        *(" " + ln for ln in approach_picture(flight, t)),
-        "",
-        f" {message}",
-        f" {KEYS_HELP if pilot else 'watching (add --pilot to fly it yourself) | q: quit'}",
+        *(" " + ln for ln in approach_picture(flight, t, height=6)),
     ]
     if st["outcome"]:
         td = flight.result.touchdown
-        lines.insert(2, f" >>> {st['outcome'].upper()}: vertical {td['vertical_velocity_mps']:.2f} m/s, horizontal "
+        lines.insert(1, f" >>> {st['outcome'].upper()}: vertical {td['vertical_velocity_mps']:.2f} m/s, horizontal "
                         f"{td['horizontal_velocity_mps']:.2f} m/s, {td['miss_distance_m']:.1f} m from the site <<<")
     return lines
 

@@ -179,6 +179,11 @@ class TargetingResult:
                 "approach_VTG": [float(v) for v in A.XAPTG[1]],
                 "approach_ATG": [float(v) for v in A.XAPTG[2]],
                 "approach_JTG_Z": float(A.XAPTG[3, 2]),
+                # the full reference quartics (jerk and snap), for the implicit guidance option
+                "braking_JTG": [float(v) for v in self.XBRTG[3]],
+                "braking_STG": [float(v) for v in self.XBRTG[4]],
+                "approach_JTG": [float(v) for v in A.XAPTG[3]],
+                "approach_STG": [float(v) for v in A.XAPTG[4]],
             },
             "ignition": {k: float(v) for k, v in self.ignition.items()},
             "constants_override": {k: float(v) for k, v in self.constants_override.items()},

@@ -44,6 +44,16 @@ class LGCConstants(NamedTuple):
     DELTTFAP: float  # s, added to T at the P63 -> P64 switch
     REDES_UNTIL_P66: float  # 1.0: redesignation allowed until P66; 0.0: L099 TREDES gate
     TREDES_MARGIN: float  # s, L099 TREDES reaches 0 at |T| = TCGFAPPR + this
+    # ---- guidance-equation and T-criterion selection, per phase (NEVER FLOWN; R-695 Eqs 2-6 and the
+    # alternate criterion for T; see lgc/guidance.py). Defaults reproduce the flight program exactly.
+    GUIDMODE_BRAK: float  # P63 guidance equation: 0 = explicit Eq 11 (as flown), 1 = implicit Eq 3
+    GUIDMODE_APPR: float  # P64, same
+    KR_BRAK: float  # implicit position gain K_R of P63 (Eq 2); 12 = the explicit special case
+    KV_BRAK: float  # implicit velocity gain K_V of P63 (Eq 2); -6 = the explicit special case
+    KR_APPR: float  # same for P64
+    KV_APPR: float
+    TCRIT_BRAK: float  # P63 criterion for T: 0 = Eq 12 downrange jerk (as flown), 1 = zero downrange position error
+    TCRIT_APPR: float  # P64, same
     # ---- P63 ignition algorithm (Fig 11) ----------------------------------------------------------
     ZOOMTIME: float  # s, minimum-thrust hold after ignition (trim gimbal settles)
     AFTRIM: float  # m/s^2, acceleration assumed during the hold (TRIMACCL)
@@ -127,6 +137,15 @@ _COMMON = dict(
     TCGFBRAK=30.0, TCGIBRAK=900.0,  # s [PAD11]
     TCGFAPPR=30.0, TCGIAPPR=200.0,  # s [PAD11]
     TREDES_MARGIN=4.0,  # s [L099] TREDES = 0 at |T| = TCGFAPPR + 4 s
+    # DEVIATION(R-695 "Guidance Equation Derivation"): switches for what R-695 derives but no LGC
+    # program flew -- the implicit guidance equation (Eq 3) and the alternate criterion for T (zero
+    # downrange position error, a quartic). RECONSTRUCTED: the report gives no constants for them;
+    # the defaults select the flown explicit Eq 11 and Eq 12, and K_R = 12, K_V = -6 are the values
+    # for which Eq 3 *is* the explicit equation (P/T = -pi/sqrt 3, zeta = sqrt 3/2, Eqs 5-6).
+    GUIDMODE_BRAK=0.0, GUIDMODE_APPR=0.0,  # explicit Eq 11, as flown [R695, L099]
+    KR_BRAK=12.0, KV_BRAK=-6.0,  # [R695] Eq 7: the explicit gains (never flown as implicit gains)
+    KR_APPR=12.0, KV_APPR=-6.0,
+    TCRIT_BRAK=0.0, TCRIT_APPR=0.0,  # Eq 12 jerk criterion, as flown [R695, L099]
     ZOOMTIME=26.0,  # s [R695] 26 s; [PAD11]
     AFTRIM=0.350133,  # m/s^2 [L099 TRIMACCL]
     GUIDDURN=664.4,  # s [L099]

@@ -5,8 +5,14 @@ the orbit plane). Guidance frame G: origin at the current site, XG up, ZG forwar
 ``CGP`` rows are XG, YG, ZG in P (vG = CGP vP). ``CBP`` rows are XB, YB, ZB in P.
 Target-referenced time ``T`` is negative before the target point. SI units.
 
-Targets of a phase are one (4, 3) array ``TG`` whose rows are RTG, VTG, ATG, JTG (only JTG_Z is
-used on board, to solve for T; STG is not used on board at all).
+Targets of a phase are one (5, 3) array ``TG`` whose rows are RTG, VTG, ATG, JTG, STG (a (4, 3)
+array without STG is accepted: STG = 0). The flown explicit equation (Eq 11) and jerk criterion
+(Eq 12) use only RTG, VTG, ATG and JTG_Z. The never-flown options of R-695's derivation, selected
+per phase by the constants GUIDMODE_*, KR_*, KV_*, TCRIT_*, use the whole reference quartic (Eq 1):
+the implicit guidance equation (Eqs 2-3, :func:`implicit_guidance_equation`) and the alternate
+criterion for T, zero downrange position error (:func:`solve_T_position`). The implicit reference
+is meaningful only for targets from the ground program (full JTG and STG); the Apollo 11 flown
+load has JTG_Z only (then JTG = (0, 0, JTG_Z), STG = 0 are used).
 
 Sources: the R-695 text (exact Eqs 7, 9, 11, 12) and the Luminary listings for the figure's
 boxes, as reconstructed in ../shared/spec/guidance.md §3-4.
@@ -96,6 +102,230 @@ def solve_T(T, TG, RGZ, VGZ, PRECROOT, MAXROOTITER):
         if abs(dT) <= tol:
             return T, True, n
     return T, False, n
+
+
+# ---------------------------------------------------------------------------------------------
+# The implicit guidance equation and the alternate criterion for T (R-695 Eqs 1-6 and the quartic
+# after Eq 12). DEVIATION(R-695 Fig 6): derived in the report but never flown; selected per phase by
+# GUIDMODE_BRAK/APPR, KR_*/KV_*, TCRIT_BRAK/APPR (defaults: the flown Eqs 11 and 12).
+# ---------------------------------------------------------------------------------------------
+
+
+def gains_from_period_damping(P_over_T, zeta):
+    """Eqs 5-6: the implicit feedback gains from the period ratio P/T (negative: T < 0) and the
+    damping ratio zeta (>= 0). K_R = (2 pi T/P)^2, K_V = -2 sqrt(K_R) zeta.
+
+    P/T = -pi/sqrt(3), zeta = sqrt(3)/2 gives K_R = 12, K_V = -6: the explicit equation (Eq 7).
+    Plain Python (not compiled); raises ValueError outside the permitted quadrant.
+    """
+    P_over_T = float(P_over_T)
+    zeta = float(zeta)
+    if not (math.isfinite(P_over_T) and P_over_T < 0.0):
+        raise ValueError(f"P/T: {P_over_T!r} is not a negative period ratio (T is negative before the target)")
+    if not (math.isfinite(zeta) and zeta >= 0.0):
+        raise ValueError(f"zeta: {zeta!r} is not a damping ratio >= 0")
+    # (5)
+    KR = (2.0 * math.pi / P_over_T) ** 2
+    # (6)
+    KV = -2.0 * math.sqrt(KR) * zeta
+    return KR, KV
+
+
+def period_damping_from_gains(KR, KV):
+    """Eqs 5-6 inverted: (P/T, zeta) of the gains K_R > 0, K_V <= 0."""
+    if not (KR > 0.0):
+        raise ValueError(f"K_R: {KR!r} is not positive")
+    return -2.0 * math.pi / math.sqrt(KR), -KV / (2.0 * math.sqrt(KR))
+
+
+@kernel
+def reference_trajectory(T, RTG, VTG, ATG, JTG, STG):
+    """Eq 1 and its derivatives: position, velocity and acceleration of the reference quartic at
+    target-referenced time T."""
+    RRG = np.empty(3)
+    VRG = np.empty(3)
+    ARG = np.empty(3)
+    for i in range(3):
+        # (1) RRG = RTG + VTG T + ATG T^2/2 + JTG T^3/6 + STG T^4/24   (Horner form)
+        RRG[i] = RTG[i] + T * (VTG[i] + T * (ATG[i] / 2.0 + T * (JTG[i] / 6.0 + T * STG[i] / 24.0)))
+        VRG[i] = VTG[i] + T * (ATG[i] + T * (JTG[i] / 2.0 + T * STG[i] / 6.0))
+        ARG[i] = ATG[i] + T * (JTG[i] + T * STG[i] / 2.0)
+    return RRG, VRG, ARG
+
+
+@kernel
+def target_jerk_snap(TG):
+    """JTG and STG rows of a target array: (5, 3) arrays carry both; a (4, 3) array has no STG (0)."""
+    JTG = TG[3].copy()
+    if TG.shape[0] > 4:
+        STG = TG[4].copy()
+    else:
+        STG = np.zeros(3)
+    return JTG, STG
+
+
+@kernel
+def implicit_lead_gains(r, KR, KV):
+    """Effective gains (G_R, G_V) of the implicit equation for a command realised at TP = r T.
+
+    RECONSTRUCTED (R-695 derives Eq 11 only for the explicit gains): the implicit analogue of Eq 10.
+    Eq 2 makes the deviation dR = RG - RRG obey dR'' = -K_V dR'/T - K_R dR/T^2 (' = d/dT), an Euler
+    equation: with s = ln(T'/T) it is y'' + (K_V - 1) y' + K_R y = 0 for y(s) = dR(T'), y' = T' dV.
+    Propagating (dR, T dV) from T to TP along it and evaluating Eq 2 there gives
+    dA(TP) = -(K_R y + K_V y')/TP^2 = -G_R dR/T^2 - G_V dV/T with the gains below. For r = 1 they are
+    K_R, K_V (Eq 2 itself); for K_R = 12, K_V = -6 they are 12 (3r^2 - 2r) and -6 (2r^2 - r), which
+    turns the implicit equation into Eq 11 exactly. r <= 0 (TP clamped to 0, |T| <= LEADTIME: never
+    inside P63/P64) returns 0, 0: the command is the reference acceleration at the target point, as
+    Eq 11 tends to ATG.
+    """
+    if r == 1.0:
+        return KR, KV
+    if r <= 0.0:
+        return 0.0, 0.0
+    s = math.log(r)
+    a = 0.5 * (KV - 1.0)
+    om2 = KR - a * a
+    if om2 > 0.0:  # underdamped in s
+        w = math.sqrt(om2)
+        C = math.cos(w * s)
+        S = math.sin(w * s) / w
+    elif om2 < 0.0:  # overdamped (the explicit gains: om2 = -1/4)
+        w = math.sqrt(-om2)
+        C = math.cosh(w * s)
+        S = math.sinh(w * s) / w
+    else:
+        C = 1.0
+        S = s
+    e = math.exp(-a * s) / (r * r)
+    GR = e * KR * (C + (a - KV) * S)
+    GV = e * (KV * (C - a * S) + KR * S)
+    return GR, GV
+
+
+@kernel
+def implicit_guidance_equation(T, TP, RTG, VTG, ATG, JTG, STG, RG, VG, KR, KV):
+    """Eq 3, the implicit guidance equation (R-695), commanded for the predicted time TP.
+
+    With TP = T (no lead time) this is Eq 3 exactly:
+      ACG = -RG K_R/T^2 - VG K_V/T + RTG K_R/T^2 + VTG (K_V + K_R)/T + ATG (1 + K_V + K_R/2)
+            + JTG (1 + K_V/2 + K_R/6) T + STG (1/2 + K_V/6 + K_R/24) T^2
+    i.e. Eq 2: the reference acceleration minus K_V/T times the velocity deviation and K_R/T^2 times
+    the position deviation from the reference quartic (Eq 1). K_R = 12, K_V = -6 give Eq 7.
+    With a lead (TP = T + LEADTIME) the reference acceleration is taken at TP and the deviations are
+    propagated to TP by the dynamics Eq 2 imposes (:func:`implicit_lead_gains`), the analogue of
+    Eq 10; with K_R = 12, K_V = -6 the result is Eq 11 for any TP.
+    """
+    r = TP / T
+    GR, GV = implicit_lead_gains(r, KR, KV)
+    # (3) the coefficients of Eq 3, with K_R, K_V -> G_R, G_V and the reference acceleration at TP
+    cR = GR / (T * T)
+    cV = GV / T
+    cVT = (GV + GR) / T
+    cA = 1.0 + GV + GR / 2.0
+    cJ = (r + GV / 2.0 + GR / 6.0) * T
+    cS = (r * r / 2.0 + GV / 6.0 + GR / 24.0) * T * T
+    ACG = np.empty(3)
+    for i in range(3):
+        ACG[i] = (-RG[i] * cR - VG[i] * cV + RTG[i] * cR + VTG[i] * cVT + ATG[i] * cA
+                  + JTG[i] * cJ + STG[i] * cS)
+    return ACG
+
+
+@kernel
+def position_constraint(T, STGZ, JTGZ, ATGZ, VTGZ, RTGZ, RGZ):
+    """The alternate criterion for T and its derivative:
+    f(T) = STG_Z T^4/24 + JTG_Z T^3/6 + ATG_Z T^2/2 + VTG_Z T + RTG_Z - RG_Z (downrange position
+    error of the reference at T), f'(T) = the reference downrange velocity VRG_Z(T)."""
+    f = RTGZ - RGZ + T * (VTGZ + T * (ATGZ / 2.0 + T * (JTGZ / 6.0 + T * STGZ / 24.0)))
+    fp = VTGZ + T * (ATGZ + T * (JTGZ / 2.0 + T * STGZ / 6.0))
+    return f, fp
+
+
+@kernel
+def _rising_root_nearest(lo, hi, T0, STGZ, JTGZ, ATGZ, VTGZ, RTGZ, RGZ):
+    """Scan [lo, hi] on 128 intervals for sign changes of the position constraint from - to + (the
+    reference approaching), bisect each to round-off; the root nearest T0. Returns (root, found)."""
+    nscan = 128
+    h = (hi - lo) / nscan
+    best = 0.0
+    found = False
+    a = lo
+    fa = position_constraint(a, STGZ, JTGZ, ATGZ, VTGZ, RTGZ, RGZ)[0]
+    for k in range(1, nscan + 1):
+        b = lo + k * h
+        fb = position_constraint(b, STGZ, JTGZ, ATGZ, VTGZ, RTGZ, RGZ)[0]
+        if fa < 0.0 and fb >= 0.0 and b < 0.0:
+            x0 = a
+            x1 = b
+            for _it in range(200):
+                xm = 0.5 * (x0 + x1)
+                fm = position_constraint(xm, STGZ, JTGZ, ATGZ, VTGZ, RTGZ, RGZ)[0]
+                if fm < 0.0:
+                    x0 = xm
+                else:
+                    x1 = xm
+                if x1 - x0 <= 1e-12 * (1.0 + abs(xm)):
+                    break
+            root = 0.5 * (x0 + x1)
+            if not found or abs(root - T0) < abs(best - T0):
+                best = root
+                found = True
+        a = b
+        fa = fb
+    return best, found
+
+
+@kernel
+def solve_T_position(T, RTGZ, VTGZ, ATGZ, JTGZ, STGZ, RGZ, PRECROOT, MAXROOTITER):
+    """The alternate criterion for T (R-695, after Eq 12; never flown): the root of the quartic
+    f(T) = 0 of :func:`position_constraint`, i.e. T such that the reference quartic's downrange
+    position equals the current one.
+
+    The physically meaningful root is negative (before the target point), on the approaching branch
+    of the reference (f' = VRG_Z > 0: downrange position increasing with T) and closest to the
+    running estimate. RECONSTRUCTED: Newton's method from the running estimate exactly as
+    :func:`solve_T` (tolerance PRECROOT |T_start|, MAXROOTITER iterations, then one polishing
+    step); when it fails or lands on a root that is not meaningful, a fallback scans
+    [2 T_start - 30 s, 0] (then [8 T_start - 720 s, 2 T_start - 30 s]) on 128 intervals for rising
+    sign changes, bisects each, and takes the one closest to T_start. Returns
+    (T, converged, iterations); not converged (alarm 1406 in the caller) when no such root exists.
+    """
+    T0 = T
+    tol = PRECROOT * abs(T0)
+    n = 0
+    ok = False
+    while n < MAXROOTITER:
+        n += 1
+        f, fp = position_constraint(T, STGZ, JTGZ, ATGZ, VTGZ, RTGZ, RGZ)
+        if fp == 0.0 or not math.isfinite(f / fp):
+            break
+        dT = f / fp
+        T = T - dT
+        if abs(dT) <= tol:
+            ok = True
+            break
+    if ok and T < 0.0:
+        f, fp = position_constraint(T, STGZ, JTGZ, ATGZ, VTGZ, RTGZ, RGZ)
+        if fp > 0.0:
+            # one more step past the LGC's step-size test: the error left is then round-off
+            # rather than millimetres (quadratic convergence)
+            return T - f / fp, True, n
+    # fallback: bracket the rising roots on the negative axis, near the starting estimate first,
+    # then farther back
+    hi = 0.0
+    lo = 2.0 * T0 - 30.0 if T0 < 0.0 else -30.0
+    found = False
+    best = 0.0
+    for _window in range(2):
+        best, found = _rising_root_nearest(lo, hi, T0, STGZ, JTGZ, ATGZ, VTGZ, RTGZ, RGZ)
+        n += 128
+        if found:
+            break
+        hi = lo
+        lo = 4.0 * lo - 600.0
+    if found:
+        return best, True, n
+    return T0, False, n
 
 
 # ---------------------------------------------------------------------------------------------
@@ -238,14 +468,24 @@ def phase_gain_window(phase, K):
 
 
 @kernel
+def phase_guidance_mode(phase, K):
+    """GUIDMODE, K_R, K_V, TCRIT of the phase (P63 braking or P64 approach)."""
+    if phase == P63:
+        return K.GUIDMODE_BRAK, K.KR_BRAK, K.KV_BRAK, K.TCRIT_BRAK
+    return K.GUIDMODE_APPR, K.KR_APPR, K.KV_APPR, K.TCRIT_APPR
+
+
+@kernel
 def guidance_pass(t, RP, VP, GP, CBP, MASS, dAZ, dEL, phase, TG, LP, tOLD, T, CGP, WMOONP, K):
     """One pass of Figure 6 (P63 or P64), Eqs 6.1-6.24 in order.
 
     Inputs: clock time ``t`` of the state (PIPA time), navigated RP, VP, gravity GP, current
     attitude CBP, mass estimate, redesignation angles dAZ, dEL (counts times the increment; 0 when
-    not permitted), ``phase`` (63/64), targets ``TG`` of the phase. Carried memory: LP, tOLD, T,
-    CGP (returned updated). Outputs AFCP (thrust-acceleration command, its magnitude goes to THROT),
-    UNFCP, UNWCP, and for display RG, VG, theta_LPD. ``alarm`` is 1406 when the T iteration
+    not permitted), ``phase`` (63/64), targets ``TG`` of the phase ((5, 3) or (4, 3)). The
+    constants select, per phase, the guidance equation (GUIDMODE: Eq 11 or the implicit Eq 3 with
+    K_R, K_V) and the criterion for T (TCRIT: Eq 12 or zero downrange position error). Carried
+    memory: LP, tOLD, T, CGP (returned updated). Outputs AFCP (thrust-acceleration command, its
+    magnitude goes to THROT), UNFCP, UNWCP, and for display RG, VG, theta_LPD. ``alarm`` is 1406 when the T iteration
     failed: the LGC then skips steering for the cycle (AFCP, UNFCP, UNWCP are returned as NaN and
     the caller keeps its previous commands), T stays at its starting estimate.
     """
@@ -263,8 +503,15 @@ def guidance_pass(t, RP, VP, GP, CBP, MASS, dAZ, dEL, phase, TG, LP, tOLD, T, CG
     # (6.10) good starting estimate of T; (6.11)
     T = T + dt
     tOLD = t
-    # (6.12)-(6.13) Newton solution of Eq 12
-    Tn, ok, _ = solve_T(T, TG, RG[2], VG[2], K.PRECROOT, K.MAXROOTITER)
+    GMODE, KR, KV, TCRIT = phase_guidance_mode(phase, K)
+    JTG, STG = target_jerk_snap(TG)
+    if TCRIT > 0.5:
+        # DEVIATION(R-695 6.12-6.13): the alternate criterion, zero downrange position error (never flown)
+        Tn, ok, _ = solve_T_position(T, TG[0, 2], TG[1, 2], TG[2, 2], JTG[2], STG[2], RG[2], K.PRECROOT,
+                                     K.MAXROOTITER)
+    else:
+        # (6.12)-(6.13) Newton solution of Eq 12
+        Tn, ok, _ = solve_T(T, TG, RG[2], VG[2], K.PRECROOT, K.MAXROOTITER)
     KGAIN, TCGF, TCGI = phase_gain_window(phase, K)
     if not ok:
         alarm = ALARM_1406
@@ -275,8 +522,12 @@ def guidance_pass(t, RP, VP, GP, CBP, MASS, dAZ, dEL, phase, TG, LP, tOLD, T, CG
     TP = T + K.LEADTIME
     if TP > 0.0:
         TP = 0.0
-    # (6.15) guidance equation, Eq 11
-    ACG = guidance_equation(T, TP, TG[0], TG[1], TG[2], RG, VG)
+    if GMODE > 0.5:
+        # DEVIATION(R-695 6.15): the implicit guidance equation, Eq 3 (never flown)
+        ACG = implicit_guidance_equation(T, TP, TG[0], TG[1], TG[2], JTG, STG, RG, VG, KR, KV)
+    else:
+        # (6.15) guidance equation, Eq 11
+        ACG = guidance_equation(T, TP, TG[0], TG[1], TG[2], RG, VG)
     # (6.16)-(6.18) thrust-acceleration command and unit thrust command
     AFCP, UNFCP = thrust_acceleration_command(ACG, CGP, GP, MASS, K)
     # (6.19)-(6.21) unit window command

@@ -28,6 +28,8 @@ from ..lgc.guidance import (
     guidance_pass,
     guidance_state,
     landing_site_update,
+    reference_trajectory,
+    target_jerk_snap,
     thrust_acceleration_command,
 )
 from ..lgc.ignition import gravity as lgc_gravity
@@ -174,6 +176,13 @@ H_THRUST, H_FC, H_PITCH, H_LPD, H_TT, H_MASS, H_MEST, H_PROP, H_NAVERR, H_POLICY
 H_DH, H_LRALT, H_NAVRATEERR, H_NAVVHERR, H_NAVALT, H_ALTSITE = 19, 20, 21, 22, 23, 24
 H_NCOL = 25
 
+# guidance-pass log columns (one row per P63/P64 pass; sim/run.py GUIDANCE_LOG_NAMES): t from
+# ignition, phase, T, RG, VG (guidance frame, onboard) and their deviation from the reference quartic
+# of the phase's targets at T (Eq 1; relative to the current, possibly redesignated, site), and 1.0 on
+# the pass that applied a redesignation
+G_T, G_PHASE, G_TT, G_RG, G_VG, G_DR, G_DV, G_REDES = 0, 1, 2, 3, 6, 9, 12, 15
+G_NCOL = 16
+
 # info slots
 I_GUIDTIME, I_TIG, I_IGN_ITERS, I_IGN_ALARM, I_TLAND, I_OUTCOME, I_VV, I_VH, I_TILT, I_MISS = range(10)
 I_PROP_LEFT, I_PROP_USED, I_MEST, I_MASS, I_T_END, I_SLANT_TIG, I_IGN_UNFCP_PITCH, I_FIRST_PASS_DTH = range(10, 18)
@@ -318,11 +327,13 @@ def attitude_from_thrust(XB, up, windows_up):
 
 @kernel
 def fly_kernel(K, P, RDR, TGB, TGA, IGN, TLAND, S_TLAND, R0, V0, DR0, DV0, XS, HS,
-               REDES, RODC, TAKEOVER, LRCMD, IMUERR, DROP, ABSC, SLOPE, HIST, EV, AL, INFO):
-    """Fly one descent. Fills HIST (history rows), EV (events), AL (alarms), INFO; returns
-    (rows, n_events, n_alarms).
+               REDES, RODC, TAKEOVER, LRCMD, IMUERR, DROP, ABSC, SLOPE, HIST, EV, AL, INFO, GL):
+    """Fly one descent. Fills HIST (history rows), EV (events), AL (alarms), INFO, GL (guidance-pass
+    log, G_* columns; a (0, G_NCOL) array records nothing); returns (rows, n_events, n_alarms,
+    n_passes_logged).
 
-    K: LGC constants; P: PlantParams; TGB/TGA: braking/approach targets (4, 3);
+    K: LGC constants; P: PlantParams; TGB/TGA: braking/approach targets (5, 3), rows RTG, VTG, ATG,
+    JTG, STG;
     IGN = (RBRIG_X, RBRIG_Z, VBRIG, K_X, K_Y, K_V); TLAND: nominal landing time (clock);
     S_TLAND: truth site at TLAND (platform); R0, V0: truth state at the nominal ignition time
     TLAND - P.T_COAST... (see run.py: the state at clock 0, P63 keyed); DR0/DV0: onboard state
@@ -339,6 +350,7 @@ def fly_kernel(K, P, RDR, TGB, TGA, IGN, TLAND, S_TLAND, R0, V0, DR0, DV0, XS, H
     nev = 0
     nal = 0
     nh = 0
+    ngl = 0
     for i in range(INFO.shape[0]):
         INFO[i] = np.nan
     INFO[I_TLAND] = TLAND
@@ -366,7 +378,7 @@ def fly_kernel(K, P, RDR, TGB, TGA, IGN, TLAND, S_TLAND, R0, V0, DR0, DV0, XS, H
     if ign_alarm != 0:
         nal = _record_alarm(AL, nal, ign_alarm, 0.0)
         INFO[I_OUTCOME] = OUT_IGN_FAIL
-        return nh, nev, nal
+        return nh, nev, nal, 0
     TIG = GUIDTIME - K.ZOOMTIME
     INFO[I_GUIDTIME] = GUIDTIME
     INFO[I_TIG] = TIG
@@ -814,6 +826,20 @@ def fly_kernel(K, P, RDR, TGB, TGA, IGN, TLAND, S_TLAND, R0, V0, DR0, DV0, XS, H
                     S_now = axpy(1.0, sub(LP, LP_in), site_now(S_TLAND, t, TLAND, P.OMEGA))
                     S_now = scale(P.R_SITE / norm(S_now), S_now)
                     S_TLAND = rotate_about(S_now, np.array([0.0, 1.0, 0.0]), -P.OMEGA * (t - TLAND))
+                if ngl < GL.shape[0]:
+                    # deviation from the reference quartic at the onboard T (Eq 1 with the full targets)
+                    JTGr, STGr = target_jerk_snap(TG)
+                    RRG, VRG, _ARG = reference_trajectory(TT, TG[0], TG[1], TG[2], JTGr, STGr)
+                    GL[ngl, G_T] = t - TIG
+                    GL[ngl, G_PHASE] = phase
+                    GL[ngl, G_TT] = TT
+                    for i in range(3):
+                        GL[ngl, G_RG + i] = RG[i]
+                        GL[ngl, G_VG + i] = VG[i]
+                        GL[ngl, G_DR + i] = RG[i] - RRG[i]
+                        GL[ngl, G_DV + i] = VG[i] - VRG[i]
+                    GL[ngl, G_REDES] = 1.0 if (dAZ != 0.0 or dEL != 0.0) else 0.0
+                    ngl += 1
                 if galarm != 0:
                     nal = _record_alarm(AL, nal, galarm, t - TIG)
                     out_att = False
@@ -1113,7 +1139,7 @@ def fly_kernel(K, P, RDR, TGB, TGA, IGN, TLAND, S_TLAND, R0, V0, DR0, DV0, XS, H
     INFO[I_T_END] = t - TIG
     INFO[I_FIRST_PASS_DTH] = dth_first
     INFO[I_MAX_FORBIDDEN] = forbidden_time
-    return nh, nev, nal
+    return nh, nev, nal, ngl
 
 
 @kernel

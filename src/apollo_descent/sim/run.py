@@ -33,6 +33,12 @@ HISTORY_NAMES = [
     "altitude_above_site_radius_m",
 ]
 assert len(HISTORY_NAMES) == L.H_NCOL
+#: Columns of the optional guidance-pass log (fly_scenario(..., guidance_log=True)); loop.G_* order.
+GUIDANCE_LOG_NAMES = [
+    "t", "phase", "T_s", "RG_X_m", "RG_Y_m", "RG_Z_m", "VG_X_mps", "VG_Y_mps", "VG_Z_mps",
+    "dR_X_m", "dR_Y_m", "dR_Z_m", "dV_X_mps", "dV_Y_mps", "dV_Z_mps", "redesignated",
+]
+assert len(GUIDANCE_LOG_NAMES) == L.G_NCOL
 
 #: Landing-gear limits (issue 3): beyond them a touchdown is a hard landing.
 GEAR_VERTICAL = 3.05  # m/s (10 ft/s)
@@ -150,14 +156,26 @@ def initial_nav_errors(sc, R0, V0, S):
 
 
 def target_arrays(sc):
+    """The onboard target arrays TGB, TGA (5, 3): rows RTG, VTG, ATG, JTG, STG; and IGN.
+
+    The flown explicit guidance uses RTG, VTG, ATG and JTG_Z only. The full JTG and STG (the
+    reference quartic of the implicit equation and of the alternate criterion for T) come from the
+    scenario's optional ``{phase}_JTG``/``{phase}_STG``; when absent (the flown Apollo 11 load has
+    only JTG_Z) they are JTG = (0, 0, JTG_Z) and STG = 0 -- RECONSTRUCTED: the implicit modes are
+    meant for targets from the ground program (``api.target``), whose quartics are complete.
+    """
     tg, ig = sc.values["targets"], sc.values["ignition"]
-    TGB = np.zeros((4, 3))
-    TGA = np.zeros((4, 3))
+    TGB = np.zeros((5, 3))
+    TGA = np.zeros((5, 3))
     for arr, pre in ((TGB, "braking"), (TGA, "approach")):
         arr[0] = tg[f"{pre}_RTG"]
         arr[1] = tg[f"{pre}_VTG"]
         arr[2] = tg[f"{pre}_ATG"]
+        if tg.get(f"{pre}_JTG") is not None:
+            arr[3] = tg[f"{pre}_JTG"]
         arr[3, 2] = tg[f"{pre}_JTG_Z"]
+        if tg.get(f"{pre}_STG") is not None:
+            arr[4] = tg[f"{pre}_STG"]
     IGN = np.array([ig["RBRIG_X"], ig["RBRIG_Z"], ig["VBRIG"], ig["K_X"], ig["K_Y"], ig["K_V"]])
     return TGB, TGA, IGN
 
@@ -195,8 +213,13 @@ def terrain_pad_load(xs, hs):
     return absc, slope
 
 
-def fly_scenario(sc, dr0=None, dv0=None) -> Result:
-    """Fly ``sc`` once. ``dr0``/``dv0``: onboard (navigated minus true) state errors at P63 keying."""
+def fly_scenario(sc, dr0=None, dv0=None, guidance_log: bool = False) -> Result:
+    """Fly ``sc`` once. ``dr0``/``dv0``: onboard (navigated minus true) state errors at P63 keying.
+
+    ``guidance_log``: also keep one row per P63/P64 guidance pass in ``Result.info["guidance_passes"]``
+    (a dict of lists named by :data:`GUIDANCE_LOG_NAMES`: onboard T, RG, VG and their deviation from
+    the reference quartic), for studies of the guidance equation.
+    """
     R0, V0, S, TLAND = initial_state(sc)
     P = plant_params(sc)
     TGB, TGA, IGN = target_arrays(sc)
@@ -214,9 +237,15 @@ def fly_scenario(sc, dr0=None, dv0=None) -> Result:
     EV = np.full((256, 10), np.nan)
     AL = np.full((64, 2), np.nan)
     INFO = np.full(L.I_N, np.nan)
-    nh, nev, nal = L.fly_kernel(sc.K, P, RDR, TGB, TGA, IGN, float(TLAND), S, R0, V0, dr0, dv0, xs, hs,
-                                red, rod, take, lrcmd, imu_errors(sc), drop, absc, slope, HIST, EV, AL, INFO)
-    return build_result(sc, HIST[:nh], EV[:nev], AL[:nal], INFO)
+    GL = np.full((int(P.T_MAX / 2.0) + 64 if guidance_log else 0, L.G_NCOL), np.nan)
+    nh, nev, nal, ngl = L.fly_kernel(sc.K, P, RDR, TGB, TGA, IGN, float(TLAND), S, R0, V0, dr0, dv0, xs, hs,
+                                     red, rod, take, lrcmd, imu_errors(sc), drop, absc, slope, HIST, EV, AL, INFO,
+                                     GL)
+    result = build_result(sc, HIST[:nh], EV[:nev], AL[:nal], INFO)
+    if guidance_log:
+        result.info["guidance_passes"] = {name: [float(x) for x in GL[:ngl, i]]
+                                          for i, name in enumerate(GUIDANCE_LOG_NAMES)}
+    return result
 
 
 def _snap(INFO, i0) -> dict:

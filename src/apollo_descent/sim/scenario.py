@@ -68,6 +68,14 @@ SCHEMA: dict[str, dict[str, tuple[str, object]]] = {
         "approach_VTG": ("vec3:speed", None),
         "approach_ATG": ("vec3:acceleration", None),
         "approach_JTG_Z": ("float", None),
+        # optional full jerk and snap of the reference quartics (m/s^3, m/s^4), as the ground
+        # targeting program computes them: used only by the never-flown implicit guidance equation
+        # and alternate T criterion (constants GUIDMODE_*, TCRIT_*). Absent: JTG = (0, 0, JTG_Z),
+        # STG = 0 (the flown Apollo 11 load has JTG_Z only). JTG_Z may then be omitted.
+        "braking_JTG": ("vec3:float", None),
+        "braking_STG": ("vec3:float", None),
+        "approach_JTG": ("vec3:float", None),
+        "approach_STG": ("vec3:float", None),
     },
     "ignition": {
         "RBRIG_X": ("length", None),
@@ -133,6 +141,9 @@ SCHEMA: dict[str, dict[str, tuple[str, object]]] = {
         "pipa_quantum": ("speed", 0.01),  # LM PIPA pulse 1 cm/s
     },
 }
+
+#: targets keys that may be absent whatever the target set (the full reference quartic)
+OPTIONAL_TARGETS = ("braking_JTG", "braking_STG", "approach_JTG", "approach_STG")
 
 TOP_KEYS = {"name", "description", "constants", "constants_override", *SCHEMA}
 
@@ -380,8 +391,16 @@ def _fill_targets(values: dict) -> None:
     if sname != "custom" and sname not in TARGET_SETS:
         raise InputError(f"targets.set: {sname!r} is not a target set; allowed: custom, {', '.join(TARGET_SETS)}")
     base_t, base_i = TARGET_SETS.get(sname, ({}, {}))
+    for pre in ("braking", "approach"):
+        J, JZ = tg[f"{pre}_JTG"], tg[f"{pre}_JTG_Z"]
+        if J is not None:
+            if JZ is None:
+                tg[f"{pre}_JTG_Z"] = J[2]
+            elif abs(JZ - J[2]) > 1e-9 * max(abs(JZ), abs(J[2]), 1e-300):
+                raise InputError(f"targets.{pre}_JTG: Z component {J[2]!r} differs from targets.{pre}_JTG_Z = {JZ!r}; "
+                                 "give one or make them equal")
     for k in SCHEMA["targets"]:
-        if k == "set":
+        if k == "set" or k in OPTIONAL_TARGETS:
             continue
         if tg[k] is None:
             if k not in base_t:
