@@ -287,6 +287,37 @@ def _record_alarm(AL, nal, code, t):
 
 
 @kernel
+def _record_history(HIST, i, t, phase, alt, vr, down, crossr, rng, vh, fwd, thrust_frac, GTC, R, CBPI, lpd_deg,
+                    T, mass, mest, prop, nav_alt_err, policy, dH, hmeas, nav_rate_err, nav_vh_err, nav_alt, R_SITE):
+    """One row of the time histories (columns H_*; see sim/run.py HISTORY_NAMES)."""
+    HIST[i, H_T] = t
+    HIST[i, H_PHASE] = phase
+    HIST[i, H_ALT] = alt
+    HIST[i, H_ALTRATE] = vr
+    HIST[i, H_DOWN] = down
+    HIST[i, H_CROSS] = crossr
+    HIST[i, H_RANGE] = rng
+    HIST[i, H_VH] = vh
+    HIST[i, H_VFWD] = fwd
+    HIST[i, H_THRUST] = 100.0 * thrust_frac
+    HIST[i, H_FC] = GTC
+    HIST[i, H_PITCH] = math.degrees(math.acos(min(1.0, max(-1.0, dot(CBPI[0], unit(R))))))
+    HIST[i, H_LPD] = lpd_deg
+    HIST[i, H_TT] = T
+    HIST[i, H_MASS] = mass
+    HIST[i, H_MEST] = mest
+    HIST[i, H_PROP] = prop
+    HIST[i, H_NAVERR] = nav_alt_err
+    HIST[i, H_POLICY] = policy
+    HIST[i, H_DH] = dH
+    HIST[i, H_LRALT] = hmeas
+    HIST[i, H_NAVRATEERR] = nav_rate_err
+    HIST[i, H_NAVVHERR] = nav_vh_err
+    HIST[i, H_NAVALT] = nav_alt
+    HIST[i, H_ALTSITE] = norm(R) - R_SITE
+
+
+@kernel
 def small_rotation(phi):
     """Matrix M with v_platform = M v_inertial for a platform rotated by the vector phi (rad)."""
     a = norm(phi)
@@ -992,32 +1023,11 @@ def fly_kernel(K, P, RDR, TGB, TGA, IGN, TLAND, S_TLAND, R0, V0, DR0, DV0, XS, H
             uT = mtxv(CBPI, u_thr_B)
         # ---------------- history ----------------
         if hist_due:
-            HIST[nh, H_T] = t - TIG
-            HIST[nh, H_PHASE] = phase_logged
-            HIST[nh, H_ALT] = alt
-            HIST[nh, H_ALTRATE] = vr
-            HIST[nh, H_DOWN] = down
-            HIST[nh, H_CROSS] = crossr
-            HIST[nh, H_RANGE] = rng
-            HIST[nh, H_VH] = vh
-            HIST[nh, H_VFWD] = fwd
-            HIST[nh, H_THRUST] = 100.0 * F / FR
-            HIST[nh, H_FC] = GTC
-            upv = unit(R)
-            HIST[nh, H_PITCH] = math.degrees(math.acos(min(1.0, max(-1.0, dot(CBPI[0], upv)))))
-            HIST[nh, H_LPD] = math.degrees(thetaLPD) if phase_logged == 64 else np.nan
-            HIST[nh, H_TT] = T_last if (phase_logged == 63 or phase_logged == 64) else np.nan
-            HIST[nh, H_MASS] = mass
-            HIST[nh, H_MEST] = mest
-            HIST[nh, H_PROP] = prop
-            HIST[nh, H_NAVERR] = nav_alt_err
-            HIST[nh, H_POLICY] = policy
-            HIST[nh, H_DH] = dH_disp
-            HIST[nh, H_LRALT] = hmeas_disp
-            HIST[nh, H_NAVRATEERR] = nav_rate_err
-            HIST[nh, H_NAVVHERR] = nav_vh_err
-            HIST[nh, H_NAVALT] = nav_alt
-            HIST[nh, H_ALTSITE] = norm(R) - P.R_SITE
+            lpd_now = math.degrees(thetaLPD) if phase_logged == 64 else np.nan
+            T_now = T_last if (phase_logged == 63 or phase_logged == 64) else np.nan
+            _record_history(HIST, nh, t - TIG, phase_logged, alt, vr, down, crossr, rng, vh, fwd, F / FR, GTC,
+                            R, CBPI, lpd_now, T_now, mass, mest, prop, nav_alt_err, policy, dH_disp, hmeas_disp,
+                            nav_rate_err, nav_vh_err, nav_alt, P.R_SITE)
             nh += 1
         # ---------------- truth: engine, DECA, forces, integration ----------------
         burning = engine_on and prop > 0.0
@@ -1092,31 +1102,9 @@ def fly_kernel(K, P, RDR, TGB, TGA, IGN, TLAND, S_TLAND, R0, V0, DR0, DV0, XS, H
     # final record
     if nh < HIST.shape[0]:
         alt, vr, down, crossr, rng, vh, fwd = truth_obs(R, V, S, NORB, P, XS, HS)
-        HIST[nh, H_T] = t + h - TIG
-        HIST[nh, H_PHASE] = phase_logged
-        HIST[nh, H_ALT] = alt
-        HIST[nh, H_ALTRATE] = vr
-        HIST[nh, H_DOWN] = down
-        HIST[nh, H_CROSS] = crossr
-        HIST[nh, H_RANGE] = rng
-        HIST[nh, H_VH] = vh
-        HIST[nh, H_VFWD] = fwd
-        HIST[nh, H_THRUST] = 100.0 * F / FR
-        HIST[nh, H_FC] = GTC
-        HIST[nh, H_PITCH] = math.degrees(math.acos(min(1.0, max(-1.0, dot(CBPI[0], unit(R))))))
-        HIST[nh, H_LPD] = np.nan
-        HIST[nh, H_TT] = np.nan
-        HIST[nh, H_MASS] = mass
-        HIST[nh, H_MEST] = mest
-        HIST[nh, H_PROP] = prop
-        HIST[nh, H_NAVERR] = nav_alt_err
-        HIST[nh, H_POLICY] = policy
-        HIST[nh, H_DH] = dH_disp
-        HIST[nh, H_LRALT] = hmeas_disp
-        HIST[nh, H_NAVRATEERR] = nav_rate_err
-        HIST[nh, H_NAVVHERR] = nav_vh_err
-        HIST[nh, H_NAVALT] = nav_alt
-        HIST[nh, H_ALTSITE] = norm(R) - P.R_SITE
+        _record_history(HIST, nh, t + h - TIG, phase_logged, alt, vr, down, crossr, rng, vh, fwd, F / FR, GTC,
+                        R, CBPI, np.nan, np.nan, mass, mest, prop, nav_alt_err, policy, dH_disp, hmeas_disp,
+                        nav_rate_err, nav_vh_err, nav_alt, P.R_SITE)
         nh += 1
     if not landed:
         outcome = OUT_PROP if prop <= 0.0 else OUT_ABORT
