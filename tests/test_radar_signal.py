@@ -257,3 +257,17 @@ def test_scene_velocity_and_range_end_to_end():
     assert abs(s.range_read - 2000.0) < 19.04 + abs(s.correction - s.altimeter_doppler) / 7.612
     assert abs(s.altimeter["range_uncorrected"] - 2000.0) > 300.0
     assert scene.lgc_range_count(s) == pytest.approx(2000.0 / 1.6421, abs=15)
+
+
+@pytest.mark.slow
+def test_descent_can_take_its_radar_noise_from_the_signal_model():
+    from apollo_descent import api
+    from apollo_descent.radar_signal.stats import measurement_noise_from_signal_model
+    from apollo_descent.sim.run import radar_params
+
+    sc = api.load_scenario("r695", ["radar.noise_from_signal_model=true"])
+    rp = radar_params(sc)
+    s = measurement_noise_from_signal_model(seed=0)
+    assert rp.SIG_R == pytest.approx(s["range_noise_fraction"]) and rp.SIG_V == pytest.approx(s["velocity_noise_mps"])
+    assert radar_params(api.load_scenario("r695")).SIG_R == 0.01  # off by default
+    assert api.fly(sc).outcome == "landed"

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import functools
 import math
 
 import numpy as np
@@ -106,11 +107,23 @@ def plant_params(sc) -> L.PlantParams:
     )
 
 
+@functools.lru_cache(maxsize=1)
+def _signal_model_noise() -> tuple[float, float, float]:
+    from ..radar_signal.stats import measurement_noise_from_signal_model
+
+    s = measurement_noise_from_signal_model(seed=0)
+    return s["range_noise_fraction"], s["range_bias_fraction"], s["velocity_noise_mps"]
+
+
 def radar_params(sc) -> L.RadarParams:
     r, nav, K = sc.values["radar"], sc.values["navigation"], sc.K
+    sig_r, sf_r, sig_v = r["range_noise"], r["range_scale_error"], r["velocity_noise"]
+    if r["noise_from_signal_model"]:
+        n_r, b_r, n_v = _signal_model_noise()
+        sig_r, sf_r, sig_v = n_r, sf_r + b_r, n_v
     return L.RadarParams(
-        ENABLED=1.0 if r["enabled"] else 0.0, SIG_V=r["velocity_noise"], BIAS_V=r["velocity_bias"],
-        SF_V=r["velocity_scale_error"], SIG_R=r["range_noise"], BIAS_R=r["range_bias"], SF_R=r["range_scale_error"],
+        ENABLED=1.0 if r["enabled"] else 0.0, SIG_V=sig_v, BIAS_V=r["velocity_bias"],
+        SF_V=r["velocity_scale_error"], SIG_R=sig_r, BIAS_R=r["range_bias"], SF_R=sf_r,
         ACQ=r["acquisition_delay"], NEARZERO=r["near_zero_doppler"], DUST_ALT=r["dust_altitude"],
         DUST_P=r["dust_probability"], ANT_FAIL=1.0 if r["antenna_fails"] else 0.0,
         ALPHA1=K.LRALPHA + r["alpha_error"], BETA1=K.LRBETA1 + r["beta_error"],

@@ -130,6 +130,9 @@ SCHEMA: dict[str, dict[str, tuple[str, object]]] = {
         "alpha_error": ("angle", 0.0),  # true antenna mounting minus the pad values
         "beta_error": ("angle", 0.0),
         "slew_rate": ("rate", 2.4 * math.pi / 180.0),  # [NASSP] 2.4 deg/s: 10 s between positions
+        # take velocity_noise, range_noise and a range scale bias from the signal-level radar model
+        # (radar_signal.stats) instead of the values above
+        "noise_from_signal_model": ("bool", False),
     },
     "sim": {
         "seed": ("int", 0),  # noise seed of the flight
