@@ -45,27 +45,15 @@ def load_constraints(name_or_path: str | dict = "r695") -> dict:
     Returns {"scenario", "approach": ApproachConstraints, "braking": BrakingConstraints,
     "TAPM", "TAPI"} (TAPM/TAPI None: swept).
     """
-    import tomllib
     from importlib import resources
-    from pathlib import Path
 
     from .ground.targeting import BrakingConstraints
     from .ground.targeting_approach import ApproachConstraints
+    from .tomlfiles import read_toml
 
-    if isinstance(name_or_path, dict):
-        raw, src = name_or_path, "<dict>"
-    elif name_or_path in constraint_set_names():
-        f = resources.files("apollo_descent") / "scenarios" / "constraints" / f"{name_or_path}.toml"
-        raw, src = tomllib.loads(f.read_text(encoding="utf-8")), name_or_path
-    else:
-        p = Path(name_or_path)
-        if not p.is_file():
-            raise InputError(f"constraints: {name_or_path!r} is neither a built-in constraint set "
-                             f"({', '.join(constraint_set_names())}) nor an existing file")
-        try:
-            raw, src = tomllib.loads(p.read_text(encoding="utf-8")), str(p)
-        except tomllib.TOMLDecodeError as e:
-            raise InputError(f"constraints: {p} is not valid TOML: {e}") from None
+    d = resources.files("apollo_descent") / "scenarios" / "constraints"
+    builtins = {n: d / f"{n}.toml" for n in constraint_set_names()}
+    raw, src = read_toml(name_or_path, builtins, "constraints", "built-in constraint set", lambda n: n)
     bad = set(raw) - {"scenario", "approach", "braking", "sweep"}
     if bad:
         raise InputError(f"constraints: unknown key {sorted(bad)[0]!r} in {src}; allowed: scenario, approach, "

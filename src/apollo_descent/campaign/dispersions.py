@@ -22,15 +22,14 @@ from __future__ import annotations
 
 import math
 import re
-import tomllib
 from dataclasses import dataclass
 from importlib import resources
-from pathlib import Path
 
 import numpy as np
 
 from ..errors import InputError
 from ..sim.scenario import SCHEMA
+from ..tomlfiles import read_toml
 from ..units import parse_quantity
 
 DISTS = ("normal", "uniform", "truncnormal", "choice")
@@ -237,20 +236,9 @@ def builtin_specs() -> list[str]:
 
 def load_spec(name_or_path: str | dict) -> DispersionSpec:
     """A built-in spec (``apollo11``), a TOML path, or a table."""
-    if isinstance(name_or_path, dict):
-        raw, src = name_or_path, "<dict>"
-    elif name_or_path in builtin_specs():
-        f = resources.files("apollo_descent") / "scenarios" / f"{name_or_path}-dispersions.toml"
-        raw, src = tomllib.loads(f.read_text(encoding="utf-8")), f"<built-in {name_or_path}>"
-    else:
-        p = Path(name_or_path)
-        if not p.is_file():
-            raise InputError(f"--spec: {name_or_path!r} is neither a built-in dispersion spec "
-                             f"({', '.join(builtin_specs())}) nor an existing file")
-        try:
-            raw, src = tomllib.loads(p.read_text(encoding="utf-8")), str(p)
-        except tomllib.TOMLDecodeError as e:
-            raise InputError(f"--spec: {p} is not valid TOML: {e}") from None
+    d = resources.files("apollo_descent") / "scenarios"
+    builtins = {n: d / f"{n}-dispersions.toml" for n in builtin_specs()}
+    raw, src = read_toml(name_or_path, builtins, "--spec", "built-in dispersion spec")
     bad = set(raw) - {"disperse", "groups", "scale", "description"}
     if bad:
         raise InputError(f"dispersions: unknown key {sorted(bad)[0]!r}; allowed: disperse, groups, scale, description")

@@ -189,30 +189,16 @@ class Scenario:
 
 def builtin_names() -> list[str]:
     files = resources.files("apollo_descent") / "scenarios"
-    return sorted(p.name[:-5] for p in files.iterdir() if p.name.endswith(".toml"))
-
-
-def _read_builtin(name: str) -> tuple[dict, str]:
-    path = resources.files("apollo_descent") / "scenarios" / f"{name}.toml"
-    return tomllib.loads(path.read_text(encoding="utf-8")), f"<built-in {name}>"
+    return sorted(p.name[:-5] for p in files.iterdir()
+                  if p.name.endswith(".toml") and not p.name.endswith("-dispersions.toml"))
 
 
 def read_scenario_file(name_or_path: str) -> tuple[dict, str]:
     """The raw TOML table of a built-in scenario name or a file path."""
-    if name_or_path in builtin_names():
-        return _read_builtin(name_or_path)
-    p = Path(name_or_path)
-    if not p.exists():
-        raise InputError(
-            f"scenario: {name_or_path!r} is neither a built-in scenario ({', '.join(builtin_names())}) "
-            "nor an existing file"
-        )
-    try:
-        return tomllib.loads(p.read_text(encoding="utf-8")), str(p)
-    except tomllib.TOMLDecodeError as e:
-        raise InputError(f"scenario: {p} is not valid TOML: {e}") from None
-    except OSError as e:
-        raise InputError(f"scenario: cannot read {p}: {e.strerror}") from None
+    from ..tomlfiles import read_toml
+
+    d = resources.files("apollo_descent") / "scenarios"
+    return read_toml(name_or_path, {n: d / f"{n}.toml" for n in builtin_names()}, "scenario", "built-in scenario")
 
 
 def parse_override(text: str) -> tuple[list[str], object]:
