@@ -68,7 +68,7 @@ from ..lgc.navigation import (
 from ..lgc.terminal import p65_velocity_nulling, p66_horizontal, rod_pass
 from ..lgc.throttle import throt
 from ..lr_geometry import antenna_to_body, beams_antenna
-from ..vec import axpy, cross, dot, mtxv, mxm, norm, rotate_about, scale, sub, unit
+from ..vec import axpy, cross, dot, mtxv, mxm, norm, rotate_about, rows, scale, sub, unit
 from ..world.attitude import follow_reference
 from ..world.engine import deca_step, engine_step
 from ..world.imu import pipa_read
@@ -347,13 +347,7 @@ def attitude_from_thrust(XB, up, windows_up):
     z = unit(z)
     if windows_up < 0.5:
         z = scale(-1.0, z)
-    y = cross(z, XB)
-    C = np.empty((3, 3))
-    for j in range(3):
-        C[0, j] = XB[j]
-        C[1, j] = y[j]
-        C[2, j] = z[j]
-    return C
+    return rows(XB, cross(z, XB), z)
 
 
 @kernel
