@@ -382,6 +382,7 @@ def fly_kernel(K, P, RDR, TGB, TGA, IGN, TLAND, S_TLAND, R0, V0, DR0, DV0, XS, H
     NORB = unit(cross(R0, V0))
     ALONG = unit(cross(NORB, unit(S_TLAND)))
     S0_TLAND = S_TLAND.copy()
+    S_TLAND = S_TLAND.copy()  # moved in place by redesignations: the caller's array stays as it was
     t = 0.0
     # ---------------- P63 keyed: the onboard state and the ignition algorithm ----------------
     Rn = R0 + DR0
@@ -570,7 +571,7 @@ def fly_kernel(K, P, RDR, TGB, TGA, IGN, TLAND, S_TLAND, R0, V0, DR0, DV0, XS, H
         hist_due = k % n_hist == 0 and nh < HIST.shape[0]
         if hist_due or k % n_serv == 0 or near_surface or k == k_ign or k == k_ullage:
             # truth observables for the history, the SERVICER events and close to the surface
-            S = site_now(S_TLAND, t, TLAND, P.OMEGA)
+            S[:] = site_now(S_TLAND, t, TLAND, P.OMEGA)
             alt, vr, down, crossr, rng, vh, fwd = truth_obs(R, V, S, NORB, P, XS, HS)
             h_terr = terrain_height(down, XS, HS)
             near_surface = alt < P.PROBE + 5.0
@@ -627,7 +628,7 @@ def fly_kernel(K, P, RDR, TGB, TGA, IGN, TLAND, S_TLAND, R0, V0, DR0, DV0, XS, H
                     t_slew_end = t
                 else:
                     beta_t += step if beta_goal > beta_t else -step
-                M_NB_A = antenna_to_body(alpha_t, beta_t)
+                M_NB_A[:] = antenna_to_body(alpha_t, beta_t)
             dk = (n_serv - k % n_serv) % n_serv
             if (dk == s_alt or (dk % s80 == 0 and dk <= 4 * s80)) and phase >= 0:
                 t_ign_now = t - TIG
@@ -636,7 +637,7 @@ def fly_kernel(K, P, RDR, TGB, TGA, IGN, TLAND, S_TLAND, R0, V0, DR0, DV0, XS, H
                     if DROP[j, 0] <= t_ign_now <= DROP[j, 1]:
                         usable = False
                 if dk == s_alt:
-                    S = site_now(S_TLAND, t, TLAND, P.OMEGA)
+                    S[:] = site_now(S_TLAND, t, TLAND, P.OMEGA)
                     cnt, low, inwin, a_slant = sample_altimeter(R, CBPI, M_NB_A, B_ANT, S, NORB, XS, HS, P.R_SITE,
                                                                 usable, RDR)
                     if inwin:
@@ -675,19 +676,23 @@ def fly_kernel(K, P, RDR, TGB, TGA, IGN, TLAND, S_TLAND, R0, V0, DR0, DV0, XS, H
                     if dk == 2 * s80:
                         # mid-sampling: time, CDUs and PIPA counts for the velocity comparison
                         t_U = t
-                        CBP_U = CBP.copy()
-                        dvU = pipa_acc.copy()
+                        CBP_U[:] = CBP
+                        dvU[:] = pipa_acc
         # ---------------- SERVICER: PIPA read, navigation, guidance ----------------
         if k % n_serv == 0 and not landed:
-            dv, pipa_carry = pipa_read(pipa_acc, pipa_carry, P.PIPA_QUANT)
+            dv, carry = pipa_read(pipa_acc, pipa_carry, P.PIPA_QUANT)
+            pipa_carry[:] = carry
             pipa_acc[:] = 0.0
             dts = t - t_pip_last
             # average-G state update and mass update from the measured velocity change
-            Rn, Vn, GPn = average_g(Rn, Vn, GPn, dv, dts, MU)
+            Rn1, Vn1, GPn1 = average_g(Rn, Vn, GPn, dv, dts, MU)
+            Rn[:] = Rn1
+            Vn[:] = Vn1
+            GPn[:] = GPn1
             mest = mass_update(mest, dv, K.DPSVEX)
-            AFP_vec = scale(1.0 / dts, dv)
+            AFP_vec[:] = scale(1.0 / dts, dv)
             t_pip_last = t
-            CBP_pip = CBP.copy()
+            CBP_pip[:] = CBP
             # ---------------- landing-radar incorporation (R12) ----------------
             HCALC = norm(Rn) - norm(LP)
             if RDR.ENABLED > 0.5 and phase > 0:
@@ -705,7 +710,7 @@ def fly_kernel(K, P, RDR, TGB, TGA, IGN, TLAND, S_TLAND, R0, V0, DR0, DV0, XS, H
                         pos2_disc = False
                 if LRS[LR_NOREAD] > 0.5:
                     if pos2_disc:
-                        LRB = lr_beams_nb(True, K)
+                        LRB[:] = lr_beams_nb(True, K)
                         LRS[LR_NOREAD] = 0.0
                         LRS[LR_POS2] = 1.0
                         nev = _record_event(EV, nev, EV_ANT_POS2, t - TIG, alt, vr, vh, rng, mass, F, 0.0, FR)
@@ -730,7 +735,7 @@ def fly_kernel(K, P, RDR, TGB, TGA, IGN, TLAND, S_TLAND, R0, V0, DR0, DV0, XS, H
                                 HBp = mtxv(CBP_pip, LRB[0])
                                 fp = axpy(K.HSCAL * cl, HBp, Rn)
                                 tdh = terrain_model_dh(dot(sub(fp, LP), CGP[2]), ABSC, SLOPE)
-                            Rn, dH, acc, WH, hm = lr_altitude_update(Rn, cl, LRB[0], CBP_pip, norm(LP),
+                            Rn1, dH, acc, WH, hm = lr_altitude_update(Rn, cl, LRB[0], CBP_pip, norm(LP),
                                                                      LRS[LR_POSTHG] > 0.5, use, tdh, K)
                             LRS[LR_DH] = dH
                             LRS[LR_HMEAS] = hm
@@ -745,7 +750,8 @@ def fly_kernel(K, P, RDR, TGB, TGA, IGN, TLAND, S_TLAND, R0, V0, DR0, DV0, XS, H
                                                         F, dH, FR)
                             else:
                                 LRS[LR_NREJ_H] += 1.0
-                            GPn = lgc_gravity(Rn, MU)
+                            Rn[:] = Rn1
+                            GPn[:] = lgc_gravity(Rn, MU)
                     else:
                         LRS[LR_STIL_H] = K.STILBAD
                     # velocity (five samples; one antenna axis per pass, X -> Y -> Z)
@@ -761,8 +767,9 @@ def fly_kernel(K, P, RDR, TGB, TGA, IGN, TLAND, S_TLAND, R0, V0, DR0, DV0, XS, H
                                 for i in range(3):
                                     VU[i] = Vprev[i] + dvU[i] + Gprev[i] * (t_U - t_prev)
                                 VREL_U = sub(VU, cross(WM, Rn))
-                                Vn, dVv, accv, WV = lr_velocity_update(Vn, VREL_U, vsum[axis], axis, VBp,
+                                Vn1, dVv, accv, WV = lr_velocity_update(Vn, VREL_U, vsum[axis], axis, VBp,
                                                                        phase == 65 or phase == 66, use, K)
+                                Vn[:] = Vn1
                                 LRS[LR_DV] = dVv
                                 LRS[LR_WV] = WV
                                 if accv:
@@ -777,8 +784,8 @@ def fly_kernel(K, P, RDR, TGB, TGA, IGN, TLAND, S_TLAND, R0, V0, DR0, DV0, XS, H
                         else:
                             LRS[LR_STIL_V] = K.STILBAD
             v_n = 0
-            Vprev = Vn.copy()
-            Gprev = GPn.copy()
+            Vprev[:] = Vn
+            Gprev[:] = GPn
             t_prev = t
             # navigation errors at this PIPA time (nav minus truth)
             upt = unit(R)
@@ -821,7 +828,7 @@ def fly_kernel(K, P, RDR, TGB, TGA, IGN, TLAND, S_TLAND, R0, V0, DR0, DV0, XS, H
                 if phase == 66:
                     # P66 entry (L099 STARTP66): VDG_X <- altitude rate, THROT memory reset,
                     # surface velocity computed once
-                    VMOONP = cross(WM, Rn)
+                    VMOONP[:] = cross(WM, Rn)
                     VDG_X = dot(Vn, unit(Rn))
                     FCOLD = 0.0
                     dFApct = 0.0
@@ -843,14 +850,16 @@ def fly_kernel(K, P, RDR, TGB, TGA, IGN, TLAND, S_TLAND, R0, V0, DR0, DV0, XS, H
                 NCAZ = 0
                 NCEL = 0
                 LP_in = landing_site_update(LP, t - tOLD, WM)
-                AF, UNF, UNW, LP, tOLD, TT, CGP, RG, VG, thetaLPD, galarm = guidance_pass(
+                AF, UNF, UNW, LPn, tOLD, TT, CGPn, RG, VG, thetaLPD, galarm = guidance_pass(
                     t, Rn, Vn, GPn, CBP_pip, mest, dAZ, dEL, phase, TG, LP, tOLD, TT, CGP, WM, K)
+                LP[:] = LPn
+                CGP[:] = CGPn
                 if dAZ != 0.0 or dEL != 0.0:
                     # the crew designated a new point: the truth site moves by the displacement the
                     # LGC applied to its site vector (a navigation error stays an error)
                     S_now = axpy(1.0, sub(LP, LP_in), site_now(S_TLAND, t, TLAND, P.OMEGA))
                     S_now = scale(P.R_SITE / norm(S_now), S_now)
-                    S_TLAND = rotate_about(S_now, np.array([0.0, 1.0, 0.0]), -P.OMEGA * (t - TLAND))
+                    S_TLAND[:] = rotate_about(S_now, np.array([0.0, 1.0, 0.0]), -P.OMEGA * (t - TLAND))
                 if ngl < GL.shape[0]:
                     # deviation from the reference quartic at the onboard T (Eq 1 with the full targets)
                     JTGr, STGr = target_jerk_snap(TG)
@@ -873,15 +882,15 @@ def fly_kernel(K, P, RDR, TGB, TGA, IGN, TLAND, S_TLAND, R0, V0, DR0, DV0, XS, H
                     if first_pass:
                         first_pass = False
                         dth_first = math.acos(min(1.0, max(-1.0, dot(UNF, CBP_pip[0]))))
-                    AFCP = AF
-                    out_UNFCP = UNF
+                    AFCP[:] = AF
+                    out_UNFCP[:] = UNF
                     # window pointing only below 30 000 ft in P63 (X-axis override inhibited)
                     if phase == P63 and norm(Rn) - norm(LP) > K.XOVERRIDE_ALT:
                         out_FLAG = 0
-                        out_UNWCP = CBP_pip[2].copy()
+                        out_UNWCP[:] = CBP_pip[2]
                     else:
                         out_FLAG = 1
-                        out_UNWCP = UNW
+                        out_UNWCP[:] = UNW
                     out_att = True
                     out_thr = True
                 T_last = TT
@@ -903,9 +912,9 @@ def fly_kernel(K, P, RDR, TGB, TGA, IGN, TLAND, S_TLAND, R0, V0, DR0, DV0, XS, H
                     phase = 65 if (K.P65_AUTO > 0.5 and not to_p66) else 66
             elif phase == 65:
                 AF, UNF, RG, VG = _p65(Rn, Vn, GPn, LP, CGP, WM, mest, K)
-                AFCP = AF
-                out_UNFCP = UNF
-                out_UNWCP = CBP_pip[2].copy()
+                AFCP[:] = AF
+                out_UNFCP[:] = UNF
+                out_UNWCP[:] = CBP_pip[2]
                 out_FLAG = 0
                 out_att = True
                 out_thr = True
@@ -916,9 +925,9 @@ def fly_kernel(K, P, RDR, TGB, TGA, IGN, TLAND, S_TLAND, R0, V0, DR0, DV0, XS, H
                     AF, UNF = p66_horizontal(Vn, VMOONP, AFCP, K)
                 else:
                     AF, UNF = manual_horizontal(Vn, VMOONP, P.PILOT_TAU, K)
-                AFCP = AF
-                out_UNFCP = UNF
-                out_UNWCP = CBP_pip[2].copy()
+                AFCP[:] = AF
+                out_UNFCP[:] = UNF
+                out_UNWCP[:] = CBP_pip[2]
                 out_FLAG = 0
                 out_att = True
                 out_thr = False  # THROT is driven by the ROD passes in P66
@@ -963,7 +972,7 @@ def fly_kernel(K, P, RDR, TGB, TGA, IGN, TLAND, S_TLAND, R0, V0, DR0, DV0, XS, H
                     out_UNFCP, out_UNWCP, out_FLAG, CBP_pip, thRB, UNFRB_Y, UNFRB_Z, AFPp, alpha, K)
                 if a401:
                     nal = _record_alarm(AL, nal, 401, t - TIG)
-                dGramp = scale(0.05, dG)
+                dGramp[:] = scale(0.05, dG)
                 ramp_left = 20
                 out_att = False
         # ---------------- P66 ROD pass (every 1 s) ----------------
@@ -1008,13 +1017,15 @@ def fly_kernel(K, P, RDR, TGB, TGA, IGN, TLAND, S_TLAND, R0, V0, DR0, DV0, XS, H
             if phase == 0 or landed:
                 # before throttle-up the attitude is held
                 rateRB[:] = 0.0
-            thB, rateB = follow_reference(thB, rateB, thRB, rateRB, 0.1, P)
-            CBP = gimbal_matrix(thB[0], thB[1], thB[2])
+            thB1, rateB1 = follow_reference(thB, rateB, thRB, rateRB, 0.1, P)
+            thB[:] = thB1
+            rateB[:] = rateB1
+            CBP[:] = gimbal_matrix(thB[0], thB[1], thB[2])
             if k % n_serv == 0 and (drift[0] != 0.0 or drift[1] != 0.0 or drift[2] != 0.0):
                 # the platform drifts by micro-radians per pass: updated every 2 s
-                Mpl = small_rotation(axpy(t - t_start, drift, phi0))
-            CBPI = mxm(CBP, Mpl) if not aligned else CBP
-            uT = mtxv(CBPI, u_thr_B)
+                Mpl[:] = small_rotation(axpy(t - t_start, drift, phi0))
+            CBPI[:] = mxm(CBP, Mpl) if not aligned else CBP
+            uT[:] = mtxv(CBPI, u_thr_B)
         # ---------------- history ----------------
         if hist_due:
             lpd_now = math.degrees(thetaLPD) if phase_logged == 64 else np.nan
@@ -1070,7 +1081,7 @@ def fly_kernel(K, P, RDR, TGB, TGA, IGN, TLAND, S_TLAND, R0, V0, DR0, DV0, XS, H
         # ---------------- contact, engine off, touchdown ----------------
         altc = math.sqrt(R[0] * R[0] + R[1] * R[1] + R[2] * R[2]) - P.R_SITE - h_terr
         if k > k_zoom and (altc < P.PROBE + 1.0 or k == k_off):
-            S = site_now(S_TLAND, t + h, TLAND, P.OMEGA)
+            S[:] = site_now(S_TLAND, t + h, TLAND, P.OMEGA)
             alt2, vr2, down2, cr2, rng2, vh2, fwd2 = truth_obs(R, V, S, NORB, P, XS, HS)
             if t_contact < 0.0 and alt2 <= P.PROBE and k > k_zoom:
                 t_contact = t
