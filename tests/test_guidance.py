@@ -517,7 +517,7 @@ def test_site_moves_2_8_km_in_600_s_toward_minus_Z():
     assert d[2] == pytest.approx(-arc, rel=1e-5) and d[1] == 0.0
     # one 600 s step gives (nearly) the same site: the update only depends on elapsed time
     LP1 = landing_site_update(SITE.copy(), 600.0, WMOONP)
-    assert np.linalg.norm(LP1 - LP) < 0.01
+    assert np.linalg.norm(np.subtract(LP1, LP)) < 0.01
 
 
 # ---------------------------------------------------------------------------------------------
@@ -583,6 +583,7 @@ def test_redesignation_matches_the_rotation_reference(rel, pitch, yaw, naz, nel)
 
 def _visible(Q, RP):
     """Q on the sphere is on this side of the horizon seen from RP iff RP . Q > |Q|^2."""
+    RP, Q = np.asarray(RP), np.asarray(Q)
     return RP @ Q > Q @ Q
 
 
@@ -710,7 +711,7 @@ def test_horizontal_limiting_honours_X_and_Y_first():
 def test_thrust_command_properties(ACG, GP, ang, MASS, limit):
     K = LUMINARY099._replace(HORIZ_LIMIT=limit)
     CGP = rotation(*ang)
-    AFCP, UNFCP = thrust_acceleration_command(ACG, CGP, GP, MASS, K)
+    AFCP, UNFCP = (np.asarray(v) for v in thrust_acceleration_command(ACG, CGP, GP, MASS, K))
     np.testing.assert_allclose(AFCP, CGP.T @ ACG - GP, rtol=0, atol=1e-14 * 20)
     if np.linalg.norm(AFCP) < 1e-6:
         return
@@ -825,7 +826,7 @@ def test_guidance_pass_equals_the_numpy_reference(K, case):
     for name, a, b in zip(names, out[:10], ref, strict=True):
         np.testing.assert_allclose(a, b, rtol=0, atol=tol[name], err_msg=name)
     if case == "p64-redesig":
-        assert np.linalg.norm(out[3] - landing_site_update(SITE, 2.0, WMOONP)) > 100.0
+        assert np.linalg.norm(np.subtract(out[3], landing_site_update(SITE, 2.0, WMOONP))) > 100.0
 
 
 def test_guidance_pass_with_no_lead_commands_eq7():

@@ -247,7 +247,7 @@ def test_apollo11_ignition_attitude_and_memory(apollo11):
     assert np.linalg.norm(LP) == pytest.approx(R_SITE, rel=1e-12)
     assert LP[2] == pytest.approx(OMEGA * 702.1 * R_SITE, abs=5.0)  # the site is 3.2 km "ahead"
     np.testing.assert_allclose(CGP @ CGP.T, np.eye(3), atol=1e-14)
-    np.testing.assert_allclose(CGP[0], LP / R_SITE, atol=1e-15)
+    np.testing.assert_allclose(CGP[0], np.asarray(LP) / R_SITE, atol=1e-15)
     # RP, VP are the state at the final GUIDTIME: compare with one precision integration
     RSV, VSV = _state_vector()
     Rp, Vp = precision_integrate(RSV, VSV, GUIDTIME - T_SV, MU, 10.0)

@@ -121,7 +121,7 @@ def test_implicit_with_12_and_minus_6_and_no_lead_is_the_explicit_command(T, RTG
     """The issue's proof: K_R = 12, K_V = -6, LEADTIME = 0 -> Eq 3 = Eq 7 = Eq 11 to round-off."""
     imp = implicit_guidance_equation(T, T, RTG, VTG, ATG, JTG, STG, RG, VG, 12.0, -6.0)
     exp = guidance_equation(T, T, RTG, VTG, ATG, RG, VG)
-    assert_le(abs(imp - exp), 1e-14 * eq7_scale(T, RTG, VTG, ATG, RG, VG))
+    assert_le(abs(np.subtract(imp, exp)), 1e-14 * eq7_scale(T, RTG, VTG, ATG, RG, VG))
 
 
 @SETTINGS
@@ -135,7 +135,7 @@ def test_implicit_with_12_and_minus_6_and_a_lead_is_eq11(T, lead, RTG, VTG, ATG,
     exp = guidance_equation(T, TP, RTG, VTG, ATG, RG, VG)
     # the J, S terms cancel only to round-off: include them in the scale
     sj = abs(JTG) * abs(T) + abs(STG) * T * T
-    assert_le(abs(imp - exp), 1e-13 * (eq7_scale(T, RTG, VTG, ATG, RG, VG) + sj))
+    assert_le(abs(np.subtract(imp, exp)), 1e-13 * (eq7_scale(T, RTG, VTG, ATG, RG, VG) + sj))
     r = TP / T
     GR, GV = implicit_lead_gains(r, 12.0, -6.0)
     assert GR == pytest.approx(12.0 * (3 * r * r - 2 * r), rel=1e-12, abs=1e-12)

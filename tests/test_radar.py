@@ -62,7 +62,7 @@ def test_converter_recovers_antenna_velocity():
 def test_counts_and_signed_scales():
     """The X count is reversed; the LGC's negative VXSCAL undoes it (spec §6.5)."""
     V_A = np.array([-50.0, 10.0, 120.0])
-    c = velocity_counts(V_A) - 12288.0
+    c = np.asarray(velocity_counts(V_A)) - 12288.0
     assert c[0] > 0 and c[1] > 0 and c[2] > 0
     back = c * np.array([LUMINARY099.VXSCAL, LUMINARY099.VYSCAL, LUMINARY099.VZSCAL])
     assert np.allclose(back, V_A, atol=0.2)  # within one count

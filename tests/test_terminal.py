@@ -169,7 +169,7 @@ def test_p66_discrete_decay():
     AFCP = np.array([G, 0.0, 0.0])
     hist = [V[1]]
     for _ in range(12):
-        AFCP_new, _ = p66_horizontal(V, np.zeros(3), AFCP, K)
+        AFCP_new = np.asarray(p66_horizontal(V, np.zeros(3), AFCP, K)[0])
         V = V + 2.0 * 0.5 * (AFCP + AFCP_new) * np.array([0.0, 1.0, 1.0])
         AFCP = AFCP_new
         assert V[1] == pytest.approx(V[2], abs=1e-15)  # identical in Y and Z

@@ -3,6 +3,12 @@
 Written out element by element on purpose: numpy's ``@`` on tiny arrays goes through BLAS, which
 is slow in numba and needs scipy. ``CXY`` rows are X-frame axes in Y coordinates, so
 ``vX = mxv(CXY, vY)`` and ``vY = mtxv(CXY, vX)`` (R-695 convention).
+
+3-vector results are plain tuples ``(x, y, z)``: in compiled code a tuple lives in registers, while
+every small numpy array is a heap allocation (about 25 ns with its release, and ~100 000 of them
+per descent were most of a flight's cost). Arguments may be arrays or tuples alike; copy a result
+into an array with ``a[:] = v`` where an array is needed. Never use ``+`` or ``*`` on these
+results: on tuples they concatenate and repeat (use add/sub/scale/axpy).
 """
 
 from __future__ import annotations
@@ -16,11 +22,23 @@ from .jit import kernel
 
 @kernel
 def vec3(x, y, z):
-    v = np.empty(3)
-    v[0] = x
-    v[1] = y
-    v[2] = z
-    return v
+    return (x, y, z)
+
+
+@kernel
+def arr(v):
+    """A new float array holding the 3-vector ``v`` (array or tuple)."""
+    a = np.empty(3)
+    a[0] = v[0]
+    a[1] = v[1]
+    a[2] = v[2]
+    return a
+
+
+@kernel
+def tup(v):
+    """The 3-vector ``v`` (array or tuple) as a tuple."""
+    return (v[0], v[1], v[2])
 
 
 @kernel
@@ -35,89 +53,63 @@ def norm(a):
 
 @kernel
 def cross(a, b):
-    c = np.empty(3)
-    c[0] = a[1] * b[2] - a[2] * b[1]
-    c[1] = a[2] * b[0] - a[0] * b[2]
-    c[2] = a[0] * b[1] - a[1] * b[0]
-    return c
+    return (a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0])
 
 
 @kernel
 def unit(a):
     """a/|a|; the zero vector is returned unchanged (callers test for it where it matters)."""
     n = math.sqrt(a[0] * a[0] + a[1] * a[1] + a[2] * a[2])
-    u = np.empty(3)
     if n > 0.0:
-        u[0] = a[0] / n
-        u[1] = a[1] / n
-        u[2] = a[2] / n
-    else:
-        u[0] = 0.0
-        u[1] = 0.0
-        u[2] = 0.0
-    return u
+        return (a[0] / n, a[1] / n, a[2] / n)
+    return (0.0, 0.0, 0.0)
 
 
 @kernel
 def add(a, b):
-    c = np.empty(3)
-    c[0] = a[0] + b[0]
-    c[1] = a[1] + b[1]
-    c[2] = a[2] + b[2]
-    return c
+    return (a[0] + b[0], a[1] + b[1], a[2] + b[2])
 
 
 @kernel
 def sub(a, b):
-    c = np.empty(3)
-    c[0] = a[0] - b[0]
-    c[1] = a[1] - b[1]
-    c[2] = a[2] - b[2]
-    return c
+    return (a[0] - b[0], a[1] - b[1], a[2] - b[2])
 
 
 @kernel
 def scale(s, a):
-    c = np.empty(3)
-    c[0] = s * a[0]
-    c[1] = s * a[1]
-    c[2] = s * a[2]
-    return c
+    return (s * a[0], s * a[1], s * a[2])
 
 
 @kernel
 def axpy(s, a, b):
     """s*a + b."""
-    c = np.empty(3)
-    c[0] = s * a[0] + b[0]
-    c[1] = s * a[1] + b[1]
-    c[2] = s * a[2] + b[2]
-    return c
+    return (s * a[0] + b[0], s * a[1] + b[1], s * a[2] + b[2])
 
 
 @kernel
 def mxv(M, v):
     """M v (M rows = axes of the new frame: frame change old -> new)."""
-    c = np.empty(3)
-    c[0] = M[0, 0] * v[0] + M[0, 1] * v[1] + M[0, 2] * v[2]
-    c[1] = M[1, 0] * v[0] + M[1, 1] * v[1] + M[1, 2] * v[2]
-    c[2] = M[2, 0] * v[0] + M[2, 1] * v[1] + M[2, 2] * v[2]
-    return c
+    return (M[0, 0] * v[0] + M[0, 1] * v[1] + M[0, 2] * v[2],
+            M[1, 0] * v[0] + M[1, 1] * v[1] + M[1, 2] * v[2],
+            M[2, 0] * v[0] + M[2, 1] * v[1] + M[2, 2] * v[2])
 
 
 @kernel
 def mtxv(M, v):
     """M^T v (back to the old frame)."""
-    c = np.empty(3)
-    c[0] = M[0, 0] * v[0] + M[1, 0] * v[1] + M[2, 0] * v[2]
-    c[1] = M[0, 1] * v[0] + M[1, 1] * v[1] + M[2, 1] * v[2]
-    c[2] = M[0, 2] * v[0] + M[1, 2] * v[1] + M[2, 2] * v[2]
-    return c
+    return (M[0, 0] * v[0] + M[1, 0] * v[1] + M[2, 0] * v[2],
+            M[0, 1] * v[0] + M[1, 1] * v[1] + M[2, 1] * v[2],
+            M[0, 2] * v[0] + M[1, 2] * v[1] + M[2, 2] * v[2])
 
 
 @kernel
 def mxm(A, B):
-    C = np.empty((3, 3))
+    return mxm_into(np.empty((3, 3)), A, B)
+
+
+@kernel
+def mxm_into(C, A, B):
+    """C = A B written into the 3x3 array C (which must not be A or B); returns C."""
     for i in range(3):
         for j in range(3):
             C[i, j] = A[i, 0] * B[0, j] + A[i, 1] * B[1, j] + A[i, 2] * B[2, j]
@@ -161,7 +153,6 @@ def rotate_about(v, axis, angle):
     s = math.sin(angle)
     k = cross(axis, v)
     d = dot(axis, v)
-    r = np.empty(3)
-    for i in range(3):
-        r[i] = v[i] * c + k[i] * s + axis[i] * d * (1.0 - c)
-    return r
+    return (v[0] * c + k[0] * s + axis[0] * d * (1.0 - c),
+            v[1] * c + k[1] * s + axis[1] * d * (1.0 - c),
+            v[2] * c + k[2] * s + axis[2] * d * (1.0 - c))

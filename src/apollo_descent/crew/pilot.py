@@ -8,8 +8,6 @@ constant and the same 20 deg tilt limit per axis, without the LGC's previous-com
 
 from __future__ import annotations
 
-import numpy as np
-
 from ..jit import kernel
 from ..vec import limit, unit
 
@@ -17,8 +15,5 @@ from ..vec import limit, unit
 @kernel
 def manual_horizontal(VP, VMOONP, tau, K):
     """Thrust-acceleration direction the commander flies in a manual P66 (platform axes)."""
-    AF = np.empty(3)
-    AF[0] = K.GHZ
-    for i in (1, 2):
-        AF[i] = limit(-(VP[i] - VMOONP[i]) / tau, K.AHZLIM)
+    AF = (K.GHZ, limit(-(VP[1] - VMOONP[1]) / tau, K.AHZLIM), limit(-(VP[2] - VMOONP[2]) / tau, K.AHZLIM))
     return AF, unit(AF)

@@ -45,13 +45,18 @@ def gimbal_matrix(X, Y, Z):
     X outer, Y inner, Z middle gimbal angle (rad). Rows are the body axes XB, YB, ZB in platform
     coordinates; equals Rx(X) Rz(Z) Ry(Y) of passive rotations. Also gives CRBP from θRB.
     """
+    return gimbal_matrix_into(np.empty((3, 3)), X, Y, Z)
+
+
+@kernel
+def gimbal_matrix_into(C, X, Y, Z):
+    """:func:`gimbal_matrix` written into the 3x3 array ``C`` (no allocation: the DAP's 10 Hz use)."""
     SX = math.sin(X)
     CX = math.cos(X)
     SY = math.sin(Y)
     CY = math.cos(Y)
     SZ = math.sin(Z)
     CZ = math.cos(Z)
-    C = np.empty((3, 3))
     # (13) row XB
     C[0, 0] = CZ * CY
     C[0, 1] = SZ

@@ -67,10 +67,9 @@ def guidance_equation(T, TP, RTG, VTG, ATG, RG, VG):
     c_vt = (4.0 * r * r - 3.0 * r) * 6.0 / T
     c_v = (2.0 * r * r - r) * 6.0 / T
     c_a = 6.0 * r * r - 6.0 * r + 1.0
-    ACG = np.empty(3)
-    for i in range(3):
-        ACG[i] = c_r * (RTG[i] - RG[i]) + c_vt * VTG[i] + c_v * VG[i] + c_a * ATG[i]
-    return ACG
+    return (c_r * (RTG[0] - RG[0]) + c_vt * VTG[0] + c_v * VG[0] + c_a * ATG[0],
+            c_r * (RTG[1] - RG[1]) + c_vt * VTG[1] + c_v * VG[1] + c_a * ATG[1],
+            c_r * (RTG[2] - RG[2]) + c_vt * VTG[2] + c_v * VG[2] + c_a * ATG[2])
 
 
 @kernel
@@ -156,12 +155,10 @@ def reference_trajectory(T, RTG, VTG, ATG, JTG, STG):
 @kernel
 def target_jerk_snap(TG):
     """JTG and STG rows of a target array: (5, 3) arrays carry both; a (4, 3) array has no STG (0)."""
-    JTG = TG[3].copy()
+    JTG = (TG[3, 0], TG[3, 1], TG[3, 2])
     if TG.shape[0] > 4:
-        STG = TG[4].copy()
-    else:
-        STG = np.zeros(3)
-    return JTG, STG
+        return JTG, (TG[4, 0], TG[4, 1], TG[4, 2])
+    return JTG, (0.0, 0.0, 0.0)
 
 
 @kernel
@@ -224,11 +221,9 @@ def implicit_guidance_equation(T, TP, RTG, VTG, ATG, JTG, STG, RG, VG, KR, KV):
     cA = 1.0 + GV + GR / 2.0
     cJ = (r + GV / 2.0 + GR / 6.0) * T
     cS = (r * r / 2.0 + GV / 6.0 + GR / 24.0) * T * T
-    ACG = np.empty(3)
-    for i in range(3):
-        ACG[i] = (-RG[i] * cR - VG[i] * cV + RTG[i] * cR + VTG[i] * cVT + ATG[i] * cA
-                  + JTG[i] * cJ + STG[i] * cS)
-    return ACG
+    return (-RG[0] * cR - VG[0] * cV + RTG[0] * cR + VTG[0] * cVT + ATG[0] * cA + JTG[0] * cJ + STG[0] * cS,
+            -RG[1] * cR - VG[1] * cV + RTG[1] * cR + VTG[1] * cVT + ATG[1] * cA + JTG[1] * cJ + STG[1] * cS,
+            -RG[2] * cR - VG[2] * cV + RTG[2] * cR + VTG[2] * cVT + ATG[2] * cA + JTG[2] * cJ + STG[2] * cS)
 
 
 @kernel
@@ -352,12 +347,11 @@ def redesignate(LP, RP, CBP, dAZ, dEL, DEPRCRIT):
     # azimuth about LOSP x YB (which lies in the ZB,XB plane). Not re-normalised (as the LGC).
     u = unit(sub(LP, RP))
     w = cross(YB, u)
-    up = np.empty(3)
-    for i in range(3):
-        up[i] = u[i] + dAZ * YB[i] + dEL * w[i]
+    up0 = u[0] + dAZ * YB[0] + dEL * w[0]
     # (6.5) no redesignation beyond the horizon
-    if up[0] > DEPRCRIT:
-        up[0] = DEPRCRIT
+    if up0 > DEPRCRIT:
+        up0 = DEPRCRIT
+    up = (up0, u[1] + dAZ * YB[1] + dEL * w[1], u[2] + dAZ * YB[2] + dEL * w[2])
     # (6.6) scale so that the displaced point lies at the XP level of the old site
     k = (LP[0] - RP[0]) / up[0]
     # (6.7) the new site directly beneath the displaced point
@@ -397,19 +391,19 @@ def thrust_acceleration_command(ACG, CGP, GP, MASS, K):
     ACP = mtxv(CGP, ACG)
     # (6.17)
     AFCP = sub(ACP, GP)
-    AFD = AFCP.copy()
+    AFD_Z = AFCP[2]
     if K.HORIZ_LIMIT > 0.5:
         amax = K.HIGHESTF / MASS
-        h2 = amax * amax - AFD[0] * AFD[0] - AFD[1] * AFD[1]
+        h2 = amax * amax - AFCP[0] * AFCP[0] - AFCP[1] * AFCP[1]
         h = math.sqrt(h2) if h2 > 0.0 else 0.0
-        if AFD[2] < -h:
-            AFD[2] = -h
-        elif AFD[2] > h:
+        if AFD_Z < -h:
+            AFD_Z = -h
+        elif AFD_Z > h:
             # DEVIATION(L099 AFCCALC2): the LGC limits only the (normal, negative) braking sense;
             # the symmetric limit is the mathematically consistent form and never binds nominally.
-            AFD[2] = h
+            AFD_Z = h
     # (6.18)
-    UNFCP = unit(AFD)
+    UNFCP = unit((AFCP[0], AFCP[1], AFD_Z))
     return AFCP, UNFCP
 
 
@@ -435,10 +429,8 @@ def window_command(phase, RP, LP, CGP, CBP, K):
         w = 0.0
     elif w > 1.0:
         w = 1.0
-    W = np.empty(3)
-    for i in range(3):
-        W[i] = w * LOSP[i] + (1.0 - w) * FORP[i]
-    return unit(W)
+    return unit((w * LOSP[0] + (1.0 - w) * FORP[0], w * LOSP[1] + (1.0 - w) * FORP[1],
+                 w * LOSP[2] + (1.0 - w) * FORP[2]))
 
 
 @kernel
@@ -515,8 +507,8 @@ def guidance_pass(t, RP, VP, GP, CBP, MASS, dAZ, dEL, phase, TG, LP, tOLD, T, CG
     KGAIN, TCGF, TCGI = phase_gain_window(phase, K)
     if not ok:
         alarm = ALARM_1406
-        nan3 = np.full(3, np.nan)
-        return nan3, nan3.copy(), nan3.copy(), LP, tOLD, T, CGP, RG, VG, thetaLPD, alarm
+        nan3 = (np.nan, np.nan, np.nan)
+        return nan3, nan3, nan3, LP, tOLD, T, CGP, RG, VG, thetaLPD, alarm
     T = Tn
     # (6.14) predicted time, lead for transport lag; the clamp is the LGC's overflow guard
     TP = T + K.LEADTIME
@@ -544,9 +536,6 @@ def p65_command(RP, VP, GP, LP, CGP, WMOONP, MASS, K):
     coordinates, then the same thrust-acceleration and unit-thrust computation as P63/P64.
     No window command (rotation about XB is left to the crew)."""
     RG, VG = guidance_state(RP, VP, LP, CGP, WMOONP)
-    ACG = np.empty(3)
-    ACG[0] = (K.V2FG_X - VG[0]) / K.TAUVERT
-    ACG[1] = (0.0 - VG[1]) / K.TAUVERT
-    ACG[2] = (0.0 - VG[2]) / K.TAUVERT
+    ACG = ((K.V2FG_X - VG[0]) / K.TAUVERT, (0.0 - VG[1]) / K.TAUVERT, (0.0 - VG[2]) / K.TAUVERT)
     AFCP, UNFCP = thrust_acceleration_command(ACG, CGP, GP, MASS, K)
     return AFCP, UNFCP, RG, VG

@@ -126,16 +126,16 @@ def ignition_algorithm(tSV, RSV, VSV, TLAND, LP_TLAND, TG, RBRIG_X, RBRIG_Z, VBR
     # (11.1) first estimate of the first guidance pass
     GUIDTIME = TLAND - K.GUIDDURN
     # (11.2) landing site at TLAND; tOLD
-    LP = LP_TLAND.copy()
+    LP = (LP_TLAND[0], LP_TLAND[1], LP_TLAND[2])
     tOLD = TLAND
     # (11.3)
     T = 0.0
     # (11.4)
     CGP = np.eye(3)
     # (11.5) no trim-velocity correction on the very first pass
-    UNFCP = np.zeros(3)
-    RG = np.zeros(3)
-    VG = np.zeros(3)
+    UNFCP = (0.0, 0.0, 0.0)
+    RG = (0.0, 0.0, 0.0)
+    VG = (0.0, 0.0, 0.0)
     # (11.6) first extrapolation: precision integration
     RP, VP = precision_integrate(RSV, VSV, GUIDTIME - tSV, MU, 10.0)
     alarm = 0
@@ -182,8 +182,5 @@ def ignition_algorithm(tSV, RSV, VSV, TLAND, LP_TLAND, TG, RBRIG_X, RBRIG_Z, VBR
 @kernel
 def out_of_plane_distance(RP, VP, LP):
     """Displayed out-of-plane distance of the site at ignition: unit(VP x RP) . LP (+ = right)."""
-    h = np.empty(3)
-    h[0] = VP[1] * RP[2] - VP[2] * RP[1]
-    h[1] = VP[2] * RP[0] - VP[0] * RP[2]
-    h[2] = VP[0] * RP[1] - VP[1] * RP[0]
+    h = (VP[1] * RP[2] - VP[2] * RP[1], VP[2] * RP[0] - VP[0] * RP[2], VP[0] * RP[1] - VP[1] * RP[0])
     return dot(h, LP) / norm(h)

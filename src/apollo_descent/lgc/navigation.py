@@ -25,13 +25,13 @@ def average_g(RP, VP, GP, DV, dt, MU):
     R1 = R0 + dt (V0 + DV/2 + G0 dt/2);  G1 = g(R1);  V1 = V0 + DV + dt (G0 + G1)/2.
     Returns (RP, VP, GP) at the new PIPA time.
     """
-    R1 = np.empty(3)
-    for i in range(3):
-        R1[i] = RP[i] + dt * (VP[i] + 0.5 * DV[i] + 0.5 * dt * GP[i])
+    R1 = (RP[0] + dt * (VP[0] + 0.5 * DV[0] + 0.5 * dt * GP[0]),
+          RP[1] + dt * (VP[1] + 0.5 * DV[1] + 0.5 * dt * GP[1]),
+          RP[2] + dt * (VP[2] + 0.5 * DV[2] + 0.5 * dt * GP[2]))
     G1 = gravity(R1, MU)
-    V1 = np.empty(3)
-    for i in range(3):
-        V1[i] = VP[i] + DV[i] + 0.5 * dt * (GP[i] + G1[i])
+    V1 = (VP[0] + DV[0] + 0.5 * dt * (GP[0] + G1[0]),
+          VP[1] + DV[1] + 0.5 * dt * (GP[1] + G1[1]),
+          VP[2] + DV[2] + 0.5 * dt * (GP[2] + G1[2]))
     return R1, V1, G1
 
 
@@ -134,8 +134,8 @@ def lr_altitude_update(RP, counts_low, HBEAM_NB, CBP, LAND_R, post_hg, use, terr
     if W < 0.0:
         W = 0.0
     if accepted and use:
-        RP = axpy(W * dH, u, RP)
-    return RP, dH, accepted, W, h_meas
+        return axpy(W * dH, u, RP), dH, accepted, W, h_meas
+    return (RP[0], RP[1], RP[2]), dH, accepted, W, h_meas
 
 
 @kernel
@@ -170,8 +170,8 @@ def lr_velocity_update(VP, VREL_U, VMEAS, axis, VBEAM_P, terminal, use, K):
     # (6) weight, (7) update
     W = lr_velocity_weight(axis, speed, terminal, K)
     if accepted and use:
-        VP = axpy(W * dV, VBEAM_P, VP)
-    return VP, dV, accepted, W
+        return axpy(W * dV, VBEAM_P, VP), dV, accepted, W
+    return (VP[0], VP[1], VP[2]), dV, accepted, W
 
 
 @kernel

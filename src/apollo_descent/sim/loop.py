@@ -21,7 +21,7 @@ import numpy as np
 from ..crew.pilot import manual_horizontal
 from ..crew.script import triggered
 from ..jit import kernel
-from ..lgc.attitude import att, gimbal_angles, gimbal_matrix
+from ..lgc.attitude import att, gimbal_angles, gimbal_matrix_into
 from ..lgc.guidance import (
     P63,
     P64,
@@ -68,7 +68,7 @@ from ..lgc.navigation import (
 from ..lgc.terminal import p65_velocity_nulling, p66_horizontal, rod_pass
 from ..lgc.throttle import throt
 from ..lr_geometry import antenna_to_body, beams_antenna
-from ..vec import axpy, cross, dot, mtxv, mxm, norm, rotate_about, rows, scale, sub, unit
+from ..vec import arr, axpy, cross, dot, mtxv, mxm, mxm_into, norm, rotate_about, rows, scale, sub, unit
 from ..world.attitude import follow_reference
 from ..world.engine import deca_step, engine_step
 from ..world.imu import pipa_read
@@ -203,8 +203,7 @@ def snapshot(INFO, i0, R, V, S, NORB, OMEGA, mass, t):
     along = unit(cross(NORB, up))
     right = cross(along, up)
     d = sub(R, S)
-    w = np.array([0.0, OMEGA, 0.0])
-    v = sub(V, cross(w, R))
+    v = sub(V, cross((0.0, OMEGA, 0.0), R))
     INFO[i0] = dot(d, up)
     INFO[i0 + 1] = dot(d, along)
     INFO[i0 + 2] = dot(d, right)
@@ -223,7 +222,7 @@ OUT_IGN_FAIL = 3.0
 @kernel
 def site_now(S_TLAND, t, TLAND, OMEGA):
     """Truth site (inertial) at t from its position at TLAND (the Moon spins about +YP)."""
-    return rotate_about(S_TLAND, np.array([0.0, 1.0, 0.0]), OMEGA * (t - TLAND))
+    return rotate_about(S_TLAND, (0.0, 1.0, 0.0), OMEGA * (t - TLAND))
 
 
 @kernel
@@ -244,8 +243,7 @@ def truth_obs(R, V, S, NORB, P, XS, HS):
     c = 1.0 if c > 1.0 else (-1.0 if c < -1.0 else c)
     rng = P.R_SITE * math.acos(c)
     alt = norm(R) - P.R_SITE - terrain_height(down, XS, HS)
-    w = np.array([0.0, P.OMEGA, 0.0])
-    vrel = sub(V, cross(w, R))
+    vrel = sub(V, cross((0.0, P.OMEGA, 0.0), R))
     vr = dot(vrel, u)
     vh_vec = axpy(-vr, u, vrel)
     vh = norm(vh_vec)
@@ -256,8 +254,7 @@ def truth_obs(R, V, S, NORB, P, XS, HS):
 @kernel
 def thrust_dir_body(P):
     """Unit thrust vector in body axes: XB tilted by the trim offsets (truth)."""
-    d = np.array([1.0, math.tan(P.TRIM_Y), math.tan(P.TRIM_Z)])
-    return unit(d)
+    return unit((1.0, math.tan(P.TRIM_Y), math.tan(P.TRIM_Z)))
 
 
 @kernel
@@ -390,8 +387,9 @@ def fly_kernel(K, P, RDR, TGB, TGA, IGN, TLAND, S_TLAND, R0, V0, DR0, DV0, XS, H
     mass = P.MASS0
     mest = P.MASS0 + P.MASS_EST_ERR
     LP0 = S_TLAND.copy()  # RECONSTRUCTED: the onboard site at TLAND is the true site (no map error)
-    (GUIDTIME, UNFCP, LP, tOLD, TT, CGP, RPg, VPg, RGg, VGg, n_ign, ign_alarm) = ignition_algorithm(
+    (GUIDTIME, UNFCP, LP_ign, tOLD, TT, CGP, RPg, VPg, RGg, VGg, n_ign, ign_alarm) = ignition_algorithm(
         t, Rn, Vn, TLAND, LP0, TGB, IGN[0], IGN[1], IGN[2], IGN[3], IGN[4], IGN[5], mest, WM, MU, K)
+    LP = arr(LP_ign)
     INFO[I_IGN_ITERS] = n_ign
     INFO[I_IGN_ALARM] = ign_alarm
     INFO[I_RBRIG_X] = RGg[0]
@@ -408,7 +406,7 @@ def fly_kernel(K, P, RDR, TGB, TGA, IGN, TLAND, S_TLAND, R0, V0, DR0, DV0, XS, H
     TIG = GUIDTIME - K.ZOOMTIME
     INFO[I_GUIDTIME] = GUIDTIME
     INFO[I_TIG] = TIG
-    S = site_now(S_TLAND, 0.0, TLAND, P.OMEGA)
+    S = arr(site_now(S_TLAND, 0.0, TLAND, P.OMEGA))
     alt, vr, down, crossr, rng, vh, fwd = truth_obs(R0, V0, S, NORB, P, XS, HS)
     nev = _record_event(EV, nev, EV_P63_KEYED, -TIG, alt, vr, vh, rng, mass, 0.0, 0.0, FR)
     # SERVICER (average-G) starts 30 s before ignition, on the 2 s grid of GUIDTIME
@@ -487,7 +485,7 @@ def fly_kernel(K, P, RDR, TGB, TGA, IGN, TLAND, S_TLAND, R0, V0, DR0, DV0, XS, H
     pipa_carry = np.zeros(3)
     # ---------------- state of the LGC ----------------
     phase = 0  # 0 before throttle-up, then 63, 64, 65, 66
-    GPn = lgc_gravity(Rn, MU)
+    GPn = arr(lgc_gravity(Rn, MU))
     t_pip_last = t
     FCOLD = 0.0
     dFApct = 0.0
@@ -530,7 +528,7 @@ def fly_kernel(K, P, RDR, TGB, TGA, IGN, TLAND, S_TLAND, R0, V0, DR0, DV0, XS, H
     to_p66 = False  # crew asked for P66 (takeover or ROD click)
     landed = False
     outcome = OUT_ABORT
-    S = site_now(S_TLAND, t, TLAND, P.OMEGA)
+    S[:] = site_now(S_TLAND, t, TLAND, P.OMEGA)
     forbidden_time = 0.0
     first_pass = True
     dth_first = np.nan
@@ -564,7 +562,7 @@ def fly_kernel(K, P, RDR, TGB, TGA, IGN, TLAND, S_TLAND, R0, V0, DR0, DV0, XS, H
     fwd = 0.0
     near_surface = False
     h_terr = 0.0
-    uT = mtxv(CBPI, u_thr_B)
+    uT = arr(mtxv(CBPI, u_thr_B))
     k = 0
     while k <= k_end:
         t = t_start + k * h
@@ -652,8 +650,7 @@ def fly_kernel(K, P, RDR, TGB, TGA, IGN, TLAND, S_TLAND, R0, V0, DR0, DV0, XS, H
                     a_counts = cnt
                     a_low = low
                 if dk % s80 == 0 and dk <= 4 * s80:
-                    wv = np.array([0.0, P.OMEGA, 0.0])
-                    vrel_t = sub(V, cross(wv, R))
+                    vrel_t = sub(V, cross(WM, R))
                     altv = alt if not near_surface else alt
                     cnts, inwin = sample_velocity(vrel_t, CBPI, M_NB_A, B_ANT, altv, usable, RDR)
                     if inwin:
@@ -859,7 +856,7 @@ def fly_kernel(K, P, RDR, TGB, TGA, IGN, TLAND, S_TLAND, R0, V0, DR0, DV0, XS, H
                     # LGC applied to its site vector (a navigation error stays an error)
                     S_now = axpy(1.0, sub(LP, LP_in), site_now(S_TLAND, t, TLAND, P.OMEGA))
                     S_now = scale(P.R_SITE / norm(S_now), S_now)
-                    S_TLAND[:] = rotate_about(S_now, np.array([0.0, 1.0, 0.0]), -P.OMEGA * (t - TLAND))
+                    S_TLAND[:] = rotate_about(S_now, (0.0, 1.0, 0.0), -P.OMEGA * (t - TLAND))
                 if ngl < GL.shape[0]:
                     # deviation from the reference quartic at the onboard T (Eq 1 with the full targets)
                     JTGr, STGr = target_jerk_snap(TG)
@@ -1020,11 +1017,14 @@ def fly_kernel(K, P, RDR, TGB, TGA, IGN, TLAND, S_TLAND, R0, V0, DR0, DV0, XS, H
             thB1, rateB1 = follow_reference(thB, rateB, thRB, rateRB, 0.1, P)
             thB[:] = thB1
             rateB[:] = rateB1
-            CBP[:] = gimbal_matrix(thB[0], thB[1], thB[2])
+            gimbal_matrix_into(CBP, thB[0], thB[1], thB[2])
             if k % n_serv == 0 and (drift[0] != 0.0 or drift[1] != 0.0 or drift[2] != 0.0):
                 # the platform drifts by micro-radians per pass: updated every 2 s
                 Mpl[:] = small_rotation(axpy(t - t_start, drift, phi0))
-            CBPI[:] = mxm(CBP, Mpl) if not aligned else CBP
+            if aligned:
+                CBPI[:] = CBP
+            else:
+                mxm_into(CBPI, CBP, Mpl)
             uT[:] = mtxv(CBPI, u_thr_B)
         # ---------------- history ----------------
         if hist_due:

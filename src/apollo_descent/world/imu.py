@@ -8,22 +8,26 @@ from __future__ import annotations
 
 import math
 
-import numpy as np
-
 from ..jit import kernel
+
+
+@kernel
+def _pulses(x, quantum):
+    """x (m/s) rounded to whole PIPA pulses of ``quantum`` (none when quantum <= 0)."""
+    if quantum > 0.0:
+        return math.floor(x / quantum + 0.5) * quantum
+    return x
 
 
 @kernel
 def pipa_read(acc, carry, quantum):
     """Quantise the accumulated velocity increment ``acc`` (3, m/s, platform axes) into whole PIPA
     pulses; the remainder stays in ``carry`` (returned). quantum <= 0 means no quantisation."""
-    dv = np.empty(3)
-    for i in range(3):
-        x = acc[i] + carry[i]
-        if quantum > 0.0:
-            q = math.floor(x / quantum + 0.5) * quantum
-        else:
-            q = x
-        dv[i] = q
-        carry[i] = x - q
+    dv0 = _pulses(acc[0] + carry[0], quantum)
+    dv1 = _pulses(acc[1] + carry[1], quantum)
+    dv2 = _pulses(acc[2] + carry[2], quantum)
+    carry[0] = acc[0] + carry[0] - dv0
+    carry[1] = acc[1] + carry[1] - dv1
+    carry[2] = acc[2] + carry[2] - dv2
+    dv = (dv0, dv1, dv2)
     return dv, carry

@@ -19,7 +19,7 @@ import numpy as np
 
 from ..jit import kernel
 from ..lr_geometry import antenna_to_body, beams_antenna  # noqa: F401  (re-exported)
-from ..vec import axpy, dot, mxv, unit
+from ..vec import axpy, cross, dot, mtxv, mxv, unit
 from .moon import terrain_height
 
 LAMBDA_V = 0.028524  # m, velocity sensor wavelength (10.51 GHz) [ELEC]
@@ -52,21 +52,16 @@ def converter(D, LAM, XI_, lam):
     Vxa is the article's Eq 1; Vya, Vza are RECONSTRUCTED (spec §6.2) for the symmetric layout.
     """
     cL, sL, cx, sx = math.cos(LAM), math.sin(LAM), math.cos(XI_), math.sin(XI_)
-    V = np.empty(3)
-    V[0] = -lam / (2.0 * cL * cx) * (D[0] + D[2]) / 2.0  # [ELEC] Eq (1)
-    V[1] = lam / (4.0 * sL) * (D[0] - D[1])
-    V[2] = lam / (4.0 * cL * sx) * (D[2] - D[1])
-    return V
+    return (-lam / (2.0 * cL * cx) * (D[0] + D[2]) / 2.0,  # [ELEC] Eq (1)
+            lam / (4.0 * sL) * (D[0] - D[1]),
+            lam / (4.0 * cL * sx) * (D[2] - D[1]))
 
 
 @kernel
 def velocity_counts(V_A):
     """Counts as the LGC reads them for one sample: X reversed, Y and Z direct, biased at 12288."""
-    c = np.empty(3)
-    c[0] = VEL_BIAS_COUNT - math.floor(V_A[0] / LSB_X + 0.5)
-    c[1] = VEL_BIAS_COUNT + math.floor(V_A[1] / LSB_Y + 0.5)
-    c[2] = VEL_BIAS_COUNT + math.floor(V_A[2] / LSB_Z + 0.5)
-    return c
+    return (VEL_BIAS_COUNT - math.floor(V_A[0] / LSB_X + 0.5), VEL_BIAS_COUNT + math.floor(V_A[1] / LSB_Y + 0.5),
+            VEL_BIAS_COUNT + math.floor(V_A[2] / LSB_Z + 0.5))
 
 
 @kernel
@@ -85,9 +80,7 @@ def slant_range(R, u, R_SITE, S, NORB, XS, HS):
     h = 0.0
     s = -1.0
     up_s = unit(S)
-    ALONG = unit(np.array([NORB[1] * up_s[2] - NORB[2] * up_s[1],
-                           NORB[2] * up_s[0] - NORB[0] * up_s[2],
-                           NORB[0] * up_s[1] - NORB[1] * up_s[0]]))
+    ALONG = unit(cross(NORB, up_s))
     for _ in range(4):
         rt = R_SITE + h
         b = dot(R, u)
@@ -112,9 +105,7 @@ def slant_range(R, u, R_SITE, S, NORB, XS, HS):
 def beam_footprint_x(R, u, s, R_SITE, S, NORB):
     """Along-track coordinate (negative before the site) of the point at distance s along u."""
     up_s = unit(S)
-    ALONG = unit(np.array([NORB[1] * up_s[2] - NORB[2] * up_s[1],
-                           NORB[2] * up_s[0] - NORB[0] * up_s[2],
-                           NORB[0] * up_s[1] - NORB[1] * up_s[0]]))
+    ALONG = unit(cross(NORB, up_s))
     uP = unit(axpy(s, u, R))
     return R_SITE * math.atan2(dot(uP, ALONG), dot(uP, up_s))
 
@@ -130,11 +121,17 @@ def in_velocity_capability(V_A):
 @kernel
 def body_to_antenna_velocity(Vrel_P, CBP, M_NB_A):
     """Surface-relative velocity in antenna axes: V_A = M^T CBP V_P."""
-    vb = mxv(CBP, Vrel_P)
-    va = np.empty(3)
-    for j in range(3):
-        va[j] = M_NB_A[0, j] * vb[0] + M_NB_A[1, j] * vb[1] + M_NB_A[2, j] * vb[2]
-    return va
+    return mtxv(M_NB_A, mxv(CBP, Vrel_P))
+
+
+@kernel
+def _beam_doppler(V_A, B, i, ok, RDR):
+    """Measured Doppler of velocity beam i (Hz) and ``ok`` cleared when the beam sees no signal."""
+    vb = V_A[0] * B[i, 0] + V_A[1] * B[i, 1] + V_A[2] * B[i, 2]
+    if abs(vb) < RDR.NEARZERO:
+        ok = False
+    vm = (vb + RDR.BIAS_V) * (1.0 + RDR.SF_V) + RDR.SIG_V * np.random.standard_normal()
+    return 2.0 / LAMBDA_V * vm, ok
 
 
 @kernel
@@ -148,14 +145,11 @@ def sample_velocity(Vrel_P, CBPI, M_NB_A, B, alt, usable, RDR):
     near zero, or (with probability dust_probability) below dust_altitude.
     """
     V_A = body_to_antenna_velocity(Vrel_P, CBPI, M_NB_A)
-    D = np.empty(3)
     ok = usable and 5.0 * 0.3048 <= alt <= 25000.0 * 0.3048 and in_velocity_capability(V_A)
-    for i in range(3):
-        vb = V_A[0] * B[i, 0] + V_A[1] * B[i, 1] + V_A[2] * B[i, 2]
-        if abs(vb) < RDR.NEARZERO:
-            ok = False
-        vm = (vb + RDR.BIAS_V) * (1.0 + RDR.SF_V) + RDR.SIG_V * np.random.standard_normal()
-        D[i] = 2.0 / LAMBDA_V * vm
+    D0, ok = _beam_doppler(V_A, B, 0, ok, RDR)
+    D1, ok = _beam_doppler(V_A, B, 1, ok, RDR)
+    D2, ok = _beam_doppler(V_A, B, 2, ok, RDR)
+    D = (D0, D1, D2)
     if alt < RDR.DUST_ALT and np.random.random() < RDR.DUST_P:
         ok = False
     Vm = converter(D, LAMBDA_BEAM, XI, LAMBDA_V)
@@ -170,13 +164,8 @@ def sample_altimeter(R, CBPI, M_NB_A, B, S, NORB, XS, HS, R_SITE, usable, RDR):
     K(D1 + D2) term removes the beam Doppler, so the output is the range with its errors
     (spec §6.3). In the window for 10-40 000 ft slant range.
     """
-    b4 = B[3]
-    hb = np.empty(3)
-    for i in range(3):
-        hb[i] = M_NB_A[i, 0] * b4[0] + M_NB_A[i, 1] * b4[1] + M_NB_A[i, 2] * b4[2]
-    u = np.empty(3)  # CBPI^T hb: beam in platform axes
-    for j in range(3):
-        u[j] = CBPI[0, j] * hb[0] + CBPI[1, j] * hb[1] + CBPI[2, j] * hb[2]
+    hb = mxv(M_NB_A, (B[3, 0], B[3, 1], B[3, 2]))
+    u = mtxv(CBPI, hb)  # the beam in platform axes
     s = slant_range(R, u, R_SITE, S, NORB, XS, HS)
     if s <= 0.0:
         return 0.0, False, False, -1.0
