@@ -104,12 +104,14 @@ def mtxv(M, v):
 
 @kernel
 def mxm(A, B):
-    return mxm_into(np.empty((3, 3)), A, B)
+    C = np.empty((3, 3))
+    mxm_into(C, A, B)
+    return C
 
 
 @kernel
 def mxm_into(C, A, B):
-    """C = A B written into the 3x3 array C (which must not be A or B); returns C."""
+    """C = A B written into the 3x3 array C (which must not be A or B)."""
     for i in range(3):
         for j in range(3):
             C[i, j] = A[i, 0] * B[0, j] + A[i, 1] * B[1, j] + A[i, 2] * B[2, j]

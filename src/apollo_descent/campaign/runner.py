@@ -167,15 +167,23 @@ def finished_ids(outdir: Path) -> set[int]:
 
 
 def write_batch(outdir: Path, rows: list[dict]) -> Path:
-    """Write one finished batch atomically (temporary file, then rename)."""
-    import pandas as pd
+    """Write one finished batch atomically (temporary file, then rename), rows in run-id order.
+
+    Written with pyarrow directly (a tenth of the time of a pandas round trip: the parent process
+    writes while the workers fly, so this is taken from the flights)."""
+    import pyarrow as pa
+    import pyarrow.parquet as pq
 
     d = Path(outdir) / RUNS
     d.mkdir(parents=True, exist_ok=True)
-    ids = [r["run_id"] for r in rows]
-    path = d / f"part-{min(ids):06d}-{max(ids):06d}.parquet"
+    rows = sorted(rows, key=lambda r: r["run_id"])
+    names: dict[str, None] = {}
+    for r in rows:
+        names.update(dict.fromkeys(r))
+    table = pa.table({k: [r.get(k) for r in rows] for k in names})
+    path = d / f"part-{rows[0]['run_id']:06d}-{rows[-1]['run_id']:06d}.parquet"
     tmp = path.with_suffix(".parquet.tmp")
-    pd.DataFrame(rows).sort_values("run_id").to_parquet(tmp, index=False)
+    pq.write_table(table, tmp)
     os.replace(tmp, path)
     return path
 
@@ -295,12 +303,10 @@ def _execute(jobs, workers, scheduler):
     import concurrent.futures as cf
     import multiprocessing as mp
 
-    # the first batch in this process: compiles (or loads) the flight software once, before the
-    # workers fork and would each compile it
-    yield run_batch(jobs[0])
-    jobs = jobs[1:]
-    if not jobs:
-        return
+    # one flight in this process first (not recorded): compiles (or loads) the flight software
+    # once, before the workers fork and would each compile it
+    scenario_raw, scenario_source, spec_raw, seed, ids = jobs[0]
+    fly_run(scenario_raw, scenario_source, spec_raw, seed, ids[0])
 
     ctx = mp.get_context("fork") if hasattr(os, "fork") else mp.get_context("spawn")
     pool = cf.ProcessPoolExecutor(max_workers=workers, mp_context=ctx)

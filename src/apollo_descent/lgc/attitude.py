@@ -45,7 +45,9 @@ def gimbal_matrix(X, Y, Z):
     X outer, Y inner, Z middle gimbal angle (rad). Rows are the body axes XB, YB, ZB in platform
     coordinates; equals Rx(X) Rz(Z) Ry(Y) of passive rotations. Also gives CRBP from θRB.
     """
-    return gimbal_matrix_into(np.empty((3, 3)), X, Y, Z)
+    C = np.empty((3, 3))
+    gimbal_matrix_into(C, X, Y, Z)
+    return C
 
 
 @kernel
@@ -69,7 +71,6 @@ def gimbal_matrix_into(C, X, Y, Z):
     C[2, 0] = SX * SZ * CY + CX * SY
     C[2, 1] = -SX * CZ
     C[2, 2] = -SX * SZ * SY + CX * CY
-    return C
 
 
 @kernel

@@ -563,11 +563,18 @@ def fly_kernel(K, P, RDR, TGB, TGA, IGN, TLAND, S_TLAND, R0, V0, DR0, DV0, XS, H
     near_surface = False
     h_terr = 0.0
     uT = arr(mtxv(CBPI, u_thr_B))
+    # |R| and the gravity factor -mu/|R|^3 of the current truth position (R changes only in the
+    # leapfrog below, which keeps them up to date)
+    r2 = R[0] * R[0] + R[1] * R[1] + R[2] * R[2]
+    r_now = math.sqrt(r2)
+    gk_now = -MU / (r2 * r_now)
     k = 0
     while k <= k_end:
         t = t_start + k * h
-        hist_due = k % n_hist == 0 and nh < HIST.shape[0]
-        if hist_due or k % n_serv == 0 or near_surface or k == k_ign or k == k_ullage:
+        ks = k % n_serv  # substeps since the last SERVICER time (integer divisions are not free)
+        kd = k % n_dap
+        hist_due = nh < HIST.shape[0] and k % n_hist == 0
+        if hist_due or ks == 0 or near_surface or k == k_ign or k == k_ullage:
             # truth observables for the history, the SERVICER events and close to the surface
             S[:] = site_now(S_TLAND, t, TLAND, P.OMEGA)
             alt, vr, down, crossr, rng, vh, fwd = truth_obs(R, V, S, NORB, P, XS, HS)
@@ -583,9 +590,9 @@ def fly_kernel(K, P, RDR, TGB, TGA, IGN, TLAND, S_TLAND, R0, V0, DR0, DV0, XS, H
             nev = _record_event(EV, nev, EV_IGNITION, t - TIG, alt, vr, vh, rng, mass, F, 0.0, FR)
             INFO[I_SLANT_TIG] = norm(sub(R, S))
         # ---------------- crew inputs (checked every DAP cycle) ----------------
-        if k % n_dap == 0:
+        if kd == 0:
             # between full observations, the altitude from the radius and the last terrain height
-            alt = math.sqrt(R[0] * R[0] + R[1] * R[1] + R[2] * R[2]) - P.R_SITE - h_terr
+            alt = r_now - P.R_SITE - h_terr
             t_ign = t - TIG
             tp64 = t - t_p64 if t_p64 >= 0.0 else -1.0
             tterm = t - t_term0 if t_term0 >= 0.0 else -1.0
@@ -627,8 +634,8 @@ def fly_kernel(K, P, RDR, TGB, TGA, IGN, TLAND, S_TLAND, R0, V0, DR0, DV0, XS, H
                 else:
                     beta_t += step if beta_goal > beta_t else -step
                 M_NB_A[:] = antenna_to_body(alpha_t, beta_t)
-            dk = (n_serv - k % n_serv) % n_serv
-            if (dk == s_alt or (dk % s80 == 0 and dk <= 4 * s80)) and phase >= 0:
+            dk = n_serv - ks if ks > 0 else 0  # substeps to the next SERVICER time
+            if (dk == s_alt or (dk <= 4 * s80 and dk % s80 == 0)) and phase >= 0:
                 t_ign_now = t - TIG
                 usable = not slewing and t - t_slew_end >= RDR.SETTLE
                 for j in range(DROP.shape[0]):
@@ -649,7 +656,7 @@ def fly_kernel(K, P, RDR, TGB, TGA, IGN, TLAND, S_TLAND, R0, V0, DR0, DV0, XS, H
                         nev = _record_event(EV, nev, EV_LR_ALT_GOOD, t - TIG, alt, vr, vh, rng, mass, F, a_slant, FR)
                     a_counts = cnt
                     a_low = low
-                if dk % s80 == 0 and dk <= 4 * s80:
+                if dk <= 4 * s80 and dk % s80 == 0:
                     vrel_t = sub(V, cross(WM, R))
                     altv = alt if not near_surface else alt
                     cnts, inwin = sample_velocity(vrel_t, CBPI, M_NB_A, B_ANT, altv, usable, RDR)
@@ -676,9 +683,8 @@ def fly_kernel(K, P, RDR, TGB, TGA, IGN, TLAND, S_TLAND, R0, V0, DR0, DV0, XS, H
                         CBP_U[:] = CBP
                         dvU[:] = pipa_acc
         # ---------------- SERVICER: PIPA read, navigation, guidance ----------------
-        if k % n_serv == 0 and not landed:
-            dv, carry = pipa_read(pipa_acc, pipa_carry, P.PIPA_QUANT)
-            pipa_carry[:] = carry
+        if ks == 0 and not landed:
+            dv = pipa_read(pipa_acc, pipa_carry, P.PIPA_QUANT)
             pipa_acc[:] = 0.0
             dts = t - t_pip_last
             # average-G state update and mass update from the measured velocity change
@@ -1004,7 +1010,7 @@ def fly_kernel(K, P, RDR, TGB, TGA, IGN, TLAND, S_TLAND, R0, V0, DR0, DV0, XS, H
             t_last_cmd = t
             k_rod_out = -1
         # ---------------- DAP: reference increments, body follows (10 Hz) ----------------
-        if k % n_dap == 0:
+        if kd == 0:
             rateRB[:] = 0.0
             if ramp_left > 0:
                 for i in range(3):
@@ -1014,11 +1020,9 @@ def fly_kernel(K, P, RDR, TGB, TGA, IGN, TLAND, S_TLAND, R0, V0, DR0, DV0, XS, H
             if phase == 0 or landed:
                 # before throttle-up the attitude is held
                 rateRB[:] = 0.0
-            thB1, rateB1 = follow_reference(thB, rateB, thRB, rateRB, 0.1, P)
-            thB[:] = thB1
-            rateB[:] = rateB1
+            follow_reference(thB, rateB, thRB, rateRB, 0.1, P)
             gimbal_matrix_into(CBP, thB[0], thB[1], thB[2])
-            if k % n_serv == 0 and (drift[0] != 0.0 or drift[1] != 0.0 or drift[2] != 0.0):
+            if ks == 0 and (drift[0] != 0.0 or drift[1] != 0.0 or drift[2] != 0.0):
                 # the platform drifts by micro-radians per pass: updated every 2 s
                 Mpl[:] = small_rotation(axpy(t - t_start, drift, phi0))
             if aligned:
@@ -1046,16 +1050,17 @@ def fly_kernel(K, P, RDR, TGB, TGA, IGN, TLAND, S_TLAND, R0, V0, DR0, DV0, XS, H
         fu = P.ULLAGE_F / mass if ullage_on else 0.0
         # leapfrog (kick-drift-kick) with the thrust held over the substep; written out in
         # scalars (no temporaries: this is the innermost loop)
-        r2 = R[0] * R[0] + R[1] * R[1] + R[2] * R[2]
-        gk = -MU / (r2 * math.sqrt(r2))
+        gk = gk_now
         for i in range(3):
             aI[i] = fa * uT[i] + fu * CBPI[0, i]
             V[i] += 0.5 * h * (gk * R[i] + aI[i])
             R[i] += h * V[i]
+        # |R| and gravity at the new position: the second kick now, the first of the next substep
         r2 = R[0] * R[0] + R[1] * R[1] + R[2] * R[2]
-        gk = -MU / (r2 * math.sqrt(r2))
+        r_now = math.sqrt(r2)
+        gk_now = -MU / (r2 * r_now)
         for i in range(3):
-            V[i] += 0.5 * h * (gk * R[i] + aI[i])
+            V[i] += 0.5 * h * (gk_now * R[i] + aI[i])
         # PIPAs measure the non-gravitational acceleration in (misaligned) platform axes
         for i in range(3):
             if aligned:
@@ -1079,7 +1084,7 @@ def fly_kernel(K, P, RDR, TGB, TGA, IGN, TLAND, S_TLAND, R0, V0, DR0, DV0, XS, H
             low_level_done = True
             nev = _record_event(EV, nev, EV_LOW_LEVEL, t - TIG, alt, vr, vh, rng, mass, F, prop, FR)
         # ---------------- contact, engine off, touchdown ----------------
-        altc = math.sqrt(R[0] * R[0] + R[1] * R[1] + R[2] * R[2]) - P.R_SITE - h_terr
+        altc = r_now - P.R_SITE - h_terr
         if k > k_zoom and (altc < P.PROBE + 1.0 or k == k_off):
             S[:] = site_now(S_TLAND, t + h, TLAND, P.OMEGA)
             alt2, vr2, down2, cr2, rng2, vh2, fwd2 = truth_obs(R, V, S, NORB, P, XS, HS)

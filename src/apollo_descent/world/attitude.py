@@ -14,6 +14,8 @@ from ..jit import kernel
 @kernel
 def wrap(a):
     """Angle wrapped into (-pi, pi]."""
+    if -3.0 < a < 3.0:
+        return a  # well inside: the formula below would return a itself (floor(...) = 0)
     twopi = 2.0 * math.pi
     a = a - twopi * math.floor((a + math.pi) / twopi)  # now in [-pi, pi)
     if a <= -math.pi:
@@ -24,7 +26,7 @@ def wrap(a):
 @kernel
 def follow_reference(thB, rateB, thRB, rateRB, dt, P):
     """One DAP cycle: body gimbal angles thB (3) and rates rateB (3) toward the reference thRB
-    moving at rateRB. Modified in place and returned."""
+    moving at rateRB, both modified in place (nothing returned: no array references to count)."""
     for i in range(3):
         err = wrap(thRB[i] - thB[i])
         want = rateRB[i] + P.ATT_GAIN * err
@@ -40,4 +42,3 @@ def follow_reference(thB, rateB, thRB, rateRB, dt, P):
             dr = -lim
         rateB[i] += dr
         thB[i] = wrap(thB[i] + rateB[i] * dt)
-    return thB, rateB

@@ -22,7 +22,8 @@ def _pulses(x, quantum):
 @kernel
 def pipa_read(acc, carry, quantum):
     """Quantise the accumulated velocity increment ``acc`` (3, m/s, platform axes) into whole PIPA
-    pulses; the remainder stays in ``carry`` (returned). quantum <= 0 means no quantisation."""
+    pulses, returned as a tuple; the remainder stays in ``carry`` (updated in place). quantum <= 0
+    means no quantisation."""
     dv0 = _pulses(acc[0] + carry[0], quantum)
     dv1 = _pulses(acc[1] + carry[1], quantum)
     dv2 = _pulses(acc[2] + carry[2], quantum)
@@ -30,4 +31,4 @@ def pipa_read(acc, carry, quantum):
     carry[1] = acc[1] + carry[1] - dv1
     carry[2] = acc[2] + carry[2] - dv2
     dv = (dv0, dv1, dv2)
-    return dv, carry
+    return dv
