@@ -283,10 +283,9 @@ def nominal_values(spec: DispersionSpec, scenario) -> dict:
 
 
 def apply(raw: dict, drawn: dict, scenario_values: dict) -> dict:
-    """The raw scenario table with the drawn values (SI numbers) written in."""
-    import copy
-
-    raw = copy.deepcopy(raw)
+    """The raw scenario table with the drawn values (SI numbers) written in (a new table; ``raw``
+    is left as it was: its section tables are copied, the values written in replace entries)."""
+    raw = {sec: dict(tbl) if isinstance(tbl, dict) else tbl for sec, tbl in raw.items()}
     for key, value in drawn.items():
         m = _KEY.match(key)
         sec, name, idx = m.group(1), m.group(2), m.group(3)

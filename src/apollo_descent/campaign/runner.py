@@ -64,9 +64,12 @@ class _Worker:
     """Per-process state of a batch: the validated base scenario and spec (built once)."""
 
     cache: dict = {}
+    last: tuple = (None, None, None)  # (scenario_raw, spec_raw, entry) of the last call, by identity
 
     @classmethod
     def get(cls, scenario_raw, scenario_source, spec_raw):
+        if cls.last[0] is scenario_raw and cls.last[1] is spec_raw:
+            return cls.last[2]  # the same batch's tables (the JSON key below costs more than a flight's setup)
         key = json.dumps([scenario_raw, spec_raw], sort_keys=True, default=str)
         if key not in cls.cache:
             from ..sim.scenario import build_scenario
@@ -75,6 +78,7 @@ class _Worker:
             base = build_scenario(scenario_raw, scenario_source)
             spec = load_spec(spec_raw)
             cls.cache = {key: (base, spec, nominal_values(spec, base))}
+        cls.last = (scenario_raw, spec_raw, cls.cache[key])
         return cls.cache[key]
 
 
@@ -147,7 +151,25 @@ def _event_t(r, name) -> float:
 
 def run_batch(job) -> list[dict]:
     scenario_raw, scenario_source, spec_raw, seed, run_ids = job
-    return [fly_run(scenario_raw, scenario_source, spec_raw, seed, i) for i in run_ids]
+    with _one_blas_thread():
+        return [fly_run(scenario_raw, scenario_source, spec_raw, seed, i) for i in run_ids]
+
+
+def _one_blas_thread():
+    """Limit numpy's and scipy's OpenBLAS to one thread while flights run. A flight's numpy work is
+    on 3-vectors; idle BLAS pool threads still spin on the cores the other workers need (measured:
+    2 workers on 2 cores gave 615-814 descents/s with them, 790-826 without)."""
+    from threadpoolctl import threadpool_limits
+
+    return threadpool_limits(limits=1)
+
+
+def run_and_write_batch(job, outdir) -> int:
+    """Fly a batch and write its part file here (local workers share the campaign directory: the
+    parent process then only counts, and keeps off the cores the flights need)."""
+    rows = run_batch(job)
+    write_batch(Path(outdir), rows)
+    return len(rows)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -277,28 +299,31 @@ def run_campaign(outdir, config: CampaignConfig, workers: int | None = None, sch
     bar = Progress(config.runs, len(done), progress_stream)
     t0 = time.perf_counter()
     new = 0
+    limits = _one_blas_thread()
     try:
-        for rows in _execute(jobs, workers, scheduler):
-            write_batch(outdir, rows)
-            new += len(rows)
-            bar.update(len(rows))
+        for n in _execute(jobs, workers, scheduler, outdir):
+            new += n
+            bar.update(n)
     finally:
+        limits.restore_original_limits()
         bar.close()
     secs = time.perf_counter() - t0
     return {"done": len(done) + new, "new": new, "seconds": secs, "rate": new / secs if secs > 0 else math.nan}
 
 
-def _execute(jobs, workers, scheduler):
-    """Yield each batch's rows as it finishes."""
+def _execute(jobs, workers, scheduler, outdir):
+    """Fly the batches and write their part files; yield each batch's run count as it is stored."""
     if not jobs:
         return
     if scheduler:
-        yield from _execute_dask(jobs, scheduler)
+        for rows in _execute_dask(jobs, scheduler):  # remote workers: the rows come back here
+            write_batch(outdir, rows)
+            yield len(rows)
         return
     workers = workers or os.cpu_count() or 1
     if workers == 1:
         for job in jobs:
-            yield run_batch(job)
+            yield run_and_write_batch(job, outdir)
         return
     import concurrent.futures as cf
     import multiprocessing as mp
@@ -311,7 +336,7 @@ def _execute(jobs, workers, scheduler):
     ctx = mp.get_context("fork") if hasattr(os, "fork") else mp.get_context("spawn")
     pool = cf.ProcessPoolExecutor(max_workers=workers, mp_context=ctx)
     try:
-        futures = [pool.submit(run_batch, job) for job in jobs]
+        futures = [pool.submit(run_and_write_batch, job, str(outdir)) for job in jobs]
         for fut in cf.as_completed(futures):
             yield fut.result()
     except BaseException:

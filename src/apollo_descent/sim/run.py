@@ -139,6 +139,13 @@ def imu_errors(sc) -> np.ndarray:
                      *nav["platform_drift"]], dtype=float)
 
 
+def _cross(a, b) -> np.ndarray:
+    """a x b of two 3-vectors: np.cross's products and differences, without its ~15 us of overhead."""
+    a0, a1, a2 = float(a[0]), float(a[1]), float(a[2])
+    b0, b1, b2 = float(b[0]), float(b[1]), float(b[2])
+    return np.array([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0])
+
+
 def initial_nav_errors(sc, R0, V0, S):
     """Onboard minus true state from the scenario's local-axis errors, as the state vector the
     LGC carries at the nominal ignition time (spec control_and_radar.md §7.8 states its cases "at
@@ -151,15 +158,15 @@ def initial_nav_errors(sc, R0, V0, S):
     t_err = sc.values["orbit"]["keyed_before_ignition"] if nav["errors_at"] == "ignition" else 0.0
     Rt, Vt, _ = kepler(R0, V0, t_err, MU_MOON)
     up = Rt / np.linalg.norm(Rt)
-    n = np.cross(Rt, Vt)
+    n = _cross(Rt, Vt)
     n /= np.linalg.norm(n)
-    along = np.cross(n, up)
-    right = np.cross(along, up)
+    along = _cross(n, up)
+    right = _cross(along, up)
     ang = nav["initial_downrange_error"] / np.linalg.norm(Rt)
     c, s_ = np.cos(ang), np.sin(ang)
 
     def rot(v):  # rotate about the orbit normal n by ang (moves the state along the track)
-        return v * c + np.cross(n, v) * s_ + n * np.dot(n, v) * (1 - c)
+        return v * c + _cross(n, v) * s_ + n * np.dot(n, v) * (1 - c)
 
     Rn = rot(Rt) + nav["initial_altitude_error"] * up + nav["initial_crossrange_error"] * right
     Vn = (rot(Vt) + nav["initial_altitude_rate_error"] * up + nav["initial_downrange_rate_error"] * along

@@ -367,7 +367,7 @@ def build_scenario(raw: dict, source: str = "<dict>") -> Scenario:
             if key in tbl:
                 values[sec][key] = _convert(sec, key, tbl[key], kind)
             else:
-                values[sec][key] = copy.deepcopy(default)
+                values[sec][key] = copy.deepcopy(default) if isinstance(default, (list, dict)) else default
     _fill_targets(values)
     _check_physics(values, K)
     return Scenario(name=str(name), description=str(raw.get("description", "")), constants_name=cname,
