@@ -6,6 +6,8 @@ appear only at the edges: scenario files and displays.
 
 from __future__ import annotations
 
+import functools
+
 import math
 
 FT = 0.3048  # m, exact (international foot)
@@ -50,6 +52,13 @@ def parse_quantity(value, dimension: str | None = None) -> float:
         return float(value)
     if not isinstance(value, str):
         raise ValueError(f"{value!r} is not a number or a quantity string such as '30000 ft'")
+    return _parse_text(value, dimension)
+
+
+@functools.lru_cache(maxsize=4096)
+def _parse_text(value: str, dimension: str | None) -> float:
+    """:func:`parse_quantity` of a string (cached: campaigns validate the same scenario text for
+    every run)."""
     text = value.strip()
     allowed = sorted(u for u, (_, d) in _UNITS.items() if dimension is None or d == dimension)
     for i in range(len(text), 0, -1):
