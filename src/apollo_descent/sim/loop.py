@@ -2,13 +2,20 @@
 
 Schedule (R-695 "Navigation, Guidance, and Control Configuration"): SERVICER every 2 s (PIPA read,
 average-G navigation, guidance, ATT, THROT, outputs after the computation delay), the P66 ROD pass
-every 1 s (THROT with dt = 1 s), the DAP every 0.1 s, truth integrated in 0.02 s substeps.
+every 1 s (THROT with dt = 1 s), the DAP every 0.1 s, truth integrated in substeps of
+``sim.substep`` (default 0.05 s).
 Sequence: P63 keyed (ignition algorithm), coast, RCS ullage 7.5 s, DPS ignition at minimum thrust,
 26 s hold, throttle-up and P63 braking guidance, P64 approach guidance (redesignation permitted),
 P65 (Luminary 099) or P66 (R-695) terminal descent, contact light, engine off, touchdown.
 
 Everything here runs inside one numba function; :func:`apollo_descent.sim.run.fly_scenario` packs
 the scenario into the arrays and NamedTuples it takes and turns its outputs into a Result.
+
+Speed rules (a descent is ~14 000 loop iterations; see README "Tests, CI and benchmarks"): an array
+that lives across iterations is created before the loop and only updated in place inside it
+(``a[:] = v``): rebinding it, even in a branch taken once, makes numba count references to it on
+every iteration. Temporaries are tuples (the :mod:`apollo_descent.vec` helpers return tuples), not
+small arrays, which would each be a heap allocation.
 """
 
 from __future__ import annotations
