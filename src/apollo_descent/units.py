@@ -7,7 +7,6 @@ appear only at the edges: scenario files and displays.
 from __future__ import annotations
 
 import functools
-
 import math
 
 FT = 0.3048  # m, exact (international foot)
