@@ -62,7 +62,7 @@ def doppler_correction(D1, D2):
 
 def antenna_velocity(D) -> np.ndarray:
     """The data converters: (Vxa, Vya, Vza) in m/s from D1, D2, D3 (Eq 1 and spec §6.2)."""
-    return converter(np.asarray(D, dtype=float), LAMBDA_BEAM, XI, LAMBDA_V)
+    return np.asarray(converter(np.asarray(D, dtype=float), LAMBDA_BEAM, XI, LAMBDA_V))
 
 
 def display_velocity(V_A, zeta: float = ZETA) -> np.ndarray:
