@@ -18,7 +18,7 @@ def _rates(api, root: Path, tag: str, runs: int, workers: int, repeats: int) -> 
     out = []
     for r in range(repeats):
         res = api.monte_carlo(root / f"{tag}{r}", runs=runs, workers=workers, batch_size=25)
-        out.append(res["rate"])
+        out.append((res["rate"], res["new"] / res["seconds"], res["startup_seconds"]))
     return out
 
 
@@ -33,15 +33,18 @@ def main() -> None:
         api.monte_carlo(root / "warm", runs=4, workers=1)  # compile / load the cache once
         one = _rates(api, root, "w1-", runs, 1, repeats)
         many = _rates(api, root, "wn-", runs, cores, repeats)
-    m1, mn = statistics.median(one), statistics.median(many)
+    m1, mn = (statistics.median(r for r, _, _ in x) for x in (one, many))
+    w1, wn = (statistics.median(w for _, w, _ in x) for x in (one, many))
+    s1, sn = (statistics.median(s for _, _, s in x) for x in (one, many))
     eff = mn / (cores * m1)
     print(f"{runs} dispersed descents per campaign (apollo11 scenario, apollo11 dispersions, radar on), "
-          f"{repeats} campaigns each, batches of 25")
-    print(f"1 worker:  {m1:6.1f} descents/s (median; {min(one):.1f}-{max(one):.1f}), "
+          f"{repeats} campaigns each, batches of 25; medians (range)")
+    print(f"1 worker:  {m1:6.1f} descents/s ({min(r for r, _, _ in one):.1f}-{max(r for r, _, _ in one):.1f}), "
           f"{1e3 / m1:.2f} ms per descent")
-    print(f"{cores} workers: {mn:6.1f} descents/s (median; {min(many):.1f}-{max(many):.1f})")
+    print(f"{cores} workers: {mn:6.1f} descents/s ({min(r for r, _, _ in many):.1f}-{max(r for r, _, _ in many):.1f})")
     print(f"scaling efficiency 1 -> {cores} workers: {100 * eff:.0f} %")
-
+    print(f"start-up (warm-up flight, pool start) not counted above: {1e3 * s1:.0f} ms with 1 worker, "
+          f"{1e3 * sn:.0f} ms with {cores}; counting it, {w1:.1f} and {wn:.1f} descents/s")
 
 if __name__ == "__main__":
     main()

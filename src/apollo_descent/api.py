@@ -128,7 +128,9 @@ def monte_carlo(outdir, scenario: str = "apollo11", spec: str = "apollo11", runs
     """Run (or resume) a dispersed campaign into ``outdir`` (see :mod:`apollo_descent.campaign`).
 
     ``scheduler``: a Dask scheduler address (tcp://HOST:PORT) or a distributed.Client. Returns
-    {"done", "new", "seconds", "rate"}; the rows are in ``outdir/runs/*.parquet``.
+    {"done", "new", "seconds", "startup_seconds", "rate"}: runs finished in all and new, wall time,
+    the part of it spent compiling or loading the flight software and starting workers, and new
+    runs per second of flying after that. The rows are in ``outdir/runs/*.parquet``.
     """
     from .campaign.dispersions import load_spec
     from .campaign.runner import CampaignConfig, run_campaign

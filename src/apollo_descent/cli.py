@@ -458,7 +458,8 @@ def _montecarlo(args, out, err) -> int:
     res = api.monte_carlo(args.out, scenario=args.scenario, spec=args.spec, runs=args.runs, seed=args.seed,
                           overrides=args.set or None, workers=args.workers, scheduler=args.scheduler,
                           resume=args.resume, batch_size=args.batch, progress_stream=err)
-    print(f"{res['done']} runs in {args.out} ({res['new']} new, {res['rate']:.1f} runs/s); "
+    print(f"{res['done']} runs in {args.out} ({res['new']} new in {res['seconds']:.1f} s: "
+          f"{res['startup_seconds']:.1f} s start-up, then {res['rate']:.1f} runs/s); "
           f"summary: {PROG} montecarlo summary {args.out}", file=out)
     if args.report:
         from apollo_descent.report.html import write_report

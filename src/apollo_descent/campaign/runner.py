@@ -270,7 +270,8 @@ class Progress:
 
 def run_campaign(outdir, config: CampaignConfig, workers: int | None = None, scheduler: str | None = None,
                  resume: bool = False, batch_size: int = 25, progress_stream=None) -> dict:
-    """Run (or resume) a campaign into ``outdir``. Returns {"done", "new", "seconds", "rate"}."""
+    """Run (or resume) a campaign into ``outdir``. Returns {"done", "new", "seconds", "startup_seconds",
+    "rate"} (see :func:`apollo_descent.api.monte_carlo`)."""
     outdir = Path(outdir)
     mpath = outdir / MANIFEST
     if mpath.exists():
@@ -300,38 +301,49 @@ def run_campaign(outdir, config: CampaignConfig, workers: int | None = None, sch
     t0 = time.perf_counter()
     new = 0
     limits = _one_blas_thread()
+    started = {}
     try:
-        for n in _execute(jobs, workers, scheduler, outdir):
+        for n in _execute(jobs, workers, scheduler, outdir, started):
+            if "t" in started and "counted" not in started:
+                bar.t0 = started["counted"] = started["t"]  # the rate and ETA count from the first flight
             new += n
             bar.update(n)
     finally:
         limits.restore_original_limits()
         bar.close()
-    secs = time.perf_counter() - t0
-    return {"done": len(done) + new, "new": new, "seconds": secs, "rate": new / secs if secs > 0 else math.nan}
+    t_end = time.perf_counter()
+    secs = t_end - t0
+    startup = started.get("t", t0) - t0
+    flying = t_end - started.get("t", t0)
+    return {"done": len(done) + new, "new": new, "seconds": secs, "startup_seconds": startup,
+            "rate": new / flying if flying > 0 else math.nan}
 
 
-def _execute(jobs, workers, scheduler, outdir):
-    """Fly the batches and write their part files; yield each batch's run count as it is stored."""
+def _execute(jobs, workers, scheduler, outdir, started):
+    """Fly the batches and write their part files; yield each batch's run count as it is stored.
+
+    Sets ``started["t"]`` (perf_counter) once the flight software is compiled or loaded and the
+    campaign's own flights begin: what comes before is start-up, not flying."""
     if not jobs:
         return
     if scheduler:
+        started["t"] = time.perf_counter()  # the workers compile or load on their side
         for rows in _execute_dask(jobs, scheduler):  # remote workers: the rows come back here
             write_batch(outdir, rows)
             yield len(rows)
         return
     workers = workers or os.cpu_count() or 1
+    # one flight in this process first (not recorded): compiles (or loads) the flight software
+    # once, before the workers fork and would each compile it
+    scenario_raw, scenario_source, spec_raw, seed, ids = jobs[0]
+    fly_run(scenario_raw, scenario_source, spec_raw, seed, ids[0])
+    started["t"] = time.perf_counter()
     if workers == 1:
         for job in jobs:
             yield run_and_write_batch(job, outdir)
         return
     import concurrent.futures as cf
     import multiprocessing as mp
-
-    # one flight in this process first (not recorded): compiles (or loads) the flight software
-    # once, before the workers fork and would each compile it
-    scenario_raw, scenario_source, spec_raw, seed, ids = jobs[0]
-    fly_run(scenario_raw, scenario_source, spec_raw, seed, ids[0])
 
     ctx = mp.get_context("fork") if hasattr(os, "fork") else mp.get_context("spawn")
     pool = cf.ProcessPoolExecutor(max_workers=workers, mp_context=ctx)
