@@ -151,3 +151,26 @@ def test_bad_spec_is_one_clear_line(tmp_path):
         f.write_text(text)
         with pytest.raises(InputError, match=frag):
             load_spec(str(f))
+
+
+def test_auto_batch_size_keeps_part_files_few_and_batches_balanced():
+    from apollo_descent.campaign.runner import auto_batch_size
+
+    assert auto_batch_size(100, 2) == 25  # small campaigns: the old default
+    assert auto_batch_size(20_000, 2) == 500  # 20 batches per worker
+    assert auto_batch_size(1_000_000, 2) == 1000  # at most 1000 runs per part
+    assert auto_batch_size(0, 4) == 25
+
+
+def test_load_runs_joins_parts_whose_columns_differ_in_type(tmp_path):
+    """A part where a column is all null (a batch whose every run failed early, say) still joins
+    the others; rows come back in run-id order."""
+    from apollo_descent.campaign.runner import write_batch
+
+    write_batch(tmp_path, [{"run_id": 3, "outcome": "landed", "miss_distance_m": 12.5, "error": ""}])
+    write_batch(tmp_path, [{"run_id": 1, "outcome": "error", "miss_distance_m": None, "error": "ValueError: x"},
+                           {"run_id": 0, "outcome": "error", "miss_distance_m": None, "error": "ValueError: y"}])
+    df = load_runs(tmp_path)
+    assert list(df["run_id"]) == [0, 1, 3]
+    assert np.isnan(df["miss_distance_m"][0]) and df["miss_distance_m"][2] == 12.5
+    assert list(df["outcome"]) == ["error", "error", "landed"]

@@ -124,7 +124,7 @@ def target(constraints: str | dict = "r695", scenario: str | None = None, overri
 
 def monte_carlo(outdir, scenario: str = "apollo11", spec: str = "apollo11", runs: int = 100, seed: int = 0,
                 overrides=None, workers: int | None = None, scheduler=None, resume: bool = False,
-                batch_size: int = 25, progress_stream=None) -> dict:
+                batch_size: int | None = None, progress_stream=None) -> dict:
     """Run (or resume) a dispersed campaign into ``outdir`` (see :mod:`apollo_descent.campaign`).
 
     ``scheduler``: a Dask scheduler address (tcp://HOST:PORT) or a distributed.Client. Returns
@@ -142,7 +142,8 @@ def monte_carlo(outdir, scenario: str = "apollo11", spec: str = "apollo11", runs
         raise InputError(f"--seed: {seed!r} is not a non-negative integer")
     if workers is not None and (not isinstance(workers, int) or workers < 1):
         raise InputError(f"--workers: {workers!r} is not a positive integer")
-    if not isinstance(batch_size, int) or not 1 <= batch_size <= 10_000:
+    if batch_size is not None and (isinstance(batch_size, bool) or not isinstance(batch_size, int)
+                                   or not 1 <= batch_size <= 10_000):
         raise InputError(f"--batch: {batch_size!r} is not a batch size; allowed: 1 to 10 000")
     raw, src = read_scenario_file(scenario)
     raw = apply_overrides(raw, overrides)

@@ -208,7 +208,9 @@ def build_parser() -> argparse.ArgumentParser:
     mc.add_argument("--workers", type=int, metavar="N", help="local worker processes (default: all cores)")
     mc.add_argument("--scheduler", metavar="tcp://HOST:PORT",
                     help="run the batches on a Dask distributed cluster (pip install 'apollo-descent[cluster]')")
-    mc.add_argument("--batch", type=int, default=25, metavar="N", help="runs per batch (default 25)")
+    mc.add_argument("--batch", type=int, default=None, metavar="N",
+                    help="runs per batch, stored together in one Parquet part (default: about 20 batches per "
+                         "worker, 25 to 1000 runs each)")
     mc.add_argument("--resume", action="store_true", help="continue an interrupted campaign in DIR")
     mc.add_argument("--json", action="store_true", help="summary: print the statistics as JSON")
     mc.add_argument("--report", action="store_true", help="also write DIR/report.html (statistics and plots)")

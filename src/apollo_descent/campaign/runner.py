@@ -213,12 +213,17 @@ def write_batch(outdir: Path, rows: list[dict]) -> Path:
 def load_runs(outdir) -> pd.DataFrame:  # noqa: F821
     """All finished rows of a campaign, sorted by run id."""
     import pandas as pd
+    import pyarrow as pa
+    import pyarrow.parquet as pq
 
     d = Path(outdir) / RUNS
     files = sorted(d.glob("part-*.parquet")) if d.is_dir() else []
     if not files:
         raise InputError(f"campaign: {outdir} holds no finished runs (no {RUNS}/part-*.parquet)")
-    df = pd.concat([pd.read_parquet(f) for f in files], ignore_index=True)
+    # parts may differ in column types where one batch holds only nulls (an error column, say):
+    # "permissive" promotes them
+    table = pa.concat_tables([pq.read_table(f) for f in files], promote_options="permissive")
+    df: pd.DataFrame = table.to_pandas()
     return df.sort_values("run_id").reset_index(drop=True)
 
 
@@ -268,8 +273,15 @@ class Progress:
         return (self.done - self.start_done) / max(time.perf_counter() - self.t0, 1e-9)
 
 
+def auto_batch_size(n_runs: int, workers: int) -> int:
+    """Runs per batch when none is given: about 20 batches per worker (the load stays balanced and
+    an interruption loses little), at least 25 and at most 1000 runs (a 100 000-run campaign is then
+    100 part files, which the summary reads in a second, instead of 4000)."""
+    return max(25, min(1000, n_runs // (max(1, workers) * 20)))
+
+
 def run_campaign(outdir, config: CampaignConfig, workers: int | None = None, scheduler: str | None = None,
-                 resume: bool = False, batch_size: int = 25, progress_stream=None) -> dict:
+                 resume: bool = False, batch_size: int | None = None, progress_stream=None) -> dict:
     """Run (or resume) a campaign into ``outdir``. Returns {"done", "new", "seconds", "startup_seconds",
     "rate"} (see :func:`apollo_descent.api.monte_carlo`)."""
     outdir = Path(outdir)
@@ -295,6 +307,8 @@ def run_campaign(outdir, config: CampaignConfig, workers: int | None = None, sch
         f.unlink()
     done = finished_ids(outdir)
     todo = [i for i in range(config.runs) if i not in done]
+    if batch_size is None:
+        batch_size = auto_batch_size(len(todo), 8 if scheduler else (workers or os.cpu_count() or 1))
     jobs = [(config.scenario_raw, config.scenario_source, config.spec_raw, config.seed, todo[k:k + batch_size])
             for k in range(0, len(todo), batch_size)]
     bar = Progress(config.runs, len(done), progress_stream)
