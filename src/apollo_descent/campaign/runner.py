@@ -318,8 +318,8 @@ def run_campaign(outdir, config: CampaignConfig, workers: int | None = None, sch
     started = {}
     try:
         for n in _execute(jobs, workers, scheduler, outdir, started):
-            if "t" in started and "counted" not in started:
-                bar.t0 = started["counted"] = started["t"]  # the rate and ETA count from the first flight
+            if new == 0:
+                bar.t0 = started["t"]  # the rate and ETA count from the campaign's first flight
             new += n
             bar.update(n)
     finally:

@@ -282,6 +282,17 @@ def _record_event(EV, nev, code, t, alt, vr, vh, rng, m, F, extra, FRATED, extra
 
 
 @kernel
+def _acquired(inwin, t_in, t, ACQ):
+    """A radar tracker's acquisition: (time the signal came into the window, -1 outside it; data
+    good, i.e. in the window for at least ACQ s)."""
+    if not inwin:
+        return -1.0, False
+    if t_in < 0.0:
+        t_in = t
+    return t_in, t - t_in >= ACQ
+
+
+@kernel
 def _record_alarm(AL, nal, code, t):
     if nal < AL.shape[0]:
         AL[nal, 0] = code
@@ -652,12 +663,7 @@ def fly_kernel(K, P, RDR, TGB, TGA, IGN, TLAND, S_TLAND, R0, V0, DR0, DV0, XS, H
                     S[:] = site_now(S_TLAND, t, TLAND, P.OMEGA)
                     cnt, low, inwin, a_slant = sample_altimeter(R, CBPI, M_NB_A, B_ANT, S, NORB, XS, HS, P.R_SITE,
                                                                 usable, RDR)
-                    if inwin:
-                        if t_alt_in < 0.0:
-                            t_alt_in = t
-                    else:
-                        t_alt_in = -1.0
-                    a_valid = inwin and t - t_alt_in >= RDR.ACQ
+                    t_alt_in, a_valid = _acquired(inwin, t_alt_in, t, RDR.ACQ)
                     if a_valid and not alt_good_seen:
                         alt_good_seen = True
                         nev = _record_event(EV, nev, EV_LR_ALT_GOOD, t - TIG, alt, vr, vh, rng, mass, F, a_slant, FR)
@@ -665,14 +671,8 @@ def fly_kernel(K, P, RDR, TGB, TGA, IGN, TLAND, S_TLAND, R0, V0, DR0, DV0, XS, H
                     a_low = low
                 if dk <= 4 * s80 and dk % s80 == 0:
                     vrel_t = sub(V, cross(WM, R))
-                    altv = alt if not near_surface else alt
-                    cnts, inwin = sample_velocity(vrel_t, CBPI, M_NB_A, B_ANT, altv, usable, RDR)
-                    if inwin:
-                        if t_vel_in < 0.0:
-                            t_vel_in = t
-                    else:
-                        t_vel_in = -1.0
-                    good = inwin and t - t_vel_in >= RDR.ACQ
+                    cnts, inwin = sample_velocity(vrel_t, CBPI, M_NB_A, B_ANT, alt, usable, RDR)
+                    t_vel_in, good = _acquired(inwin, t_vel_in, t, RDR.ACQ)
                     if dk == 4 * s80:
                         vsum[:] = 0.0
                         v_n = 0
