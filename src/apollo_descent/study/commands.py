@@ -135,6 +135,12 @@ def _check_outdir(path, force: bool) -> Path | None:
     return d
 
 
+def _compile_notice(err):
+    """A study progress callback that announces a compile once the inputs are checked (so that a
+    bad input is still a one-line error)."""
+    return lambda done, total: _announce_compile(err) if done == 0 else None
+
+
 def _announce_compile(err) -> None:
     from .. import jit
 
@@ -180,21 +186,12 @@ def _redesignation(args, outdir, out, err) -> int:
     if (args.kr is None) != (args.kv is None):
         raise InputError("--kr and --kv go together (or give --zeta and --period-ratio)")
     times, el, az = (QUICK_TIMES, QUICK_EL, QUICK_AZ) if args.quick else (args.times, args.el, args.az)
-    _announce_compile(err)
     s = run_redesignation_study(times, el, az, variants=tuple(args.variants), period_ratio=args.period_ratio,
-                                damping=args.zeta, KR=args.kr, KV=args.kv)
-    files = s.write(outdir) if outdir is not None else []
-    if args.json:
-        data = {"implicit_gains": {"K_R": s.KR, "K_V": s.KV}, "targets": s.targets_source,
-                "baselines": s.baselines.to_dict("records"), "summary": s.summary.to_dict("records"),
-                "cases": s.cases.to_dict("records"), "claims": s.claims, "note": s.note,
-                "files": [str(f) for f in files]}
-        out.write(json.dumps(_jsonable(data), indent=1) + "\n")
-    else:
-        out.write(s.render() + "\n")
-        for f in files:
-            print(f"wrote {f}", file=out)
-    return 0
+                                damping=args.zeta, KR=args.kr, KV=args.kv, progress=_compile_notice(err))
+    return _emit(s, args, outdir, out, lambda: {
+        "implicit_gains": {"K_R": s.KR, "K_V": s.KV}, "targets": s.targets_source,
+        "baselines": s.baselines.to_dict("records"), "summary": s.summary.to_dict("records"),
+        "cases": s.cases.to_dict("records"), "claims": s.claims, "note": s.note})
 
 
 def _gains(args, outdir, out, err) -> int:
@@ -213,12 +210,17 @@ def _gains(args, outdir, out, err) -> int:
         red = {"after_p64": t, "az": int(az), "el": int(el)}
         if red["az"] == 0 and red["el"] == 0:
             raise InputError("--redesignation: AZ and EL are both 0 (use --no-redesignation)")
-    _announce_compile(err)
-    s = run_gains_study(zs, pts, crits, red)
+    s = run_gains_study(zs, pts, crits, red, progress=_compile_notice(err))
+    return _emit(s, args, outdir, out, lambda: {
+        "redesignation": red, "targets": s.targets_source, "points": s.table.to_dict("records"), "note": s.note})
+
+
+def _emit(s, args, outdir, out, json_data) -> int:
+    """Write a study's files (with --out), then its JSON object (json_data() plus the files) or its
+    rendered text and the files written."""
     files = s.write(outdir) if outdir is not None else []
     if args.json:
-        data = {"redesignation": red, "targets": s.targets_source, "points": s.table.to_dict("records"),
-                "note": s.note, "files": [str(f) for f in files]}
+        data = {**json_data(), "files": [str(f) for f in files]}
         out.write(json.dumps(_jsonable(data), indent=1) + "\n")
     else:
         out.write(s.render() + "\n")
