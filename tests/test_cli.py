@@ -18,7 +18,7 @@ import pandas as pd
 import pytest
 
 import apollo_descent
-from apollo_descent import cli
+from apollo_descent import cli, jit
 from apollo_descent.errors import InputError
 from apollo_descent.report.plots import PLOT_FILES
 from apollo_descent.sim.result import EVENT_FIELDS, HISTORY_COLUMNS, TOUCHDOWN_FIELDS
@@ -63,7 +63,7 @@ def fake_api(monkeypatch):
     module.load_scenario, module.fly = load_scenario, fly
     monkeypatch.setitem(sys.modules, "apollo_descent.api", module)
     monkeypatch.setattr(apollo_descent, "api", module, raising=False)
-    monkeypatch.setattr(cli, "_maybe_announce_compile", lambda stream=None: False)
+    monkeypatch.setattr("apollo_descent.jit.announce_compile", lambda stream: False)
     return types.SimpleNamespace(calls=calls, result=result)
 
 
@@ -262,21 +262,21 @@ def test_out_writes_all_files(capsys, fake_api, tmp_path):
 def test_compile_notice_when_cache_is_cold(monkeypatch, tmp_path, capsys):
     monkeypatch.setattr("apollo_descent.jit._cache_dir", tmp_path / "cache")
     monkeypatch.setattr("apollo_descent.jit.NOJIT", False)
-    assert cli._maybe_announce_compile() is True  # no cache directory at all
+    assert jit.announce_compile(sys.stderr) is True  # no cache directory at all
     cache = tmp_path / "cache" / "apollo_descent" / "sim"
     cache.mkdir(parents=True)
     (cache / "vec.unit-45.py311.nbi").write_bytes(b"")
-    assert cli._maybe_announce_compile() is True  # index files, but not of the loop: still cold
-    assert capsys.readouterr().err == 2 * (cli.COMPILE_MESSAGE + "\n")
+    assert jit.announce_compile(sys.stderr) is True  # index files, but not of the loop: still cold
+    assert capsys.readouterr().err == 2 * (jit.COMPILE_MESSAGE + "\n")
     (cache / "loop.fly-120.py311.nbi").write_bytes(b"")
-    assert cli._maybe_announce_compile() is False
+    assert jit.announce_compile(sys.stderr) is False
     assert capsys.readouterr().err == ""
 
 
 def test_no_compile_notice_without_jit(monkeypatch, tmp_path, capsys):
     monkeypatch.setattr("apollo_descent.jit._cache_dir", tmp_path)
     monkeypatch.setattr("apollo_descent.jit.NOJIT", True)
-    assert cli._maybe_announce_compile() is False
+    assert jit.announce_compile(sys.stderr) is False
     assert capsys.readouterr().err == ""
 
 
@@ -323,3 +323,23 @@ def test_real_fly_out_writes_all_files(tmp_path):
         assert (outdir / name).stat().st_size > 20_000
     assert set(pd.read_parquet(outdir / "history.parquet").columns) == set(HISTORY_COLUMNS)
     assert "Touchdown (truth): landed" in proc.stdout
+
+
+def test_compile_notice_waits_for_the_first_flight(monkeypatch, tmp_path, capsys):
+    """The notice is given once, when a flight is about to start; a bad input checked before any
+    flight stays a one-line error even with a cold cache."""
+    monkeypatch.setattr("apollo_descent.jit._cache_dir", tmp_path / "cold")
+    monkeypatch.setattr("apollo_descent.jit.NOJIT", False)
+    jit.announce_compile_before_first_flight(sys.stderr)
+    assert capsys.readouterr().err == ""
+    jit.before_flight()
+    jit.before_flight()
+    assert capsys.readouterr().err == jit.COMPILE_MESSAGE + "\n"
+    for argv in (["montecarlo", "--runs", "0", "--out", str(tmp_path / "mc")],
+                 ["target", "r695", "--set", "nosuch.key=1"],
+                 ["study", "gains", "--period-ratio", "0.3"]):
+        assert cli.main(argv) == 2
+        err = capsys.readouterr().err
+        assert err.startswith("apollo-descent: error: ") and err.count("\n") == 1, (argv, err)
+    jit.before_flight()  # main() leaves no notice pending behind it
+    assert capsys.readouterr().err == ""

@@ -17,7 +17,7 @@ import re
 import sys
 from pathlib import Path
 
-from apollo_descent import __version__
+from apollo_descent import __version__, jit
 from apollo_descent.errors import InputError
 from apollo_descent.radar_signal import commands as radar_commands
 from apollo_descent.study import commands as study_commands
@@ -27,7 +27,6 @@ PROG = "apollo-descent"
 DEFAULT_SCENARIO = "apollo11"
 DATA_FILES = ("history.parquet", "history.csv", "summary.json")
 NA = "n/a"
-COMPILE_MESSAGE = "compiling flight software (first run only, cached afterwards)..."
 
 _CONSTANT_SET_TITLES = {
     "r695": "the values R-695 states",
@@ -287,6 +286,7 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv: list[str] | None = None) -> int:
     """Run ``apollo-descent`` with ``argv`` (default ``sys.argv[1:]``); returns the exit status."""
     parser = build_parser()
+    jit.announce_compile_before_first_flight(sys.stderr)
     try:
         try:
             args = parser.parse_args(argv)
@@ -323,6 +323,8 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:
         print(f"{PROG}: interrupted", file=sys.stderr)
         return 130
+    finally:
+        jit.announce_compile_before_first_flight(None)
 
 
 def _fail(message: str, status: int = 2) -> int:
@@ -345,7 +347,6 @@ def _fly(args, out, err) -> int:
         return _fly_live(args, scenario, outdir, out, err)
     if args.report and outdir is None:
         raise InputError("--report: give --out DIR too (the report is written to DIR/report.html)")
-    _maybe_announce_compile(err)
     result = api.fly(scenario)
     summary = result.summary
     meta = {"source": getattr(scenario, "source", ""), "description": getattr(scenario, "description", ""),
@@ -377,7 +378,6 @@ def _fly_live(args, scenario, outdir, out, err) -> int:
     tty = out.isatty() and sys.stdin.isatty()
     if args.pilot and not tty:
         raise InputError("--pilot needs a terminal (stdin and stdout a TTY); without one, --live prints lines")
-    _maybe_announce_compile(err)
     flight = LiveFlight(scenario.raw, scenario.source)
     run_live(flight, speed=args.speed, pilot=args.pilot, t_start=args.t_from, stream=out, tty=tty)
     result = flight.result
@@ -406,7 +406,6 @@ def _replay(args, out, err) -> int:
     except (ValueError, KeyError, TypeError):
         raise InputError(f"replay: {args.file} holds no recorded scenario (it must be a result.json of "
                          "'fly --out DIR', version 0.1 or later)") from None
-    _maybe_announce_compile(err)
     result = api.fly(build_scenario(raw, f"<replay of {p}>"))
     out.write(render_text(result.summary, result.info.get("constants", "n/a"), None, []))
     rec = {k: data.get(k) for k in ("outcome", "propellant_used_kg")}
@@ -456,7 +455,6 @@ def _montecarlo(args, out, err) -> int:
         raise InputError(f"montecarlo: unexpected argument {args.dir!r} (campaigns go to --out DIR)")
     if not args.out:
         raise InputError("montecarlo: --out DIR is required (where the campaign's rows are stored)")
-    _maybe_announce_compile(err)
     res = api.monte_carlo(args.out, scenario=args.scenario, spec=args.spec, runs=args.runs, seed=args.seed,
                           overrides=args.set or None, workers=args.workers, scheduler=args.scheduler,
                           resume=args.resume, batch_size=args.batch, progress_stream=err)
@@ -502,7 +500,6 @@ def _target(args, out, err) -> int:
     pitches = _pitch_range(args.sweep_pitch) if args.sweep_pitch else None
     api = importlib.import_module("apollo_descent.api")
     c = api.load_constraints(args.constraints)  # validates before any compile
-    _maybe_announce_compile(err)
     fit = not args.no_coefficients
     if pitches is None:
         print(f"{PROG} {__version__}: targeting for constraint set {c['source']}, descent "
@@ -647,27 +644,6 @@ def write_outputs(result, outdir, meta: dict | None = None) -> list[Path]:
     summary.write_text(json.dumps(result.summary, indent=2) + "\n", encoding="utf-8")
     saved = save_flight(result, outdir, meta or {})
     return [parquet, csv, summary, saved, *flight_plots(result, outdir)]
-
-
-def _maybe_announce_compile(stream=None) -> bool:
-    """Print the compile notice on ``stream`` (stderr) when numba's cache of the loop is cold.
-
-    Warm means numba index files of the closed loop exist in the package's cache directory
-    (:func:`apollo_descent.jit.cache_is_warm`). Returns True when the notice was printed. Never
-    raises: a cache that cannot be inspected counts as cold.
-    """
-    from apollo_descent import jit
-
-    if jit.NOJIT:
-        return False
-    try:
-        warm = jit.cache_is_warm()
-    except OSError:
-        warm = False
-    if warm:
-        return False
-    print(COMPILE_MESSAGE, file=sys.stderr if stream is None else stream, flush=True)
-    return True
 
 
 def _constant_set_name(scenario, result) -> str:

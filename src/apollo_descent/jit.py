@@ -21,6 +21,8 @@ NOJIT = os.environ.get("APOLLO_DESCENT_NOJIT", "").strip().lower() in ("1", "tru
 
 _PKG = Path(__file__).resolve().parent
 _cache_dir: Path | None = None
+COMPILE_MESSAGE = "compiling flight software (first run only, cached afterwards)..."
+_notice_stream = None  # where to announce a compile before the next flight (the CLI's stderr)
 
 
 def source_hash() -> str:
@@ -49,6 +51,38 @@ def cache_is_warm() -> bool:
     """True when compiled kernels for these sources are already on disk."""
     d = cache_dir()
     return d.is_dir() and any(d.rglob("*loop*.nbi"))
+
+
+def announce_compile(stream) -> bool:
+    """Print the compile notice on ``stream`` when numba's cache of the closed loop is cold
+    (:func:`cache_is_warm`); True when printed. Never raises: a cache that cannot be inspected
+    counts as cold."""
+    if NOJIT:
+        return False
+    try:
+        warm = cache_is_warm()
+    except OSError:
+        warm = False
+    if warm:
+        return False
+    print(COMPILE_MESSAGE, file=stream, flush=True)
+    return True
+
+
+def announce_compile_before_first_flight(stream) -> None:
+    """Have the next closed-loop flight announce a cold-cache compile on ``stream`` first (None:
+    no notice). The CLI sets this once per command: the notice then comes only when a flight is
+    really about to start, after every input has been checked."""
+    global _notice_stream
+    _notice_stream = stream
+
+
+def before_flight() -> None:
+    """Called by :func:`apollo_descent.sim.run.fly_scenario` before the compiled loop runs."""
+    global _notice_stream
+    if _notice_stream is not None:
+        stream, _notice_stream = _notice_stream, None
+        announce_compile(stream)
 
 
 def _configure_numba(numba) -> None:

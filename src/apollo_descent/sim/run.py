@@ -7,6 +7,7 @@ import math
 
 import numpy as np
 
+from .. import jit
 from ..crew.script import TRIGGER_KINDS
 from ..errors import InputError
 from ..lgc.constants import F_RATED
@@ -258,6 +259,7 @@ def fly_scenario(sc, dr0=None, dv0=None, guidance_log: bool = False) -> Result:
     AL = np.full((64, 2), np.nan)
     INFO = np.full(L.I_N, np.nan)
     GL = np.full((int(P.T_MAX / 2.0) + 64 if guidance_log else 0, L.G_NCOL), np.nan)
+    jit.before_flight()
     nh, nev, nal, ngl = L.fly_kernel(sc.K, P, RDR, TGB, TGA, IGN, float(TLAND), S, R0, V0, dr0, dv0, xs, hs,
                                      red, rod, take, lrcmd, imu_errors(sc), drop, absc, slope, HIST, EV, AL, INFO,
                                      GL)

@@ -31,7 +31,6 @@ from .defaults import (
 )
 
 PROG = "apollo-descent"
-COMPILE_MESSAGE = "compiling flight software (first run only, cached afterwards)..."
 
 
 def add_parser(subparsers, parser_class=argparse.ArgumentParser):
@@ -135,25 +134,6 @@ def _check_outdir(path, force: bool) -> Path | None:
     return d
 
 
-def _compile_notice(err):
-    """A study progress callback that announces a compile once the inputs are checked (so that a
-    bad input is still a one-line error)."""
-    return lambda done, total: _announce_compile(err) if done == 0 else None
-
-
-def _announce_compile(err) -> None:
-    from .. import jit
-
-    if jit.NOJIT:
-        return
-    try:
-        warm = jit.cache_is_warm()
-    except OSError:
-        warm = False
-    if not warm:
-        print(COMPILE_MESSAGE, file=err, flush=True)
-
-
 def _jsonable(o):
     if isinstance(o, dict):
         return {str(k): _jsonable(v) for k, v in o.items()}
@@ -187,7 +167,7 @@ def _redesignation(args, outdir, out, err) -> int:
         raise InputError("--kr and --kv go together (or give --zeta and --period-ratio)")
     times, el, az = (QUICK_TIMES, QUICK_EL, QUICK_AZ) if args.quick else (args.times, args.el, args.az)
     s = run_redesignation_study(times, el, az, variants=tuple(args.variants), period_ratio=args.period_ratio,
-                                damping=args.zeta, KR=args.kr, KV=args.kv, progress=_compile_notice(err))
+                                damping=args.zeta, KR=args.kr, KV=args.kv)
     return _emit(s, args, outdir, out, lambda: {
         "implicit_gains": {"K_R": s.KR, "K_V": s.KV}, "targets": s.targets_source,
         "baselines": s.baselines.to_dict("records"), "summary": s.summary.to_dict("records"),
@@ -210,7 +190,7 @@ def _gains(args, outdir, out, err) -> int:
         red = {"after_p64": t, "az": int(az), "el": int(el)}
         if red["az"] == 0 and red["el"] == 0:
             raise InputError("--redesignation: AZ and EL are both 0 (use --no-redesignation)")
-    s = run_gains_study(zs, pts, crits, red, progress=_compile_notice(err))
+    s = run_gains_study(zs, pts, crits, red)
     return _emit(s, args, outdir, out, lambda: {
         "redesignation": red, "targets": s.targets_source, "points": s.table.to_dict("records"), "note": s.note})
 

@@ -87,8 +87,7 @@ class GainsStudy:
 
 def run_gains_study(dampings=DEFAULT_DAMPINGS, period_ratios=DEFAULT_PERIOD_RATIOS, criteria=tuple(CRITERIA),
                     redesignation: dict | None = DEFAULT_REDESIGNATION, progress=None) -> GainsStudy:
-    """Fly the grid. ``redesignation`` {after_p64, az, el} or None; ``progress(done, total)`` is called
-    once the inputs are checked, before the first flight (done = 0), and after each flight."""
+    """Fly the grid. ``redesignation`` {after_p64, az, el} or None; ``progress(done, total)``."""
     import pandas as pd
 
     bad = [c for c in criteria if c not in CRITERIA]
@@ -102,14 +101,12 @@ def run_gains_study(dampings=DEFAULT_DAMPINGS, period_ratios=DEFAULT_PERIOD_RATI
     for pt in pts:
         if not (-20.0 <= pt < 0.0):
             raise InputError(f"--period-ratio: {pt!r} is not a period ratio P/T between -20 and 0 (T < 0)")
-    per_point = 2 if redesignation is not None else 1
-    total = len(criteria) * len(zs) * len(pts) * per_point
-    done = 0
-    if progress:
-        progress(done, total)
     targets = study_targets()
     raw = study_raw(targets)
     TGA = targets.approach
+    per_point = 2 if redesignation is not None else 1
+    total = len(criteria) * len(zs) * len(pts) * per_point
+    done = 0
     rows = []
     for crit in criteria:
         for z in zs:

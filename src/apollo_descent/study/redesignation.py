@@ -142,8 +142,7 @@ def run_redesignation_study(times=DEFAULT_TIMES, el_clicks=DEFAULT_EL, az_clicks
                             progress=None) -> RedesignationStudy:
     """Fly the grid and measure. Implicit gains from (P/T, zeta) by Eqs 5-6, or K_R/K_V directly.
 
-    ``progress(done, total)`` is called once the inputs are checked, before the first flight
-    (done = 0), and after each flight.
+    ``progress(done, total)`` is called after each flight when given.
     """
     import pandas as pd
 
@@ -164,13 +163,11 @@ def run_redesignation_study(times=DEFAULT_TIMES, el_clicks=DEFAULT_EL, az_clicks
         raise InputError("implicit gains: give both K_R and K_V, or P/T and zeta")
     if KR is None:
         KR, KV = implicit_gains(period_ratio, damping)
-    total = len(variants) * (1 + len(times) * len(grid))
-    done = 0
-    if progress:
-        progress(done, total)
     targets = study_targets()
     raw = study_raw(targets)
     TGA = targets.approach
+    total = len(variants) * (1 + len(times) * len(grid))
+    done = 0
     rows, base_rows, curves = [], [], {}
     for v in variants:
         const = variant_constants(v, KR, KV)
