@@ -179,7 +179,12 @@ def rd(E, F, C, S, a):
             return sx(E[a])
         if a == NEWJOB:
             S[NWSEEN] = 1
-        return sx(E[a])
+        w = E[a]
+        if 0o20 <= a <= 0o23:
+            # the editing registers are rewritten after every read, through the editing
+            # path: each read shifts/cycles once more (Luminary's TS CYR / CS CYR ... chains)
+            wr(E, C, S, a, sx(w))
+        return sx(w)
     if a < 0o2000:
         return sx(E[((E[3] >> 8) & 7) * 256 + (a - 0o1400)])
     if a < 0o4000:
@@ -476,24 +481,29 @@ def run(E, F, C, S, P, OUT, DL, n_mct):
     """
     start = S[MCT]
     end = start + n_mct
+    mct = start
+    t = S[TICKS]
+    ninstr = S[NINSTR]
     S[STOP] = 0
-    while S[MCT] < end:
+    nexte = next_event(S)
+    while mct < end:
         # -- timed hardware ------------------------------------------------------------------
-        t = S[TICKS]
-        if t >= S[NEXT10] or t >= S[NEXT4] or t >= S[NEXT6] or t >= S[NEXTDN] or t >= S[NEXTDR] \
-                or t >= S[NEXTNW] or t >= S[NEXTTC] or t >= S[NEXTRL]:
+        if t >= nexte:
+            S[TICKS] = t
+            S[MCT] = mct
             c = counter_step(E, C, S, P, OUT, DL)
-            S[MCT] += c
-            S[TICKS] += 12 * c
+            mct += c
+            t += 12 * c
+            nexte = next_event(S)
         if S[NPEND]:
             c = drain_pending(E, S, P)
-            S[MCT] += c
-            S[TICKS] += 12 * c
+            mct += c
+            t += 12 * c
         if S[STEAL]:
             c = S[STEAL]
             S[STEAL] = 0
-            S[MCT] += c
-            S[TICKS] += 12 * c
+            mct += c
+            t += 12 * c
         # -- interrupt ------------------------------------------------------------------------
         if S[RUPTS] and S[INHINT] == 0 and S[INISR] == 0 and S[EXT] == 0 and S[IDX] == 0 \
                 and S[HAVEB] == 0 and ovf(E[0]) == 0:
@@ -510,12 +520,12 @@ def run(E, F, C, S, P, OUT, DL, n_mct):
                 S[INISR] = 1
                 S[RLIN] = 1
                 S[NRUPT] += 1
-                S[MCT] += 3
-                S[TICKS] += 36
+                mct += 3
+                t += 36
                 continue
             S[RUPTS] = 0
         z = E[5]
-        if z == S[BREAKZ] and S[HAVEB] == 0 and S[MCT] > start:
+        if z == S[BREAKZ] and S[HAVEB] == 0 and mct > start:
             S[STOP] = 1
             break
         # -- fetch ---------------------------------------------------------------------------
@@ -540,7 +550,7 @@ def run(E, F, C, S, P, OUT, DL, n_mct):
         k12 = inst & 0o7777
         k10 = inst & 0o1777
         mc = 2
-        S[NINSTR] += 1
+        ninstr += 1
         if ext == 0:
             if op == 0:
                 mc = 1
@@ -665,6 +675,7 @@ def run(E, F, C, S, P, OUT, DL, n_mct):
             if op == 0:         # I/O channel instructions
                 pc = (inst >> 9) & 7
                 ch = inst & 0o777
+                S[TICKS] = t
                 if pc == 0:
                     E[0] = rdch(E, C, S, ch)
                 elif pc == 1:
@@ -785,9 +796,21 @@ def run(E, F, C, S, P, OUT, DL, n_mct):
                     neg = na != nb
                 E[0] = sx(from_int15(p >> 14, neg))
                 E[1] = sx(from_int15(p & 0o37777, neg))
-        S[MCT] += mc
-        S[TICKS] += 12 * mc
-    return S[MCT] - start
+        mct += mc
+        t += 12 * mc
+    S[MCT] = mct
+    S[TICKS] = t
+    S[NINSTR] = ninstr
+    return mct - start
+
+
+@kernel
+def next_event(S):
+    e = S[NEXT10]
+    for i in (NEXT4, NEXT6, NEXTDN, NEXTDR, NEXTNW, NEXTTC, NEXTRL):
+        if S[i] < e:
+            e = S[i]
+    return e
 
 
 @kernel
