@@ -17,7 +17,7 @@ import re
 import sys
 from pathlib import Path
 
-from apollo_descent import __version__, jit
+from apollo_descent import __version__, cli_dsky, jit
 from apollo_descent.errors import InputError
 from apollo_descent.radar_signal import commands as radar_commands
 from apollo_descent.study import commands as study_commands
@@ -228,6 +228,7 @@ def build_parser() -> argparse.ArgumentParser:
     rep.add_argument("--force", action="store_true", help="replace an existing report file")
 
     radar_commands.add_parsers(commands, _Parser)
+    cli_dsky.add_parser(commands, _Parser)
     study_commands.add_parser(commands, _Parser)
     from apollo_descent.ground import optimal_commands
 
@@ -309,6 +310,8 @@ def main(argv: list[str] | None = None) -> int:
             from apollo_descent.ground import optimal_commands
 
             return optimal_commands.run(args, sys.stdout, sys.stderr)
+        if args.command == "dsky":
+            return cli_dsky.main(args, sys.stdout, sys.stderr)
         if args.command in radar_commands.COMMANDS:
             return radar_commands.run(args, sys.stdout, sys.stderr)
         return _fly(args, sys.stdout, sys.stderr)
