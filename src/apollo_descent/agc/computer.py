@@ -31,14 +31,24 @@ PRO_HOLD_S = 0.3        # PRO held down longer than T4RUPT's 120 ms polling peri
 
 def find_failreg(fixed: np.ndarray) -> int:
     """FAILREG's erasable address, found in the rope by the alarm routine's pattern
-    (ALARM_AND_ABORT: CCS FAILREG / TCF / LXCH FAILREG / TCF / CCS FAILREG+1 / TCF / LXCH FAILREG+1).
+    (ALARM_AND_ABORT: CCS FAILREG, LXCH or TS FAILREG a few words on, then the same for FAILREG+1).
     -1 when not found."""
     f = np.asarray(fixed)
-    cand = np.nonzero((f[:-6] & 0o76000) == 0o10000)[0]
+    cand = np.nonzero((f[:-12] & 0o76000) == 0o10000)[0]
+
+    def near(i, word):   # LXCH word (Luminary 099) or TS word (CA L / TS, Luminary 116, 210)
+        for j in range(i + 1, i + 5):
+            if int(f[j]) == word or int(f[j]) == (word & 0o1777) | 0o54000:
+                return j
+        return -1
+
     for i in cand:
         a = int(f[i]) & 0o1777
-        if 0o61 <= a < 0o1400 and f[i + 2] == (0o22000 | a) and f[i + 4] == (0o10000 | (a + 1)) \
-                and f[i + 6] == (0o22000 | (a + 1)):
+        if not 0o61 <= a < 0o1400:
+            continue
+        j = near(i, 0o22000 | a)
+        k = near(j, 0o10000 | (a + 1)) if j > 0 else -1
+        if k > 0 and near(k, 0o22000 | (a + 1)) > 0:
             return a
     return -1
 
