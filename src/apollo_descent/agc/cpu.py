@@ -533,7 +533,15 @@ def run(E, F, C, S, P, OUT, DL, n_mct):
             inst = S[BVAL] & 0o77777
             S[HAVEB] = 0
         else:
-            inst = oc(rd(E, F, C, S, z))
+            if z >= 0o4000:             # fixed-fixed: the common case, read in line
+                inst = F[z - 0o4000 + 2048] & 0o77777
+            elif z >= 0o2000:
+                bank = (E[4] >> 10) & 0o37
+                if bank >= 0o30 and (C[7] & 0o100):
+                    bank += 0o10
+                inst = F[bank * 1024 + (z - 0o2000)] & 0o77777 if bank < 0o44 else 0
+            else:
+                inst = oc(rd(E, F, C, S, z))
             E[5] = (z + 1) & 0o7777
         if S[IDX]:
             s = inst + (S[IDXV] & 0o77777)
@@ -625,12 +633,6 @@ def run(E, F, C, S, P, OUT, DL, n_mct):
                     v = add16(E[0] & 0o177777, rd(E, F, C, S, k10))
                     E[0] = v
                     wr(E, C, S, k10, v)
-            elif op == 3:       # CA
-                S[NTCSEEN] = 1
-                E[0] = rd(E, F, C, S, k12)
-            elif op == 4:       # CS
-                S[NTCSEEN] = 1
-                E[0] = rd(E, F, C, S, k12) ^ 0o177777
             elif op == 5:
                 S[NTCSEEN] = 1
                 if qc == 0:
@@ -664,12 +666,29 @@ def run(E, F, C, S, P, OUT, DL, n_mct):
                     v = rd(E, F, C, S, k10)
                     wr(E, C, S, k10, E[0])
                     E[0] = v
-            elif op == 6:       # AD
+            else:               # CA (3), CS (4), AD (6), MASK (7): read K (12 bits), in line when plain
                 S[NTCSEEN] = 1
-                E[0] = add16(E[0] & 0o177777, rd(E, F, C, S, k12))
-            else:               # MASK
-                S[NTCSEEN] = 1
-                E[0] = (E[0] & rd(E, F, C, S, k12)) & 0o177777
+                if k12 >= 0o4000:
+                    v = sx(F[k12 - 0o4000 + 2048])
+                elif k12 >= 0o2000:
+                    bank = (E[4] >> 10) & 0o37
+                    if bank >= 0o30 and (C[7] & 0o100):
+                        bank += 0o10
+                    v = sx(F[bank * 1024 + (k12 - 0o2000)]) if bank < 0o44 else 0
+                elif k12 >= 0o1400:
+                    v = sx(E[((E[3] >> 8) & 7) * 256 + (k12 - 0o1400)])
+                elif k12 >= 0o24 and k12 != NEWJOB:
+                    v = sx(E[k12])
+                else:
+                    v = rd(E, F, C, S, k12)
+                if op == 3:
+                    E[0] = v
+                elif op == 4:
+                    E[0] = v ^ 0o177777
+                elif op == 6:
+                    E[0] = add16(E[0] & 0o177777, v)
+                else:
+                    E[0] = (E[0] & v) & 0o177777
         else:
             S[NTCSEEN] = 1
             if op == 0:         # I/O channel instructions
