@@ -31,6 +31,15 @@ def fly(scenario: Scenario | str = "apollo11", overrides=None) -> Result:
     return fly_scenario(scenario)
 
 
+def agc_computer(rope, padload=None):
+    """An emulated LGC (:class:`apollo_descent.agc.computer.Computer`) cold-started on a flown rope:
+    a ``.binsource`` path, or a name like ``luminary099`` found in ``$APOLLO_DESCENT_ROPE``."""
+    from .agc.computer import Computer
+    from .agc.rope import resolve_rope
+
+    return Computer(resolve_rope(str(rope)), padload=padload)
+
+
 def constraint_set_names() -> list[str]:
     """Built-in targeting constraint sets (``r695``, ``apollo11``)."""
     from importlib import resources

@@ -809,10 +809,7 @@ def run(E, F, C, S, P, OUT, DL, n_mct):
                 ma = ((~a) & 0o37777) if na else a
                 mb = ((~b) & 0o37777) if nb else b
                 p = ma * mb
-                neg = na != nb
-                if p == 0 and (a == 0 or b == 0 or a == 0o77777 or b == 0o77777):
-                    # a zero factor: +0 unless the other factor makes the signs differ
-                    neg = na != nb
+                neg = na != nb          # the sign rule, zero products included (a simplification)
                 E[0] = sx(from_int15(p >> 14, neg))
                 E[1] = sx(from_int15(p & 0o37777, neg))
         mct += mc
