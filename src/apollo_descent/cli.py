@@ -294,7 +294,7 @@ def main(argv: list[str] | None = None) -> int:
         except SystemExit as stop:  # --help, --version
             return stop.code if isinstance(stop.code, int) else 0
         if args.command is None:
-            raise _UsageError("choose a command: fly, target, montecarlo, report, replay, optimal, study, "
+            raise _UsageError("choose a command: fly, target, montecarlo, report, replay, optimal, study, dsky, "
                               f"radar-test, radar-sim (see '{PROG} --help')")
         if args.command == "target":
             return _target(args, sys.stdout, sys.stderr)

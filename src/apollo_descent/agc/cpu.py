@@ -73,6 +73,7 @@ NRUPT = 36         # interrupts taken
 DSKYROW = 40       # S[40 + row] = the 11 relay bits last sent to that channel-10 row (1-12)
 RLOG = 64          # restart log: S[64 + 2k] cause, S[65 + 2k] MCT, k = 0..15 (the first 16)
 NS = 256
+FAR = 1 << 60      # an event that is not scheduled
 
 # restart causes (also the channel 77 bits set)
 CAUSE_POWERON = 0
@@ -168,6 +169,17 @@ def from_int15(x, neg):
 
 
 @kernel
+def flat(E, a):
+    """The erasable index of a 10-bit address when it is a plain memory word (no register,
+    counter or NEWJOB), else -1: the interpreter reads and writes those in line."""
+    if a >= 0o1400:
+        return ((E[3] >> 8) & 7) * 256 + (a - 0o1400)
+    if a >= 0o61 and a != NEWJOB:
+        return a
+    return -1
+
+
+@kernel
 def rd(E, F, C, S, a):
     """Read address ``a`` (12 bits) as a 16-bit value."""
     if a < 0o1400:
@@ -236,6 +248,9 @@ def wr(E, C, S, a, v):
             return
         if a == NEWJOB:
             S[NWSEEN] = 1
+        elif CDUXCMD <= a <= ALTM:      # an output counter: wake the drain
+            S[NEXTDR] = 0
+            S[NPEND] = 1
         E[a] = oc(v)
         return
     if a < 0o2000:
@@ -256,6 +271,16 @@ def rdch(E, C, S, ch):
 
 
 @kernel
+def wake_timers(C, S):
+    """Schedule TIME6's 1600 Hz counting and the output drain if channels 13/14 now enable them."""
+    t = S[TICKS]
+    if (C[0o13] & 0o40000) and S[NEXT6] >= FAR:
+        S[NEXT6] = (t // 640 + 1) * 640
+    if (C[0o14] & 0o76014) and S[NEXTDR] >= FAR:
+        S[NEXTDR] = (t // 320 + 1) * 320
+
+
+@kernel
 def wrch(E, C, S, ch, v):
     v &= 0o177777
     if ch == 1 or ch == 2:
@@ -273,6 +298,10 @@ def wrch(E, C, S, ch, v):
         C[ch] = w
         if w & 0o1000:              # bit 10 CAUTION RESET turns the RESTART light off
             S[RESTARTLT] = 0
+    elif ch == 0o13 or ch == 0o14:
+        C[ch] = w
+        wake_timers(C, S)
+        S[NPEND] = 1
     elif ch == 0o33:                # bits 15-11 are flip-flops a WRITE resets
         C[ch] = C[ch] | 0o76000
     elif ch == 0o77:                # restart monitor: a write clears it
@@ -378,8 +407,8 @@ def counter_step(E, C, S, P, OUT, DL):
         if pinc(E, TIME4):
             S[RUPTS] |= 1 << T4RUPT
     if t >= S[NEXT6]:
-        S[NEXT6] += 640
         if C[0o13] & 0o40000:      # channel 13 bit 15 enables TIME6
+            S[NEXT6] += 640
             cost += 1
             w = E[TIME6] & 0o77777
             if w == 0 or w == 0o77777:   # DINC on +-0: ZOUT -> T6RUPT, counting stops
@@ -389,6 +418,8 @@ def counter_step(E, C, S, P, OUT, DL):
                 E[TIME6] = w + 1 if w != 0o77776 else 0o77777
             else:
                 E[TIME6] = w - 1
+        else:                      # disabled: no 1600 Hz events until channel 13 bit 15 is set
+            S[NEXT6] = FAR
     if t >= S[NEXTDN]:
         S[NEXTDN] += 20480
         n = S[NDOWN]
@@ -398,9 +429,9 @@ def counter_step(E, C, S, P, OUT, DL):
         S[NDOWN] = n + 1
         S[RUPTS] |= 1 << DOWNRUPT
     if t >= S[NEXTDR]:
-        S[NEXTDR] += 320
+        busy = False
         c14 = C[0o14]
-        if c14 & 0o76110:
+        if c14 & 0o76014:
             for a in range(CDUXCMD, ALTM + 1):
                 en = False
                 if a <= CDUSCMD:
@@ -413,12 +444,15 @@ def counter_step(E, C, S, P, OUT, DL):
                     w = E[a] & 0o77777
                     if w != 0 and w != 0o77777:
                         cost += 1
+                        busy = True
                         if w & 0o40000:
                             E[a] = w + 1 if w != 0o77776 else 0o77777
                             OUT[a] -= 1
                         else:
                             E[a] = w - 1
                             OUT[a] += 1
+        # 3200 Hz while something drains; else idle until a write to a drained cell or channel 14
+        S[NEXTDR] = (t // 320 + 1) * 320 if busy else FAR
     if t >= S[NEXTNW]:
         S[NEXTNW] += 655360
         if S[NWSEEN] == 0 and (S[ALARMS] & 1):
@@ -485,6 +519,7 @@ def run(E, F, C, S, P, OUT, DL, n_mct):
     t = S[TICKS]
     ninstr = S[NINSTR]
     S[STOP] = 0
+    wake_timers(C, S)               # channels may have been set from outside
     nexte = next_event(S)
     while mct < end:
         # -- timed hardware ------------------------------------------------------------------
@@ -499,6 +534,7 @@ def run(E, F, C, S, P, OUT, DL, n_mct):
             c = drain_pending(E, S, P)
             mct += c
             t += 12 * c
+            nexte = next_event(S)
         if S[STEAL]:
             c = S[STEAL]
             S[STEAL] = 0
@@ -572,7 +608,7 @@ def run(E, F, C, S, P, OUT, DL, n_mct):
                     if k12 < 8:
                         # TC to a register (RETURN = TC Q, XLQ = TC L, XXALQ = TC A): the next
                         # instruction is the register's old contents, read before Q is written
-                        S[BVAL] = oc(rd(E, F, C, S, k12))
+                        S[BVAL] = oc(E[k12]) if k12 <= 2 else oc(rd(E, F, C, S, k12))
                         S[HAVEB] = 1
                         E[2] = E[5]
                         E[5] = k12 + 1
@@ -582,7 +618,8 @@ def run(E, F, C, S, P, OUT, DL, n_mct):
                     S[TCSEEN] = 1
             elif op == 1:
                 if qc == 0:     # CCS
-                    v = rd(E, F, C, S, k10)
+                    ea = flat(E, k10)
+                    v = sx(E[ea]) if ea >= 0 else rd(E, F, C, S, k10)
                     if v == 0:
                         E[0] = 0
                         E[5] = (E[5] + 1) & 0o7777
@@ -642,7 +679,8 @@ def run(E, F, C, S, P, OUT, DL, n_mct):
                         S[HAVEB] = 1
                         S[INISR] = 0
                     else:                   # INDEX
-                        S[IDXV] = oc(rd(E, F, C, S, k10))
+                        ea = flat(E, k10)
+                        S[IDXV] = E[ea] if ea >= 0 else oc(rd(E, F, C, S, k10))
                         S[IDX] = 1
                 elif qc == 1:   # DXCH
                     mc = 3
@@ -656,15 +694,23 @@ def run(E, F, C, S, P, OUT, DL, n_mct):
                 elif qc == 2:   # TS
                     a16 = E[0] & 0o177777
                     ov = ovf(a16)
-                    if k10 != 0:
+                    ea = flat(E, k10)
+                    if ea >= 0:
+                        E[ea] = oc(a16)
+                    elif k10 != 0:
                         wr(E, C, S, k10, a16)
                     if ov != 0:
                         if k10 != 0:
                             E[0] = 1 if ov > 0 else 0o177776
                         E[5] = (E[5] + 1) & 0o7777
                 else:           # XCH
-                    v = rd(E, F, C, S, k10)
-                    wr(E, C, S, k10, E[0])
+                    ea = flat(E, k10)
+                    if ea >= 0:
+                        v = sx(E[ea])
+                        E[ea] = oc(E[0])
+                    else:
+                        v = rd(E, F, C, S, k10)
+                        wr(E, C, S, k10, E[0])
                     E[0] = v
             else:               # CA (3), CS (4), AD (6), MASK (7): read K (12 bits), in line when plain
                 S[NTCSEEN] = 1
@@ -759,9 +805,14 @@ def run(E, F, C, S, P, OUT, DL, n_mct):
                         dd = (dd - 1) & 0o77777
                     E[0] = sx(dd)
                 elif qc == 1:   # QXCH
-                    v = rd(E, F, C, S, k10)
-                    wr(E, C, S, k10, E[2])
-                    E[2] = v if k10 <= 2 else sx(oc(v))
+                    ea = flat(E, k10)
+                    if ea >= 0:
+                        v = sx(E[ea])
+                        E[ea] = oc(E[2])
+                    else:
+                        v = rd(E, F, C, S, k10)
+                        wr(E, C, S, k10, E[2])
+                    E[2] = v
                 elif qc == 2:   # AUG
                     v = rd(E, F, C, S, k10)
                     if v & 0o100000:
