@@ -147,6 +147,24 @@ def test_pro_key_reaches_the_program():
     assert c.restarts() == [] and not c.dsky()["lamps"]["OPR ERR"]
 
 
+def test_downlink_and_injected_counts():
+    """DOWNRUPT every 20 ms hands the program's channel 34/35 words to the downlink capture; PIPA
+    increments injected from outside reach the counter cell (what a closed loop will do)."""
+    c = computer("099")
+    n0 = int(c.S[cpu.NDOWN])
+    c.run_for(2.0)
+    n = int(c.S[cpu.NDOWN]) - n0
+    assert 99 <= n <= 101                              # 50 word pairs per second
+    words = c.downlink()[-n:]
+    assert (words != 0).any() and len({tuple(w) for w in words}) > 5
+    before = int(c.E[cpu.PIPAZ]) & 0o77777
+    c.count(cpu.PIPAZ, 7)
+    c.step(5)
+    after = int(c.E[cpu.PIPAZ]) & 0o77777
+    assert after == before + 7                         # P00 does not read the PIPAs
+    assert c.restarts() == []
+
+
 # -- loaders -------------------------------------------------------------------------------------
 
 

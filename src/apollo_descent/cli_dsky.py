@@ -63,12 +63,27 @@ def add_parser(subparsers, parser_class=argparse.ArgumentParser):
     return p
 
 
-def _make_computer(args):
+COMPILE_NOTICE = "compiling the AGC emulator (first run only, cached afterwards)..."
+
+
+def _make_computer(args, err=None):
+    from apollo_descent import jit
     from apollo_descent.agc.computer import Computer
-    from apollo_descent.agc.rope import resolve_rope
+    from apollo_descent.agc.rope import load_padload, load_rope, resolve_rope
 
     rope = resolve_rope(args.rope)
-    return Computer(rope, padload=args.padload), rope
+    fixed = load_rope(rope)                      # a damaged rope is refused before any compile
+    pad = load_padload(args.padload) if args.padload else None
+    if err is not None and not jit.NOJIT:
+        try:
+            warm = any(jit.cache_dir().rglob("cpu.run-*.nbi"))
+        except OSError:
+            warm = False
+        if not warm:
+            print(COMPILE_NOTICE, file=err, flush=True)
+    c = Computer(fixed, padload=pad)
+    c.rope_name = str(rope)
+    return c, rope
 
 
 def main(args, out=None, err=None) -> int:
@@ -83,7 +98,7 @@ def main(args, out=None, err=None) -> int:
         if args.json:
             raise ValueError("--json: give --keys and/or --for (the interactive DSKY prints no JSON)")
         return _interactive(args, out, err)
-    comp, rope = _make_computer(args)
+    comp, rope = _make_computer(args, err)
     t0 = time.perf_counter()
     if keys:
         comp.type(keys)
@@ -122,7 +137,7 @@ _CURSES_KEYS = {"v": "VERB", "n": "NOUN", "e": "ENTR", "\n": "ENTR", "\r": "ENTR
 def _interactive(args, out, err) -> int:
     import curses
 
-    comp, rope = _make_computer(args)
+    comp, rope = _make_computer(args, err)
 
     def loop(scr):
         curses.curs_set(0)
