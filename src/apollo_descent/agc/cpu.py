@@ -519,6 +519,16 @@ def run(E, F, C, S, P, OUT, DL, n_mct):
     t = S[TICKS]
     ninstr = S[NINSTR]
     S[STOP] = 0
+    ext = S[EXT]
+    idx = S[IDX]
+    idxv = S[IDXV]
+    haveb = S[HAVEB]
+    bval = S[BVAL]
+    inisr = S[INISR]
+    inhint = S[INHINT]
+    tcs = S[TCSEEN]
+    ntcs = S[NTCSEEN]
+    rlout = S[RLOUT]
     wake_timers(C, S)               # channels may have been set from outside
     nexte = next_event(S)
     while mct < end:
@@ -526,7 +536,27 @@ def run(E, F, C, S, P, OUT, DL, n_mct):
         if t >= nexte:
             S[TICKS] = t
             S[MCT] = mct
+            S[EXT] = ext
+            S[IDX] = idx
+            S[IDXV] = idxv
+            S[HAVEB] = haveb
+            S[BVAL] = bval
+            S[INISR] = inisr
+            S[INHINT] = inhint
+            S[TCSEEN] = tcs
+            S[NTCSEEN] = ntcs
+            S[RLOUT] = rlout
             c = counter_step(E, C, S, P, OUT, DL)
+            ext = S[EXT]
+            idx = S[IDX]
+            idxv = S[IDXV]
+            haveb = S[HAVEB]
+            bval = S[BVAL]
+            inisr = S[INISR]
+            inhint = S[INHINT]
+            tcs = S[TCSEEN]
+            ntcs = S[NTCSEEN]
+            rlout = S[RLOUT]
             mct += c
             t += 12 * c
             nexte = next_event(S)
@@ -541,8 +571,8 @@ def run(E, F, C, S, P, OUT, DL, n_mct):
             mct += c
             t += 12 * c
         # -- interrupt ------------------------------------------------------------------------
-        if S[RUPTS] and S[INHINT] == 0 and S[INISR] == 0 and S[EXT] == 0 and S[IDX] == 0 \
-                and S[HAVEB] == 0 and ovf(E[0]) == 0:
+        if S[RUPTS] and inhint == 0 and inisr == 0 and ext == 0 and idx == 0 \
+                and haveb == 0 and ovf(E[0]) == 0:
             r = S[RUPTS]
             n = 1
             while n <= 10 and not (r & (1 << n)):
@@ -553,7 +583,7 @@ def run(E, F, C, S, P, OUT, DL, n_mct):
                 E[0o17] = oc(rd(E, F, C, S, z))        # BRUPT: the instruction that was next
                 E[0o15] = (z + 1) & 0o7777            # ZRUPT
                 E[5] = 0o4000 + 4 * n
-                S[INISR] = 1
+                inisr = 1
                 S[RLIN] = 1
                 S[NRUPT] += 1
                 mct += 3
@@ -561,13 +591,13 @@ def run(E, F, C, S, P, OUT, DL, n_mct):
                 continue
             S[RUPTS] = 0
         z = E[5]
-        if z == S[BREAKZ] and S[HAVEB] == 0 and mct > start:
+        if z == S[BREAKZ] and haveb == 0 and mct > start:
             S[STOP] = 1
             break
         # -- fetch ---------------------------------------------------------------------------
-        if S[HAVEB]:
-            inst = S[BVAL] & 0o77777
-            S[HAVEB] = 0
+        if haveb:
+            inst = bval & 0o77777
+            haveb = 0
         else:
             if z >= 0o4000:             # fixed-fixed: the common case, read in line
                 inst = F[z - 0o4000 + 2048] & 0o77777
@@ -579,43 +609,43 @@ def run(E, F, C, S, P, OUT, DL, n_mct):
             else:
                 inst = oc(rd(E, F, C, S, z))
             E[5] = (z + 1) & 0o7777
-        if S[IDX]:
-            s = inst + (S[IDXV] & 0o77777)
+        if idx:
+            s = inst + (idxv & 0o77777)
             if s > 0o77777:
                 s = (s + 1) & 0o77777
             inst = s
-            S[IDX] = 0
-        ext = S[EXT]
-        S[EXT] = 0
-        if S[INISR] == 0:
-            S[RLOUT] = 1
+            idx = 0
+        ext_now = ext
+        ext = 0
+        if inisr == 0:
+            rlout = 1
         op = inst >> 12
         qc = (inst >> 10) & 3
         k12 = inst & 0o7777
         k10 = inst & 0o1777
         mc = 2
         ninstr += 1
-        if ext == 0:
+        if ext_now == 0:
             if op == 0:
                 mc = 1
                 if inst == 3:
-                    S[INHINT] = 0
+                    inhint = 0
                 elif inst == 4:
-                    S[INHINT] = 1
+                    inhint = 1
                 elif inst == 6:
-                    S[EXT] = 1
+                    ext = 1
                 else:
                     if k12 < 8:
                         # TC to a register (RETURN = TC Q, XLQ = TC L, XXALQ = TC A): the next
                         # instruction is the register's old contents, read before Q is written
-                        S[BVAL] = oc(E[k12]) if k12 <= 2 else oc(rd(E, F, C, S, k12))
-                        S[HAVEB] = 1
+                        bval = oc(E[k12]) if k12 <= 2 else oc(rd(E, F, C, S, k12))
+                        haveb = 1
                         E[2] = E[5]
                         E[5] = k12 + 1
                     else:
                         E[2] = E[5]
                         E[5] = k12
-                    S[TCSEEN] = 1
+                    tcs = 1
             elif op == 1:
                 if qc == 0:     # CCS
                     ea = flat(E, k10)
@@ -631,13 +661,13 @@ def run(E, F, C, S, P, OUT, DL, n_mct):
                         E[5] = (E[5] + 2) & 0o7777
                     else:
                         E[0] = v - 1
-                    S[NTCSEEN] = 1
+                    ntcs = 1
                 else:           # TCF
                     mc = 1
                     E[5] = k12
-                    S[TCSEEN] = 1
+                    tcs = 1
             elif op == 2:
-                S[NTCSEEN] = 1
+                ntcs = 1
                 if qc == 0:     # DAS
                     mc = 3
                     ka = k10 - 1 if k10 > 0 else 0
@@ -671,17 +701,17 @@ def run(E, F, C, S, P, OUT, DL, n_mct):
                     E[0] = v
                     wr(E, C, S, k10, v)
             elif op == 5:
-                S[NTCSEEN] = 1
+                ntcs = 1
                 if qc == 0:
                     if inst == 0o50017:     # RESUME
                         E[5] = E[0o15] & 0o7777
-                        S[BVAL] = E[0o17]
-                        S[HAVEB] = 1
-                        S[INISR] = 0
+                        bval = E[0o17]
+                        haveb = 1
+                        inisr = 0
                     else:                   # INDEX
                         ea = flat(E, k10)
-                        S[IDXV] = E[ea] if ea >= 0 else oc(rd(E, F, C, S, k10))
-                        S[IDX] = 1
+                        idxv = E[ea] if ea >= 0 else oc(rd(E, F, C, S, k10))
+                        idx = 1
                 elif qc == 1:   # DXCH
                     mc = 3
                     ka = k10 - 1 if k10 > 0 else 0
@@ -713,7 +743,7 @@ def run(E, F, C, S, P, OUT, DL, n_mct):
                         wr(E, C, S, k10, E[0])
                     E[0] = v
             else:               # CA (3), CS (4), AD (6), MASK (7): read K (12 bits), in line when plain
-                S[NTCSEEN] = 1
+                ntcs = 1
                 if k12 >= 0o4000:
                     v = sx(F[k12 - 0o4000 + 2048])
                 elif k12 >= 0o2000:
@@ -736,7 +766,7 @@ def run(E, F, C, S, P, OUT, DL, n_mct):
                 else:
                     E[0] = (E[0] & v) & 0o177777
         else:
-            S[NTCSEEN] = 1
+            ntcs = 1
             if op == 0:         # I/O channel instructions
                 pc = (inst >> 9) & 7
                 ch = inst & 0o777
@@ -762,7 +792,7 @@ def run(E, F, C, S, P, OUT, DL, n_mct):
                     E[0o17] = oc(rd(E, F, C, S, E[5]))
                     E[0o15] = (E[5] + 1) & 0o7777
                     E[5] = 0
-                    S[INISR] = 1
+                    inisr = 1
             elif op == 1:
                 if qc == 0:     # DV
                     mc = 6
@@ -793,7 +823,7 @@ def run(E, F, C, S, P, OUT, DL, n_mct):
                     if a16 == 0 or a16 == 0o177777:
                         E[5] = k12
                         mc = 1
-                        S[TCSEEN] = 1
+                        tcs = 1
                     else:
                         mc = 2
             elif op == 2:
@@ -837,9 +867,9 @@ def run(E, F, C, S, P, OUT, DL, n_mct):
                 E[1] = rd(E, F, C, S, k12) ^ 0o177777
                 E[0] = rd(E, F, C, S, ka) ^ 0o177777
             elif op == 5:       # INDEX (extended): the next instruction is an extracode too
-                S[IDXV] = oc(rd(E, F, C, S, k12))
-                S[IDX] = 1
-                S[EXT] = 1
+                idxv = oc(rd(E, F, C, S, k12))
+                idx = 1
+                ext = 1
             elif op == 6:
                 if qc == 0:     # SU
                     E[0] = add16(E[0] & 0o177777, rd(E, F, C, S, k10) ^ 0o177777)
@@ -848,7 +878,7 @@ def run(E, F, C, S, P, OUT, DL, n_mct):
                     if a16 == 0 or (a16 & 0o100000):
                         E[5] = k12
                         mc = 1
-                        S[TCSEEN] = 1
+                        tcs = 1
                     else:
                         mc = 2
             else:               # MP
@@ -865,6 +895,16 @@ def run(E, F, C, S, P, OUT, DL, n_mct):
                 E[1] = sx(from_int15(p & 0o37777, neg))
         mct += mc
         t += 12 * mc
+    S[EXT] = ext
+    S[IDX] = idx
+    S[IDXV] = idxv
+    S[HAVEB] = haveb
+    S[BVAL] = bval
+    S[INISR] = inisr
+    S[INHINT] = inhint
+    S[TCSEEN] = tcs
+    S[NTCSEEN] = ntcs
+    S[RLOUT] = rlout
     S[MCT] = mct
     S[TICKS] = t
     S[NINSTR] = ninstr
