@@ -162,6 +162,17 @@ def test_downlink_and_injected_counts():
     c.step(5)
     after = int(c.E[cpu.PIPAZ]) & 0o77777
     assert after == before + 7                         # P00 does not read the PIPAs
+    # the THRUST counter (055) drains at 3200 pulses/s while channel 14 bit 4 (thrust drive) is
+    # set -- as a restart sets it; the fresh start leaves it off, so the test sets the bit here.
+    # The pulses come out in take_pulses().
+    c.take_pulses()
+    c.C[0o14] |= 0o10
+    c.E[cpu.THRUST] = 100
+    c.run_for(0.02)
+    assert 0 < int(c.E[cpu.THRUST]) < 100                # 3200/s: about 64 sent in 20 ms
+    c.run_for(0.03)
+    assert c.take_pulses() == {cpu.THRUST: 100} and int(c.E[cpu.THRUST]) == 0
+    c.C[0o14] &= ~0o10
     assert c.restarts() == []
 
 

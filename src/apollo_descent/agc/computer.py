@@ -167,6 +167,21 @@ class Computer:
         self.P[address] += n
         self.S[cpu.NPEND] = 1
 
+    def set_channel(self, ch: int, value: int) -> None:
+        """Set an input channel (15 bits; channels 30-33 are inverted: 0 = signal present)."""
+        self.C[ch] = int(value) & 0o77777
+
+    def channel(self, ch: int) -> int:
+        """An output or input channel's 15 bits (1 and 2 are L and Q)."""
+        return int(self.E[ch] if ch in (1, 2) else self.C[ch]) & 0o77777
+
+    def take_pulses(self) -> dict[int, int]:
+        """The output-counter pulses sent since the last call (CDU drive, THRUST, ALTM), by counter
+        address, and reset them."""
+        out = {a: int(self.OUT[a]) for a in np.nonzero(self.OUT)[0]}
+        self.OUT[:] = 0
+        return out
+
     def _release_pro(self) -> None:
         if self._pro_release >= 0 and int(self.S[cpu.TICKS]) >= self._pro_release:
             self.C[0o32] |= 0o20000
