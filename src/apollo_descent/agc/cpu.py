@@ -68,7 +68,7 @@ STOP = 30          # why run() returned early (0: ran its cycles, 1: Z reached B
 BREAKZ = 31        # stop when about to execute this Z (-1: never)
 NDSKY = 32         # channel 10 writes
 ALARMS = 34        # hardware alarms armed: 1 night watchman, 2 TC trap, 4 rupt lock
-STEAL = 35         # MCTs to steal from the program (injected load), taken at the next boundary
+STEAL = 35         # MCTs to steal from the program (injected load), taken when run() starts
 NRUPT = 36         # interrupts taken
 DSKYROW = 40       # S[40 + row] = the 11 relay bits last sent to that channel-10 row (1-12)
 RLOG = 64          # restart log: S[64 + 2k] cause, S[65 + 2k] MCT, k = 0..15 (the first 16)
@@ -529,6 +529,9 @@ def run(E, F, C, S, P, OUT, DL, n_mct):
     tcs = S[TCSEEN]
     ntcs = S[NTCSEEN]
     rlout = S[RLOUT]
+    breakz = S[BREAKZ]
+    if S[STEAL]:
+        S[NPEND] = 1
     wake_timers(C, S)               # channels may have been set from outside
     nexte = next_event(S)
     while mct < end:
@@ -560,16 +563,12 @@ def run(E, F, C, S, P, OUT, DL, n_mct):
             mct += c
             t += 12 * c
             nexte = next_event(S)
-        if S[NPEND]:
-            c = drain_pending(E, S, P)
-            mct += c
-            t += 12 * c
-            nexte = next_event(S)
-        if S[STEAL]:
-            c = S[STEAL]
+        if S[NPEND]:                # injected increments, stolen cycles, a rescheduled timer
+            c = drain_pending(E, S, P) + S[STEAL]
             S[STEAL] = 0
             mct += c
             t += 12 * c
+            nexte = next_event(S)
         # -- interrupt ------------------------------------------------------------------------
         if S[RUPTS] and inhint == 0 and inisr == 0 and ext == 0 and idx == 0 \
                 and haveb == 0 and ovf(E[0]) == 0:
@@ -591,7 +590,7 @@ def run(E, F, C, S, P, OUT, DL, n_mct):
                 continue
             S[RUPTS] = 0
         z = E[5]
-        if z == S[BREAKZ] and haveb == 0 and mct > start:
+        if z == breakz and haveb == 0 and mct > start:
             S[STOP] = 1
             break
         # -- fetch ---------------------------------------------------------------------------
