@@ -72,6 +72,23 @@ def test_cold_start_reaches_idle_and_stays_60_s(rev):
     assert abs(c.clock() - c.time) < 0.011
 
 
+def test_gojam_without_the_fresh_start_buttons_finds_no_phase_table():
+    """The listing's own behaviour: a GOJAM restart from an erasable memory of zeros finds the
+    phase-table words and their complements disagreeing (GOPROG3) and alarms 1107 (PTBAD), then
+    does a fresh start -- which is why the cold start holds MARK REJECT + ERROR RESET."""
+    c = Computer(ROPES / NAMES["099"])
+    c.S[:] = 0
+    c.S[cpu.BREAKZ] = -1
+    c.S[cpu.ALARMS] = 7
+    c.cold_start(fresh_start_buttons=False)
+    c.run_for(2.0)
+    assert c.alarms() == ["01107"] and c.dsky()["lamps"]["PROG"]
+    assert c.restarts() == []                 # a program alarm, not a hardware restart
+    c.type("V05N09E")                         # the alarm codes display
+    c.run_for(1.0)
+    assert c.dsky()["r1"].strip() in ("01107", "+01107")
+
+
 # -- the crew's verbs ----------------------------------------------------------------------------
 
 

@@ -75,7 +75,7 @@ class Computer:
 
     # -- lifecycle -------------------------------------------------------------------------------
 
-    def cold_start(self) -> None:
+    def cold_start(self, fresh_start_buttons: bool = True) -> None:
         """Power on: erasable zero plus the pad load, discretes as CH3x_COLD, GOJAM to 4000.
 
         At GOJAM the crew's fresh-start buttons are held, MARK REJECT (channel 16 bit 5) and
@@ -91,8 +91,9 @@ class Computer:
         self.C[0o31] = CH31_COLD
         self.C[0o32] = CH32_COLD
         self.C[0o33] = CH33_COLD
-        self.C[0o16] = 0o20
-        self.C[0o15] = dsky.KEYCODES["RSET"]
+        if fresh_start_buttons:
+            self.C[0o16] = 0o20
+            self.C[0o15] = dsky.KEYCODES["RSET"]
         cpu.power_on(self.E, self.C, self.S)
         self.run_for(FRESH_START_HOLD_S)
         self.C[0o16] = 0
