@@ -179,8 +179,25 @@ def ref_redesignate_rotation(LP, RP, CBP, n_az, n_el, delta):
     return np.linalg.norm(LP) * unit(RP + s * up)
 
 
-def ref_pass(t, RP, VP, GP, CBP, MASS, dAZ, dEL, phase, TG, LP, tOLD, T, CGP, W, K):
-    """Figure 6 rebuilt from spec §4.2 with numpy operations (no code of the package)."""
+#: the constants Figure 6 uses, written out from their sources (NOT read from lgc/constants.py, so that a
+#: changed constant fails the comparison below): [R695] report text, [PAD11 addr] the flown Apollo 11 load,
+#: [L099] the Luminary 099 listing (spec reference_values.md §1-2)
+REF_CONSTANTS = {
+    "r695": dict(LEADTIME=2.2,  # s [R695] "about 2.2 s"
+                 PRECROOT=2.0 ** -7, MAXROOTITER=8,  # [L099 PRECROOT = BIT8, ROOTPSRS]
+                 HORIZ_LIMIT=1.0, HIGHESTF=43454.7,  # [L099 AFCCALC2, HIGHESTF] N
+                 GAINBRAK=1.0, GAINAPPR=0.0,  # [R695] K = 1 in P63, K = 0 in P64
+                 TCGFBRAK=30.0, TCGIBRAK=900.0, TCGFAPPR=30.0, TCGIAPPR=200.0,  # s [PAD11 2434/5, 2470/1]
+                 PROJMAX=math.cos(65.0 * DEG), PROJMIN=math.cos(75.0 * DEG),  # [R695] 65 / 75 deg
+                 DEPRCRIT=-0.02),  # [R695] LOSP_X <= -0.02
+}
+REF_CONSTANTS["luminary099"] = dict(REF_CONSTANTS["r695"], LEADTIME=2.24)  # s [PAD11 3426] -2.24 s stored
+
+
+def ref_pass(t, RP, VP, GP, CBP, MASS, dAZ, dEL, phase, TG, LP, tOLD, T, CGP, W, set_name):
+    """Figure 6 rebuilt from spec §4.2 with numpy operations (no code of the package), with the
+    literal constants REF_CONSTANTS[set_name]."""
+    K = type("RefK", (), REF_CONSTANTS[set_name])
     dt = t - tOLD
     LP = np.linalg.norm(LP) * unit(LP + dt * np.cross(W, LP))
     if dAZ != 0.0 or dEL != 0.0:
@@ -813,12 +830,13 @@ def _p63_inputs():
             SITE.copy(), tOLD, -562.0, CGP, WMOONP)
 
 
-@pytest.mark.parametrize("K", [R695, LUMINARY099], ids=["r695", "luminary099"])
+@pytest.mark.parametrize("name", ["r695", "luminary099"])
 @pytest.mark.parametrize("case", ["p63", "p64", "p64-redesig"])
-def test_guidance_pass_equals_the_numpy_reference(K, case):
+def test_guidance_pass_equals_the_numpy_reference(name, case):
+    K = {"r695": R695, "luminary099": LUMINARY099}[name]
     args = {"p63": _p63_inputs(), "p64": _p64_inputs(), "p64-redesig": _p64_inputs(2 * DEG, -1 * DEG)}[case]
     out = guidance_pass(*args, K)
-    ref = ref_pass(*args, K)
+    ref = ref_pass(*args, name)
     assert out[10] == 0
     names = ["AFCP", "UNFCP", "UNWCP", "LP", "tOLD", "T", "CGP", "RG", "VG", "theta"]
     tol = {"AFCP": 1e-10, "UNFCP": 1e-12, "UNWCP": 1e-12, "LP": 1e-6, "tOLD": 0, "T": 1e-9,
