@@ -9,15 +9,20 @@ Apollo 11 campaign (scenario apollo11, dispersions apollo11, master seed 19, run
 full history. A reference file holds the events (every field of the summary), the touchdown summary,
 the propellant used, the alarms and the history sampled every 10 s (the key columns in COLUMNS).
 
-Tolerances (TOL, physical units). The closed loop is deterministic, and the same sources give
-bit-identical flights on one machine; compiled (numba) and plain-Python (APOLLO_DESCENT_NOJIT=1)
-flights of the same sources differ by round-off only (libm and FMA contraction: measured up to a
-few 1e-9 m over a whole descent). A different CPU or numba version can flip one PIPA pulse
-(1 cm/s) or a DECA pulse rounding somewhere in 700 s; the closed loop then nulls it, and the
-trace moves by millimetres, not metres. The tolerances sit above that, and far below what any
-real change of the flight software does (the mutation check, tools/mutants.py, moves touchdown by
-metres and event times by passes): 1 mm / 1 mm/s / 1 g / 1e-4 % thrust / 1e-5 deg / 1 ms.
-Event times are quantised to the 0.1 s DAP step and the 2 s pass, so 1 ms means "the same step".
+Tolerances, two tiers, physical units:
+
+* strict (the platform that wrote the files: same CPU model, Python, numpy, numba, libc; stored as
+  ``platform``): the closed loop is deterministic and compiled and plain-Python
+  (APOLLO_DESCENT_NOJIT=1) flights were measured bit-identical, so any difference is a change:
+  1e-6 m, 1e-6 m/s, 1e-6 kg, 1e-6 % of rated thrust, 1e-6 deg, 1e-9 s (TOL_STRICT).
+* noise (any other platform): a different libm or compiler may change the last bit somewhere, and
+  the quantisation of the loop (DECA pulses of 12.5 N, PIPA pulses of 1 cm/s, 0.1 s DAP steps)
+  turns one ulp into a different trajectory within the closed loop's noise. --regen measures that
+  noise for each case: the same flight with the initial mass moved by +/-1..6e-9 kg (1e-13
+  relative, a few ulp) and keeps the largest difference per quantity (``envelope``); the
+  tolerance is 3 x envelope + the strict value. Measured envelopes over the five cases: altitude
+  up to 1.1 m, ranges 6 m, event times 1.25 s, masses 5 kg, thrust 1 % (the dispersed runs, whose
+  radar noise decorrelates, are the widest).
 """
 
 from __future__ import annotations
@@ -31,16 +36,18 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 GOLDEN = ROOT / "tests" / "golden"
 
-#: tolerance per quantity, by the suffix of its name (first match wins), physical units
+#: strict tolerance per quantity, by the suffix of its name (first match wins), physical units
 TOL_BY_SUFFIX = (
-    ("_m", 1e-3),  # m
-    ("_mps", 1e-3),  # m/s
-    ("_kg", 1e-3),  # kg
-    ("_pct", 1e-4),  # % of rated thrust
-    ("_deg", 1e-5),  # deg
-    ("_s", 1e-3),  # s
+    ("_m", 1e-6),  # m
+    ("_mps", 1e-6),  # m/s
+    ("_kg", 1e-6),  # kg
+    ("_pct", 1e-6),  # % of rated thrust
+    ("_deg", 1e-6),  # deg
+    ("_s", 1e-9),  # s
 )
-TOL_EXACT = {"t": 1e-3, "phase": 0.0, "throttle_policy": 0.0, "name": None, "code": None}
+TOL_EXACT = {"t": 1e-9, "phase": 0.0, "throttle_policy": 0.0, "name": None, "code": None}
+NOISE_FACTOR = 3.0
+PERTURBATIONS_KG = (1e-9, -2e-9, 3e-9, -4e-9, 5e-9, -6e-9)
 
 COLUMNS = ("t", "phase", "altitude_m", "altitude_rate_mps", "downrange_m", "crossrange_m", "range_to_site_m",
            "horizontal_velocity_mps", "thrust_pct", "thrust_cmd_pct", "pitch_deg", "T_s", "mass_kg",
@@ -51,7 +58,7 @@ CAMPAIGN = {"scenario": "apollo11", "spec": "apollo11", "seed": 19}
 CASES = ("apollo11", "r695", "dispersed-0", "dispersed-1", "dispersed-2")
 
 
-def tolerance(name: str) -> float | None:
+def strict_tolerance(name: str) -> float | None:
     if name in TOL_EXACT:
         return TOL_EXACT[name]
     for suffix, tol in TOL_BY_SUFFIX:
@@ -60,8 +67,28 @@ def tolerance(name: str) -> float | None:
     raise KeyError(f"no tolerance for {name!r}")
 
 
-def fly_case(case: str):
+def platform_fingerprint() -> dict:
+    """What decides bit-identity: CPU model, Python, numpy, numba, libc."""
+    import platform
+
+    import numba
+    import numpy as np
+
+    cpu = platform.processor()
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                cpu = line.split(":", 1)[1].strip()
+                break
+    except OSError:
+        pass
+    return {"machine": platform.machine(), "cpu": cpu, "python": platform.python_version(),
+            "numpy": np.__version__, "numba": numba.__version__, "libc": " ".join(platform.libc_ver())}
+
+
+def scenario_of(case: str, dmass: float = 0.0):
     from apollo_descent import api
+    from apollo_descent.sim.scenario import build_scenario
 
     if case.startswith("dispersed-"):
         from apollo_descent.campaign.dispersions import load_spec
@@ -71,8 +98,21 @@ def fly_case(case: str):
         raw, src = read_scenario_file(CAMPAIGN["scenario"])
         spec = load_spec(CAMPAIGN["spec"])
         sc, _drawn, _noise = scenario_for_run(raw, src, spec.raw, CAMPAIGN["seed"], int(case.split("-")[1]))
-        return api.fly(sc)
-    return api.fly(case)
+    else:
+        sc = api.load_scenario(case)
+    if dmass:
+        import copy
+
+        raw = copy.deepcopy(sc.raw)
+        raw.setdefault("vehicle", {})["mass"] = sc.values["vehicle"]["mass"] + dmass
+        sc = build_scenario(raw, f"{case} (initial mass {dmass:+.0e} kg)")
+    return sc
+
+
+def fly_case(case: str, dmass: float = 0.0):
+    from apollo_descent import api
+
+    return api.fly(scenario_of(case, dmass))
 
 
 def _f(x):
@@ -82,11 +122,11 @@ def _f(x):
     return None if math.isnan(x) or math.isinf(x) else x
 
 
-def record(case: str) -> dict:
+def record(case: str, dmass: float = 0.0) -> dict:
     """The reference content of one case (plain JSON types)."""
     import numpy as np
 
-    r = fly_case(case)
+    r = fly_case(case, dmass)
     s = r.summary
     h = r.history_arrays
     t = np.asarray(h["t"])
@@ -102,9 +142,40 @@ def record(case: str) -> dict:
             "propellant_used_kg": s["propellant_used_kg"], "alarms": s["alarms"], "history": hist}
 
 
-def compare(old: dict, new: dict) -> list[tuple[str, object, object, float | None]]:
-    """Differences beyond tolerance: (where, old, new, tolerance)."""
+def envelope(case: str, base: dict) -> dict:
+    """Largest difference per quantity between ``base`` and the same flight with the initial mass
+    moved by a few 1e-9 kg: the closed loop's numerical noise."""
+    env: dict[str, float] = {}
+
+    def upd(k, a, b):
+        if isinstance(a, (int, float)) and isinstance(b, (int, float)) and not isinstance(a, bool):
+            env[k] = max(env.get(k, 0.0), abs(a - b))
+
+    for dm in PERTURBATIONS_KG:
+        new = record(case, dm)
+        for eo, en in zip(base["events"], new["events"], strict=False):
+            for f in eo:
+                upd(f, eo[f], en.get(f))
+        for f, a in base["touchdown"].items():
+            upd(f, a, new["touchdown"].get(f))
+        upd("propellant_used_kg", base["propellant_used_kg"], new["propellant_used_kg"])
+        for c in COLUMNS:
+            for a, b in zip(base["history"][c], new["history"][c], strict=False):
+                upd(c, a, b)
+    return env
+
+
+def compare(old: dict, new: dict, strict: bool = True) -> list[tuple[str, object, object, float | None]]:
+    """Differences beyond tolerance: (where, old, new, tolerance). ``strict``: the platform that
+    wrote ``old``; otherwise 3 x the noise envelope stored in ``old`` is allowed as well."""
     out = []
+    env = old.get("envelope", {})
+
+    def tolerance(name):
+        tol = strict_tolerance(name)
+        if strict or tol is None:
+            return tol
+        return tol + NOISE_FACTOR * env.get(name, 0.0)
 
     def scalar(where, name, a, b):
         tol = tolerance(name)
@@ -135,9 +206,11 @@ def compare(old: dict, new: dict) -> list[tuple[str, object, object, float | Non
     if [(a["code"]) for a in old["alarms"]] != [(a["code"]) for a in new["alarms"]]:
         out.append(("alarms", old["alarms"], new["alarms"], None))
     ho, hn = old["history"], new["history"]
-    if len(ho["t"]) != len(hn["t"]):
+    if abs(len(ho["t"]) - len(hn["t"])) > (0 if strict else 1):
         out.append(("history samples", len(ho["t"]), len(hn["t"]), None))
     for c in COLUMNS:
+        if not strict and c in ("phase", "throttle_policy"):
+            continue  # off-platform a phase change may move across a sample; the event sequence is checked
         worst = None
         for i, (a, b) in enumerate(zip(ho.get(c, []), hn.get(c, []), strict=False)):
             tol = tolerance(c)
@@ -161,7 +234,7 @@ def table(case: str, diffs) -> str:
              f"  {'where':<52} {'golden':>18} {'now':>18} {'diff':>12} {'tol':>8}"]
     for where, a, b, tol in diffs:
         if isinstance(a, (int, float)) and isinstance(b, (int, float)) and not isinstance(a, bool):
-            lines.append(f"  {where:<52} {a:>18.9g} {b:>18.9g} {b - a:>12.3g} {tol if tol is not None else '-':>8}")
+            lines.append(f"  {where:<52} {a:>18.9g} {b:>18.9g} {b - a:>12.3g} {tol if tol is not None else '-':>8.3g}")
         else:
             lines.append(f"  {where:<52} {str(a)[:40]:>18} {str(b)[:40]:>18}")
     return "\n".join(lines)
@@ -184,17 +257,24 @@ def main(argv=None) -> int:
         print(f"golden: unknown case {bad[0]!r}; allowed: {', '.join(CASES)}", file=sys.stderr)
         return 2
     changed = 0
+    here = platform_fingerprint()
     for case in cases:
         new = record(case)
         p = path_of(case)
         if p.exists():
-            diffs = compare(json.loads(p.read_text()), new)
+            old = json.loads(p.read_text())
+            strict = old.get("platform") == here
+            if not strict:
+                print(f"{case}: written on another platform ({old.get('platform')}): noise tolerances")
+            diffs = compare(old, new, strict)
             print(table(case, diffs))
         else:
             diffs = [("file", "missing", str(p.relative_to(ROOT)), None)]
             print(f"{case}: no golden file yet ({p.relative_to(ROOT)})")
         changed += bool(diffs)
         if a.regen:
+            new["platform"] = here
+            new["envelope"] = envelope(case, new)
             GOLDEN.mkdir(parents=True, exist_ok=True)
             p.write_text(json.dumps(new, indent=1, allow_nan=False) + "\n")
             print(f"  wrote {p.relative_to(ROOT)}")
