@@ -7,6 +7,11 @@ targets; the independent model of spec guidance.md §9.4 reached 2.27-2.33 km, 7
 constraint set; their designed P64 initial state is RAPIG = (2150.6, 0, -7500) m, VAPIG =
 (-36.7, 0, 145.6) m/s (spec §6: the report's -44/129 m/s "does not come from this constraint set"),
 and that is what its P64 start is checked against.
+
+The reference values are the independent model's closed-loop flights (spec guidance.md §7.1 for
+the r695 targets, §9.4 Luminary 099 column for the Apollo 11 targets), never the code's own
+numbers; R-695's typical values (514 s of P63, 129 m/s) belong to another trajectory and stay as
+comments. Event times are compared within one or two guidance passes (2 s each).
 """
 
 from __future__ import annotations
@@ -21,9 +26,14 @@ from apollo_descent import api
 pytestmark = pytest.mark.slow
 
 F_RATED = 46706.0
-#: P64 initial altitude, ground range, altitude rate, forward speed: R-695 typical (apollo11);
-#: the design state of the computed targets (r695, spec guidance.md §6)
-P64_START = {"apollo11": (2200.0, 7500.0, -44.0, 129.0), "r695": (2150.6, 7500.0, -36.7, 145.6)}
+#: P64 initial altitude, ground range, altitude rate, forward speed at the first P64 pass: the
+#: independent model (apollo11: spec §9.4 L099 column, RG = (2333, 0, -8008) m, VG = (-43.4, 0, 156.8)
+#: m/s at T = -171.6 s; r695: spec §7.1, RG = (2133, 0, -7410) m, VG = (-36.98, 0, 143.90) m/s at
+#: T = -179.7 s, 0.6 % from the design RAPIG = (2150.6, 0, -7500) m)
+P64_START = {"apollo11": (2333.0, 8008.0, -43.4, 156.8), "r695": (2133.0, 7410.0, -36.98, 143.90)}
+#: time after ignition of throttle recovery and of P64 start (spec §9.4 L099 column: TIG + 398 s,
+#: TIG + 498 s; spec §7.1: TIG + 390 s, then 120 s of throttling)
+TIMES = {"apollo11": (398.0, 498.0), "r695": (390.0, 510.0)}
 
 
 @pytest.fixture(scope="module")
@@ -57,24 +67,29 @@ def test_braking_phase_typical_values(flights, name):
     r = flights[name]
     h = r.history()
     rec, p64 = ev(r, "throttle_recovery"), ev(r, "p64")
-    # R-695: P63 typically 514 s
-    assert abs(p64["t"] - 514.0) < 25.0
-    # maximum thrust (93 %) from throttle-up until the guidance thrust command falls below 57 %
-    up = ev(r, "throttle_up")["t"]
-    at_max = h[(h.t > up + 4.0) & (h.t < rec["t"] - 1.0)]
-    assert at_max.thrust_pct.min() > 92.5 and at_max.thrust_pct.max() < 93.6
-    assert (at_max.thrust_cmd_pct.dropna() > 57.0).all()
-    assert rec["detail"] <= 57.0  # the GTC on the recovery pass
-    # "then about two minutes of throttling": the r695 targets are designed for 120 s; with the
-    # Apollo 11 targets 100-104 s (spec §9.4: 100 s)
-    assert 95.0 < p64["t"] - rec["t"] < 140.0
+    tig = ev(r, "ignition")["t"]
+    t_rec, t_p64 = TIMES[name]
+    # R-695: P63 typically 514 s; these targets: within 2 passes of the independent model
+    assert abs(rec["t"] - tig - t_rec) <= 4.0
+    assert abs(p64["t"] - tig - t_p64) <= 2.5
+    # the r695 targets are designed for the 57 % crossing at T = -180 s (TTHROT, spec §7.1: the
+    # recovery pass at T = -179.1 s); within one pass
     if name == "r695":
-        assert abs(p64["t"] - rec["t"] - 120.0) < 5.0
-    # thrust near 57 % at P63 terminus
+        T_rec = h.T_s.values[np.argmin(np.abs(h.t.values - rec["t"]))]
+        assert abs(T_rec - -180.0) < 2.0
+    # maximum thrust (93 % of rated: the mechanical stop, 43 437 N) from 2 s after throttle-up to
+    # recovery; the DECA is driven into saturation, the engine sits on its stop within 0.1 %
+    up = ev(r, "throttle_up")["t"]
+    at_max = h[(h.t > up + 2.0) & (h.t < rec["t"] - 0.1)]
+    assert abs(at_max.thrust_pct - 100.0 * 43437.0 / F_RATED).max() < 0.1
+    # "then about two minutes of throttling": r695 120 s by design; apollo11 spec §9.4: 100 s
+    assert abs(p64["t"] - rec["t"] - (120.0 if name == "r695" else 100.0)) < 4.5  # 2 passes
+    # thrust at P63 terminus: spec §7.1 57.4 % on the last pass (terminal thrust 57 %), within 1 %
     p63 = h[h.phase == 63]
-    assert abs(p63.thrust_pct.iloc[-1] - 57.0) < 3.0
-    # the forbidden band 65-93 % is crossed only in transit (spec §9.4: 0.96 s / 1.63 s)
-    assert r.info["time_in_forbidden_band_s"] < 3.0
+    assert abs(p63.thrust_pct.iloc[-1] - 57.4) < 1.0
+    # the forbidden band 65-93 % is crossed only in transit (spec §9.4: 0.96 s / 1.63 s, one DAP
+    # step either way per transit)
+    assert r.info["time_in_forbidden_band_s"] < 2.5
 
 
 @pytest.mark.parametrize("name", ["apollo11", "r695"])
@@ -83,10 +98,13 @@ def test_approach_phase_typical_values(flights, name):
     h = r.history()
     p64 = ev(r, "p64")
     alt0, rng0, vx0, vz0 = P64_START[name]
-    assert abs(p64["altitude_m"] - alt0) < 0.15 * alt0
-    assert abs(p64["range_to_site_m"] - rng0) < 0.15 * rng0
-    assert abs(p64["altitude_rate_mps"] - vx0) < 0.15 * abs(vx0)
-    assert abs(p64["horizontal_velocity_mps"] - vz0) < 0.25 * vz0
+    # altitude 30 m (the radar's 3-sigma altitude knowledge at 2.2 km, test_checklist), ground range
+    # 150 m (1 s of flight: the models' computation delays and throttle-up ramps differ), altitude
+    # rate 1.5 m/s, forward speed 2 m/s (the apollo11 speed is 155 m/s, not R-695's typical 129)
+    assert abs(p64["altitude_m"] - alt0) < 30.0
+    assert abs(p64["range_to_site_m"] - rng0) < 150.0
+    assert abs(p64["altitude_rate_mps"] - vx0) < 1.5
+    assert abs(p64["horizontal_velocity_mps"] - vz0) < 2.0
     m = h.phase == 64
     # within the permitted region 11-65 % throughout P64
     assert h.thrust_pct[m].min() > 11.0 and h.thrust_pct[m].max() < 65.0
@@ -104,10 +122,14 @@ def test_approach_phase_typical_values(flights, name):
 def test_terminal_phase_entry(flights, name, program):
     r = flights[name]
     term = ev(r, program)
-    # R-695: P66 at ~30 m and ~11 m range; the Apollo 11 targets end P64 higher (spec: 45 m, 16 m)
-    assert 20.0 < term["altitude_m"] < 70.0
-    assert term["range_to_site_m"] < 30.0
-    assert abs(term["altitude_rate_mps"] - -1.0) < 0.5
+    # R-695: P66 at ~30 m and ~11 m range; the independent model: r695 31.0 m, 12.9 m (spec §7.1),
+    # apollo11 45.0 m, 15.2 m (spec §9.4). Within 4 m of altitude (the radar's 3-sigma knowledge at
+    # 30-50 m is 1 m, plus the pass phase at -1 m/s) and 8 m of range (radar horizontal-velocity
+    # noise carried through P64)
+    alt, rng = {"r695": (31.0, 12.9), "apollo11": (45.0, 15.2)}[name]
+    assert abs(term["altitude_m"] - alt) < 4.0
+    assert abs(term["range_to_site_m"] - rng) < 8.0
+    assert abs(term["altitude_rate_mps"] - -1.0) < 0.2  # the P64 target VAPFG_X = -1 m/s
 
 
 @pytest.mark.parametrize("name", ["apollo11", "r695"])
@@ -117,25 +139,31 @@ def test_mass_bookkeeping_closes(flights, name):
     m0 = h.mass_kg.iloc[0]
     # truth: mass lost = DPS propellant used + RCS ullage (2 jets, 7.5 s, about 2.3 kg)
     rcs = m0 - ev(r, "ignition")["mass_kg"]
-    assert 1.5 < rcs < 3.5
-    assert abs((m0 - r.info["mass_final_kg"]) - (r.propellant_used_kg + rcs)) < 1e-6
-    assert abs(h.propellant_kg.iloc[0] - h.propellant_kg.iloc[-1] - r.propellant_used_kg) < 1e-6
-    # R-695: more than 6600 kg consumed; propellant remaining positive
+    # 2 RCS jets of 444.8 N at Isp ~290 s for 7.5 s of ullage: 2 x 444.8 x 7.5 / (290 x 9.80665) = 2.3 kg
+    assert abs(rcs - 2.0 * 444.8 * 7.5 / (290.0 * 9.80665)) < 0.3
+    # the propellant used is the integral of the thrust history over the exhaust velocity (mass
+    # flow F/VEX), independently of the plant's bookkeeping: within 2 kg (0.2 s sampling)
+    vex = api.load_scenario(name).values["vehicle"]["exhaust_velocity"]
+    ok = h.thrust_pct.notna()
+    burned = np.trapezoid(h.thrust_pct[ok] * F_RATED / 100.0, h.t[ok]) / vex
+    assert abs(burned - r.propellant_used_kg) < 2.0
+    # R-695: more than 6600 kg consumed; the independent model 7520-7537 kg (spec §9.4, §7.8)
     assert r.propellant_used_kg > 6600.0
+    assert abs(r.propellant_used_kg - 7530.0) < 50.0
     assert r.touchdown["propellant_remaining_kg"] > 0.0
-    # the LGC's mass estimate from measured velocity changes stays within 20 kg (spec: +2/-5 kg)
-    assert abs(r.info["mass_estimate_final_kg"] - r.info["mass_final_kg"]) < 20.0
+    # the LGC's mass estimate from measured velocity changes: spec +2 / -5 kg, within 8 kg
+    assert abs(r.info["mass_estimate_final_kg"] - r.info["mass_final_kg"]) < 8.0
 
 
 @pytest.mark.parametrize("name", ["apollo11", "r695"])
 def test_ignition_algorithm(flights, name):
     r = flights[name]
-    # converges in a few passes (spec: 3); first P63 pass commands only a small attitude change
-    # (R-695: typically 2 mrad)
-    assert 2 <= r.info["ignition_iterations"] <= 5
-    assert r.info["first_pass_attitude_change_rad"] < 5e-3
-    # ignition about 480-492 km slant range from the site (R-695: 492 km typical; spec: 479 km)
-    assert 460e3 < r.info["slant_range_at_ignition_m"] < 500e3
+    # converges in 3 outer iterations (spec §7.1, §9.2); the first P63 pass commands only a small
+    # attitude change (R-695: typically 2 mrad; spec §9.4 0.8 mrad), below 3 mrad
+    assert r.info["ignition_iterations"] == 3
+    assert r.info["first_pass_attitude_change_rad"] < 3e-3
+    # ignition slant range: spec §9.4 479 km (R-695 typical 492 km), within 10 km (= 6 s of orbit)
+    assert abs(r.info["slant_range_at_ignition_m"] - 479e3) < 10e3
 
 
 def test_events_in_order(flights):
@@ -146,7 +174,13 @@ def test_events_in_order(flights):
         assert idx == sorted(idx)
         ts = [ev(r, n)["t"] for n in order]
         assert ts == sorted(ts)
-        assert ev(r, "throttle_up")["t"] == pytest.approx(26.0, abs=1e-6)  # ZOOMTIME
+        # R-695: 26 s at minimum thrust after ignition (the manual-throttle floor, ~11 %), then
+        # maximum thrust within 2 s (DECA at 3200 pulses/s: 93 % - 11 % takes 1 s)
+        h = r.history()
+        tig = ev(r, "ignition")["t"]
+        low = h[(h.t > tig + 1.0) & (h.t < tig + 25.8)].thrust_pct
+        assert abs(low - 11.0).max() < 0.5
+        assert h[(h.t > tig + 28.0) & (h.t < tig + 30.0)].thrust_pct.min() > 92.9
 
 
 def test_summary_has_no_nan(flights):

@@ -43,8 +43,12 @@ class Mutant:
     new: str
     breaks: str  # what it breaks
     expect: tuple[str, ...]  # each must match (substring of) at least one failing test id
-    run: tuple[str, ...]  # the test files / node ids to run
+    run: tuple[str, ...] = ()  # ignored: the tests run are the expected ones (node ids without parameters)
     fast: bool = False
+
+    def tests(self) -> list[str]:
+        """pytest node ids to run: the expected tests, all their parameters."""
+        return sorted({e.split("[")[0] for e in self.expect})
 
 
 FLIGHT = "tests/test_flight.py"
@@ -196,7 +200,7 @@ MUTANTS: tuple[Mutant, ...] = (
       "P65/P66 velocity weight 0.2 instead of 0.1", ("tests/test_radar.py::test_velocity_weights_spec_typical_values",),
       ("tests/test_radar.py",)),
     M("LR-TEST", "lgc/navigation.py", "K.DELQFIX + HCALC / K.ALT_TEST_DIV", "K.DELQFIX + HCALC * K.ALT_TEST_DIV",
-      "altitude reasonableness test never rejects", ("tests/test_radar.py::test_reasonableness_rejects_500m_spike",),
+      "altitude reasonableness test never rejects", ("tests/test_radar.py::test_reasonableness_rejects_500m_spike_after_high_gate",),
       ("tests/test_radar.py",)),
     M("LR-BEAM-NAV", "lgc/navigation.py", "XI = math.radians(20.38)", "XI = math.radians(21.38)",
       "onboard altimeter beam 1 deg off (beam geometry)", ("tests/test_radar.py::test_beam_vectors_match_spec_table",),
@@ -293,6 +297,11 @@ def check_applicable(m: Mutant) -> str | None:
     n = p.read_text().count(m.old)
     if n != 1:
         return f"old text found {n} times in {m.file} (must be exactly once): {m.old!r}"
+    for node in m.tests():
+        path, _, func = node.partition("::")
+        tf = ROOT / path
+        if not tf.exists() or f"def {func}(" not in tf.read_text():
+            return f"expected test {node} does not exist"
     return None
 
 
@@ -329,7 +338,7 @@ def main(argv=None) -> int:
     try:
         # baseline: every test that a selected mutant runs must pass on the unmutated copy
         runnable = [m for m in sel if not any(m is p for p, _ in problems)]
-        all_tests = sorted({t for m in runnable for t in m.run})
+        all_tests = sorted({t for m in runnable for t in m.tests()})
         rc, failed, out = run_tests(scratch, all_tests, junit, a.timeout)
         if rc != 0:
             print(f"baseline FAILED ({len(failed)} failing tests): {sorted(failed)[:5]}\n{out}")
@@ -342,7 +351,7 @@ def main(argv=None) -> int:
             original = target.read_text()
             target.write_text(original.replace(m.old, m.new, 1))
             try:
-                rc, failed, out = run_tests(scratch, m.run, junit, a.timeout)
+                rc, failed, out = run_tests(scratch, m.tests(), junit, a.timeout)
             finally:
                 target.write_text(original)
             missing = [e for e in m.expect if not any(e in f for f in failed)]
