@@ -169,6 +169,19 @@ def test_throttle_recovery_lands_on_the_command():
 
 
 @pytest.mark.slow
+def test_throttle_slew_rate_is_the_deca_rate():
+    """R-695 Throttle Routine: 3200 pulses/s of about 12.5 N, 40 000 N/s = 85 % of rated thrust per
+    second. At throttle recovery (93 % -> 57 %) the thrust falls at that rate: the steepest 0.2 s
+    step of the history is 77-95 %/s (the 0.08 s engine lag rounds the corners only)."""
+    r = api.fly("r695", ["radar.enabled=false"])
+    h = r.history()
+    rec = ev(r, "throttle_recovery")["t"]
+    w = h[(h.t >= rec) & (h.t <= rec + 3.0)]
+    rate = -np.diff(w.thrust_pct.values) / np.diff(w.t.values)
+    assert 77.0 < rate.max() < 95.0
+
+
+@pytest.mark.slow
 @pytest.mark.parametrize("name", ["apollo11", "r695"])
 def test_navigation_error_bounds(name):
     """The built-in flights (radar on, 1 % range noise): spec control_and_radar.md §7.8 case a reaches
@@ -185,6 +198,46 @@ def test_navigation_error_bounds(name):
     h = r.history()
     low = h[(h.altitude_m < 2000.0) & h.nav_alt_rate_err_mps.notna()]
     assert low.nav_alt_rate_err_mps.abs().max() < 0.3
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", ["apollo11", "r695"])
+def test_inertial_navigation_alone_does_not_drift(name):
+    """Radar off, perfect initial state: the average-G navigation from PIPA increments (1 cm/s pulses,
+    the remainder carried) follows the truth over the whole 700 s descent: measured 0.9 m, 6 mm/s,
+    7 mm/s. Bounds 3 m, 0.02 m/s, 0.02 m/s; a 0.1 % gravity mismatch alone would give 0.5 m/s and
+    hundreds of metres."""
+    h = api.fly(name, ["radar.enabled=false"]).history()
+    assert np.nanmax(np.abs(h.nav_alt_err_m)) < 3.0
+    assert np.nanmax(np.abs(h.nav_alt_rate_err_mps)) < 0.02
+    assert np.nanmax(np.abs(h.nav_hvel_err_mps)) < 0.02
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", ["apollo11", "r695"])
+def test_radar_altitude_is_unbiased(name):
+    """Below 2 km the navigated altitude follows the radar: the mean relative altitude error over
+    200-2000 m is the radar's range bias (noise averages out: 6 seeds gave -0.03 to +0.37 %). Bound
+    0.8 %: a 1 % range scale error (Electronics 1967: 1 % slope error gives 2 % range error) gives
+    1.2-1.6 %. Over 20-200 m (P66, the LM upright, the altimeter beam 20.38 deg off the vertical in
+    antenna position 2) 6 seeds gave 0.01-0.47 %; bound 0.75 %: the beam 2 deg off its believed
+    direction is cos 22.38 / cos 20.38 - 1 = 1.0 %."""
+    h = api.fly(name).history()
+    m = (h.altitude_m > 200.0) & (h.altitude_m < 2000.0) & h.nav_alt_err_m.notna()
+    assert abs((h.nav_alt_err_m[m] / h.altitude_m[m]).mean()) < 0.008
+    m = (h.altitude_m > 20.0) & (h.altitude_m < 200.0) & h.nav_alt_err_m.notna()
+    assert abs((h.nav_alt_err_m[m] / h.altitude_m[m]).mean()) < 0.0075
+
+
+@pytest.mark.slow
+def test_antenna_beta_error_gives_the_spec_rate_bias():
+    """spec control_and_radar.md §7.8, last variant: the antenna 0.5 deg off its pad value (beta)
+    biases the measured velocity by |V_rel| x 0.5 deg; the independent model's navigated altitude
+    rate is +1.85 m/s off at P64 start. Within 0.3 m/s (the nominal bound of test_navigation_error_bounds)."""
+    r = api.fly("apollo11", ["radar.beta_error=0.5 deg", "constants='r695'"])
+    h = r.history()
+    i = int(np.argmin(np.abs(h.t.values - ev(r, "p64")["t"])))
+    assert abs(abs(h.nav_alt_rate_err_mps.values[i]) - 1.85) < 0.3
 
 
 # ---- ground and campaign pieces that the flights do not see ------------------------------------------

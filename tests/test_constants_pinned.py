@@ -183,3 +183,12 @@ def test_decoded_throttle_points_in_percent():
     assert L.FMAX == pytest.approx(93.0, abs=0.05)
     assert L.FSAT == pytest.approx(103.06, abs=0.05)
     assert L.PULSE == pytest.approx(12.53, abs=0.005)
+
+
+def test_world_constants_match_their_sources():
+    """The Moon of world/moon.py (RV §4.3, Luminary 099 CONTROLLED_CONSTANTS)."""
+    from apollo_descent.world import moon
+
+    assert moon.MU_MOON == pytest.approx(4.902778e12, rel=1e-12)  # MUM 4.9027780E8 m^3/cs^2
+    assert moon.OMEGA_MOON == pytest.approx(2.661699489e-6, rel=1e-8)  # MOONRATE rad/s
+    assert moon.R_MOON == 1738090.0  # RSUBM / 504RM, m

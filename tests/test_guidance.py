@@ -399,7 +399,9 @@ def test_solve_T_is_the_lgc_newton_iteration(T0, dRZ, VGZ):
     Tr, okr, nr = ref_newton(T0, TG_BRAKING[3, 2], TG_BRAKING[2, 2], TG_BRAKING[1, 2],
                              TG_BRAKING[0, 2], RGZ, VGZ)
     assert (ok, n) == (okr, nr)
-    assert T == pytest.approx(Tr, rel=1e-12, abs=1e-9)
+    # a run that does not converge wanders (8 steps of a diverging Newton amplify the rounding of
+    # T**3 against T*T*T): there the same iterate only to 1e-9
+    assert T == pytest.approx(Tr, rel=1e-12 if ok else 1e-9, abs=1e-9)
 
 
 def test_solve_T_flat_constraint_fails_at_once():

@@ -93,15 +93,19 @@ MUTANTS: tuple[Mutant, ...] = (
       fast=True),
     M("THR-NODFA", "lgc/throttle.py", "        FA = FP + dFApct_prev\n", "        FA = FP\n",
       "no dFA correction in THROT (18.3)",
-      (f"{THR}::test_dfa_worked_case", f"{CHECK}::test_rod_click_step_response_in_flight"), (THR, CHECK)),
+      (f"{THR}::test_dead_beat_inside_permitted_region", f"{CHECK}::test_rod_click_step_response_in_flight"),
+      (THR, CHECK)),
     M("ROD-NODFA", "lgc/terminal.py", "ATOT_X = AFP_X + GP_X + (dFA / MASS) * CBP_XX", "ATOT_X = AFP_X + GP_X",
       "no dFA correction in the ROD channel (13.1)",
       (f"{TERM}::test_rod_step_response_r695", f"{TERM}::test_rod_code_form_identity_worked_case"), (TERM,)),
     M("C-FSAT-93", "lgc/constants.py", "FSAT=99.0,", "FSAT=93.0,",
-      "DECA saturation at 93 %: the unwind at throttle recovery (18.7) is 6 % short",
+      "DECA saturation at 93 % (the scenario's true DECA follows FSAT): the stop at 93.03 % is never"
+      " reached, the engine sits in the forbidden band",
       (f"{PIN}::test_constant_matches_its_source[r695-FSAT]", f"{THR}::test_unwind_pulses_r695",
-       f"{CHECK}::test_throttle_recovery_lands_on_the_command",
-       f"{FLIGHT}::test_braking_phase_typical_values"), (PIN, THR, CHECK, FLIGHT)),
+       f"{FLIGHT}::test_braking_phase_typical_values[r695]")),
+    M("THR-UNWIND", "lgc/throttle.py", "FCAUG = FA - K.FSAT", "FCAUG = FA - K.FMAX",
+      "policy 3 unwinds to the mechanical stop instead of the DECA saturation (18.7): thrust 6-10 % high",
+      (f"{THR}::test_unwind_pulses_r695", f"{CHECK}::test_throttle_recovery_lands_on_the_command")),
     M("C-PRECROOT-16X", "lgc/constants.py", "PRECROOT=1.0 / 128.0,", "PRECROOT=16.0 / 128.0,",
       "Newton tolerance on T 16x looser (6.13)",
       (f"{PIN}::test_constant_matches_its_source[r695-PRECROOT]",
@@ -120,7 +124,7 @@ MUTANTS: tuple[Mutant, ...] = (
       (f"{GUID}::test_eq11_is_the_quartic_acceleration_at_TP",), (GUID,)),
     M("G-EQ11-V", "lgc/guidance.py", "c_v = (2.0 * r * r - r) * 6.0 / T", "c_v = -(2.0 * r * r - r) * 6.0 / T",
       "current-velocity term of Eq 11 with the wrong sign",
-      (f"{GUID}::test_eq11_with_no_lead_is_eq7",), (GUID,)),
+      (f"{GUID}::test_guidance_pass_with_no_lead_commands_eq7",), (GUID,)),
     M("G-EQ11-A", "lgc/guidance.py", "c_a = 6.0 * r * r - 6.0 * r + 1.0", "c_a = 6.0 * r * r - 6.0 * r - 1.0",
       "target-acceleration term of Eq 11 with the wrong sign",
       (f"{GUID}::test_eq11_at_the_target_point_commands_ATG",), (GUID,)),
@@ -152,7 +156,7 @@ MUTANTS: tuple[Mutant, ...] = (
     M("C-HIGHESTF", "lgc/constants.py", "HIGHESTF=43454.7,", "HIGHESTF=46706.0,",
       "horizontal limiting at rated instead of the maximum-thrust point",
       (f"{PIN}::test_constant_matches_its_source[r695-HIGHESTF]",
-       f"{GUID}::test_guidance_pass_equals_the_numpy_reference", f"{CHECK}::test_apollo11_targets_automatic_p66_with_rod_clicks"), (PIN, GUID, CHECK)),
+       f"{CHECK}::test_apollo11_targets_automatic_p66_with_rod_clicks")),
     M("C-TENDAPPR", "lgc/constants.py", "TENDAPPR=12.0,  # s: 2 - TAPF", "TENDAPPR=22.0,  # s: 2 - TAPF",
       "P64 ends 10 s early (phase-end constant)",
       (f"{PIN}::test_constant_matches_its_source[r695-TENDAPPR]", f"{CHECK}::test_phase_ends_at_the_pinned_T[r695]",
@@ -165,7 +169,7 @@ MUTANTS: tuple[Mutant, ...] = (
     # ---- throttle -----------------------------------------------------------------------------------
     M("THR-HYST-LOW", "lgc/throttle.py", "if FC <= K.LOWCRIT:", "if FC <= K.HIGHCRIT:",
       "no hysteresis: recovery at 65 % instead of 57 % (18.7)",
-      (f"{THR}::test_hysteresis_policies", f"{CHECK}::test_throttle_policy_sequence"), (THR, CHECK), fast=True),
+      (f"{THR}::test_hysteresis_policies", f"{FLIGHT}::test_braking_phase_typical_values[r695]"), fast=True),
     M("THR-HYST-HIGH", "lgc/throttle.py", "if FC > K.HIGHCRIT:", "if FC > K.LOWCRIT:",
       "maximum thrust initiated above 57 % instead of 65 % (18.4)",
       (f"{THR}::test_hysteresis_policies",), (THR,)),
@@ -207,7 +211,7 @@ MUTANTS: tuple[Mutant, ...] = (
       ("tests/test_radar.py",)),
     M("LR-BEAM-WORLD", "world/radar.py", "XI = math.radians(20.38)", "XI = math.radians(22.38)",
       "true altimeter beam 2 deg off what the LGC believes: a slant-range bias of its own making",
-      (f"{CHECK}::test_navigation_error_bounds",), (CHECK,)),
+      (f"{CHECK}::test_radar_altitude_is_unbiased",)),
     M("LR-CONV", "world/radar.py", "(D[0] + D[2]) / 2.0", "(D[0] + D[1]) / 2.0",
       "velocity converter mixes the wrong beams (article Eq 1)",
       ("tests/test_radar.py::test_converter_recovers_antenna_velocity",), ("tests/test_radar.py",)),
@@ -215,17 +219,21 @@ MUTANTS: tuple[Mutant, ...] = (
       "(VEL_BIAS_COUNT + math.floor(V_A[0] / LSB_X + 0.5)", "X velocity count not reversed",
       ("tests/test_radar.py::test_counts_and_signed_scales",), ("tests/test_radar.py",)),
     # ---- the world ---------------------------------------------------------------------------------------
-    M("W-GRAVITY", "world/moon.py", "return scale(-MU / (r * r * r), R)", "return scale(-1.003 * MU / (r * r * r), R)",
-      "true lunar gravity 0.3 % stronger than the LGC's",
-      (f"{CHECK}::test_navigation_error_bounds",), (CHECK,)),
+    M("LGC-GRAVITY", "lgc/ignition.py", "return scale(-MU / (r * r * r), RP)", "return scale(-1.003 * MU / (r * r * r), RP)",
+      "the LGC's gravity (MUNGRAV) 0.3 % stronger than the Moon's: navigation and guidance",
+      ("tests/test_ignition.py::test_gravity_is_point_mass", f"{CHECK}::test_inertial_navigation_alone_does_not_drift")),
+    M("W-MU", "world/moon.py", "MU_MOON = 4.902778e12", "MU_MOON = 4.8e12",
+      "lunar GM 2 % low (truth and onboard alike: the orbit and every flight change)",
+      ("tests/test_constants_pinned.py::test_world_constants_match_their_sources",
+       "tests/test_golden.py::test_flight_matches_its_golden_file[r695]")),
     M("W-FMAX", "world/engine.py", "        if Fcmd > P.FMAX_N:\n            Fcmd = P.FMAX_N\n", "",
       "no mechanical stop: the engine gives what the saturated DECA commands",
       (f"{FLIGHT}::test_braking_phase_typical_values",), (FLIGHT,)),
     M("W-DECA-RATE", "world/engine.py", "step = FRATE * h", "step = 0.5 * FRATE * h",
-      "DECA issues pulses at half the rate", (f"{CHECK}::test_rod_click_step_response_in_flight",), (CHECK, FLIGHT)),
+      "DECA issues pulses at half the rate", (f"{CHECK}::test_throttle_slew_rate_is_the_deca_rate",)),
     M("W-PIPA", "world/imu.py", "return math.floor(x / quantum + 0.5) * quantum", "return math.floor(x / quantum) * quantum",
       "PIPA pulses truncated instead of rounded (a 0.5 cm/s bias per read)",
-      (f"{CHECK}::test_navigation_error_bounds",), (CHECK,)),
+      (f"{CHECK}::test_inertial_navigation_alone_does_not_drift",)),
     # ---- ground targeting and campaigns -------------------------------------------------------------------
     M("GR-APPR-TIF", "ground/targeting_approach.py", "    TIF = TAPI - TAPF\n\n", "    TIF = TAPI + TAPF\n\n",
       "approach targeting with the wrong initial time (21.1)",
@@ -272,7 +280,7 @@ def run_tests(scratch: Path, tests, junit: Path, timeout: float) -> tuple[int, s
     env.pop("NUMBA_CACHE_DIR", None)
     if junit.exists():
         junit.unlink()
-    cmd = [sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider", "--tb=line", "-o", "addopts=",
+    cmd = [sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider", "--tb=line", "-o", "addopts=", "--hypothesis-seed=0",
            f"--junitxml={junit}", *sorted(set(tests))]
     try:
         p = subprocess.run(cmd, cwd=scratch, env=env, capture_output=True, text=True, timeout=timeout)
@@ -287,6 +295,12 @@ def make_scratch() -> Path:
     for sub in ("src", "tests", "tools"):
         shutil.copytree(ROOT / sub, d / sub, ignore=ign)
     shutil.copy2(ROOT / "pyproject.toml", d / "pyproject.toml")
+    # hypothesis: report the first failing example without shrinking it (a caught mutant needs no
+    # minimal example, and shrinking takes minutes); appended to any conftest the tests have
+    with open(d / "tests" / "conftest.py", "a") as f:
+        f.write("\n\nfrom hypothesis import Phase as _Phase, settings as _settings\n"
+                "_settings.register_profile('mutants', phases=[_Phase.explicit, _Phase.reuse, _Phase.generate])\n"
+                "_settings.load_profile('mutants')\n")
     return d
 
 
@@ -343,7 +357,7 @@ def main(argv=None) -> int:
         if rc != 0:
             print(f"baseline FAILED ({len(failed)} failing tests): {sorted(failed)[:5]}\n{out}")
             return 1
-        print(f"baseline: {' '.join(all_tests)} pass ({time.time() - t0:.0f} s)", flush=True)
+        print(f"baseline: {len(all_tests)} tests pass unmutated ({time.time() - t0:.0f} s)", flush=True)
         caught = 0
         for m in runnable:
             t1 = time.time()
@@ -364,7 +378,8 @@ def main(argv=None) -> int:
             else:
                 verdict = "caught"
                 caught += 1
-            print(f"{m.id:16s} {verdict:8s} {len(failed):3d} failing  {time.time() - t1:5.0f} s  {m.breaks}", flush=True)
+            dt = time.time() - t1
+            print(f"{m.id:16s} {verdict:8s} {len(failed):3d} failing {dt:4.0f} s  {m.breaks}", flush=True)
             if verdict != "caught":
                 print(f"    failing: {sorted(failed)[:8]}")
                 if not failed:
