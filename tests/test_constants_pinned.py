@@ -17,7 +17,7 @@ import math
 
 import pytest
 
-from apollo_descent.lgc import constants as C
+from apollo_descent.lgc import constants as consts
 
 FT = 0.3048  # m, exact
 DEG = math.pi / 180.0
@@ -163,22 +163,22 @@ TOL = {"LAGROD": 1e-4}
 
 
 def test_every_set_and_field_is_pinned():
-    assert set(C.CONSTANT_SETS) == set(PINS), "a constant set without pins here (or pins without a set)"
+    assert set(consts.CONSTANT_SETS) == set(PINS), "a constant set without pins here (or pins without a set)"
     for name, pins in PINS.items():
-        assert set(pins) == set(C.LGCConstants._fields), f"{name}: fields not pinned or pinned but gone"
+        assert set(pins) == set(consts.LGCConstants._fields), f"{name}: fields not pinned or pinned but gone"
 
 
 @pytest.mark.parametrize("name,field", [(n, f) for n, p in PINS.items() for f in sorted(p)])
 def test_constant_matches_its_source(name, field):
     value, source = PINS[name][field]
-    got = getattr(C.CONSTANT_SETS[name], field)
+    got = getattr(consts.CONSTANT_SETS[name], field)
     tol = TOL.get(field, 1e-9)
     assert got == pytest.approx(value, rel=tol, abs=1e-12), f"{name}.{field} = {got!r}, source {source}: {value!r}"
 
 
 def test_decoded_throttle_points_in_percent():
     """RV §2/§4.1 state the decoded percentages: 57.0 / 63.0 / 93.0 / 103 % of 46 706 N."""
-    L = C.CONSTANT_SETS["luminary099"]
+    L = consts.CONSTANT_SETS["luminary099"]
     assert L.HIGHCRIT == pytest.approx(63.0, abs=0.05)
     assert L.FMAX == pytest.approx(93.0, abs=0.05)
     assert L.FSAT == pytest.approx(103.06, abs=0.05)

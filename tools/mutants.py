@@ -18,6 +18,7 @@ exit status is non-zero if any mutant survives, is caught only by other tests th
 or cannot be applied.
 """
 
+# ruff: noqa: E501  (the table of mutants holds exact lines of code)
 from __future__ import annotations
 
 import argparse
@@ -94,7 +95,7 @@ MUTANTS: tuple[Mutant, ...] = (
     M("THR-NODFA", "lgc/throttle.py", "        FA = FP + dFApct_prev\n", "        FA = FP\n",
       "no dFA correction in THROT (18.3)",
       (f"{THR}::test_dead_beat_inside_permitted_region", f"{CHECK}::test_rod_click_step_response_in_flight"),
-      (THR, CHECK)),
+      fast=True),
     M("ROD-NODFA", "lgc/terminal.py", "ATOT_X = AFP_X + GP_X + (dFA / MASS) * CBP_XX", "ATOT_X = AFP_X + GP_X",
       "no dFA correction in the ROD channel (13.1)",
       (f"{TERM}::test_rod_step_response_r695", f"{TERM}::test_rod_code_form_identity_worked_case"), (TERM,)),
@@ -233,7 +234,7 @@ MUTANTS: tuple[Mutant, ...] = (
       "DECA issues pulses at half the rate", (f"{CHECK}::test_throttle_slew_rate_is_the_deca_rate",)),
     M("W-PIPA", "world/imu.py", "return math.floor(x / quantum + 0.5) * quantum", "return math.floor(x / quantum) * quantum",
       "PIPA pulses truncated instead of rounded (a 0.5 cm/s bias per read)",
-      (f"{CHECK}::test_inertial_navigation_alone_does_not_drift",)),
+      (f"{CHECK}::test_inertial_navigation_alone_does_not_drift",), fast=True),
     # ---- ground targeting and campaigns -------------------------------------------------------------------
     M("GR-APPR-TIF", "ground/targeting_approach.py", "    TIF = TAPI - TAPF\n\n", "    TIF = TAPI + TAPF\n\n",
       "approach targeting with the wrong initial time (21.1)",
