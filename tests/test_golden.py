@@ -43,6 +43,7 @@ def test_compare_sees_a_real_change():
     new2 = json.loads(json.dumps(old))
     new2["events"][2]["name"] = "something_else"
     assert any(d[0] == "event sequence" for d in golden.compare(old, new2, True))
+    assert old["envelope"]["miss_distance_m"] > 1e-3  # the noise moves the touchdown point (measured)
     new3 = json.loads(json.dumps(old))
     new3["touchdown"]["miss_distance_m"] += 2.0 * old["envelope"]["miss_distance_m"]
     assert golden.compare(old, new3, False) == []
