@@ -16,6 +16,9 @@ import numpy as np
 
 from apollo_descent.units import FT, LBM
 
+from .style import decimate_indices, save_png
+from .style import figure as _new_figure
+
 PLOT_FILES = ("profile.png", "thrust.png", "altitude_rate.png", "attitude.png", "propellant.png",
               "radar.png", "navigation.png")
 
@@ -41,11 +44,21 @@ PLOT_TITLES = ("descent profile (cf. R-695 Fig 2)", "thrust and guidance thrust 
                "landing radar: Delta-H and radar altitude", "navigation errors")
 
 
+_LAST: list = [None, None]  # [result, figures]: the figures of the last result drawn (drawn once, saved twice)
+
+
 def flight_figures(result) -> list:
-    """(file name, title, matplotlib Figure) of each flight plot, in the order of PLOT_FILES."""
+    """(file name, title, matplotlib Figure) of each flight plot, in the order of PLOT_FILES.
+
+    The figures of the last result drawn are kept, so that the PNGs (``fly --out``) and the SVGs of
+    the HTML report (``--report``) come from the same figures, drawn once."""
+    if _LAST[0] is result:
+        return _LAST[1]
     h = _History(result)
     makers = (_profile, _thrust, _altitude_rate, _attitude, _propellant, _radar, _navigation)
-    return [(name, title, make(h)) for name, title, make in zip(PLOT_FILES, PLOT_TITLES, makers, strict=True)]
+    figs = [(name, title, make(h)) for name, title, make in zip(PLOT_FILES, PLOT_TITLES, makers, strict=True)]
+    _LAST[:] = [result, figs]
+    return figs
 
 
 def flight_plots(result, outdir) -> list[Path]:
@@ -59,7 +72,7 @@ def flight_plots(result, outdir) -> list[Path]:
     paths = []
     for name, _title, fig in flight_figures(result):
         path = outdir / name
-        fig.savefig(path)
+        save_png(fig, path)
         paths.append(path)
     return paths
 
@@ -70,8 +83,21 @@ def flight_plots(result, outdir) -> list[Path]:
 class _History:
     """Float arrays of the history columns (NaN-filled where a column is missing), phase runs, events."""
 
-    def __init__(self, result):
+    def __init__(self, result, decimate: bool = True):
         arrays = {k: np.asarray(v, dtype=float).ravel() for k, v in result.history_arrays.items()}
+        n = len(arrays["t"]) if "t" in arrays else 0
+        arrays = {k: v for k, v in arrays.items() if len(v) == n}
+        if decimate and n:
+            # keep every program change, estimate update and new radar reading: what the plots show
+            keep = []
+            for col in ("phase", "mass_est_kg", "lr_delta_h_m"):
+                if col in arrays:
+                    a = np.nan_to_num(arrays[col], nan=-1.0e300)
+                    ch = np.flatnonzero(np.diff(a) != 0.0) + 1
+                    keep.append(ch)
+            idx = decimate_indices(n, keep)
+            if idx.size < n:
+                arrays = {k: v[idx] for k, v in arrays.items()}
         self.n = len(arrays["t"]) if "t" in arrays else 0
         self._arrays = arrays
         self.scenario = result.scenario
@@ -113,16 +139,34 @@ def _finite(x) -> bool:
 # -- drawing helpers ------------------------------------------------------------------------------
 
 
-def _figure(nrows: int, height: float, sharex: bool = False):
-    from matplotlib.backends.backend_agg import FigureCanvasAgg
-    from matplotlib.figure import Figure
+#: Fixed margins in inches (no constrained layout: it draws every figure twice; measured in
+#: benchmarks/pictures.py). Left and right leave room for the SI and feet axes, the bottom for the
+#: x label and the one-row program legend, the top for the title.
+MARGINS_IN = {"left": 0.85, "right": 0.85, "top": 0.8, "bottom": 1.15}
 
-    fig = Figure(figsize=(10.0, height), dpi=110, layout="constrained")
-    FigureCanvasAgg(fig)
-    axes = fig.subplots(nrows, 1, sharex=sharex, squeeze=False)[:, 0]
-    for ax in axes:
-        ax.grid(True, color="0.85", linewidth=0.6)
-    return fig, axes
+
+def _grid(fig, nrows: int, ncols: int = 1, gap_in: float = 0.85, wgap_in: float = 1.1, **kw):
+    """A GridSpec with the fixed margins; ``gap_in`` inches between rows (titles, x labels)."""
+    w, h = fig.get_size_inches()
+    m = MARGINS_IN
+    avail = h - m["top"] - m["bottom"]
+    ax_h = (avail - (nrows - 1) * gap_in) / nrows
+    availw = w - m["left"] - m["right"]
+    ax_w = (availw - (ncols - 1) * wgap_in) / ncols
+    return fig.add_gridspec(nrows, ncols, left=m["left"] / w, right=1.0 - m["right"] / w, top=1.0 - m["top"] / h,
+                            bottom=m["bottom"] / h, hspace=gap_in / ax_h, wspace=wgap_in / ax_w, **kw)
+
+
+def _figure(nrows: int, height: float, sharex: bool = False):
+    fig = _new_figure(10.0, height, layout=None)
+    gs = _grid(fig, nrows, gap_in=0.45 if sharex else 0.85)
+    axes = []
+    for i in range(nrows):
+        axes.append(fig.add_subplot(gs[i, 0], sharex=axes[0] if sharex and axes else None))
+    if sharex:
+        for ax in axes[:-1]:
+            ax.tick_params(labelbottom=False)
+    return fig, np.array(axes)
 
 
 def _color(phase: int) -> str:
@@ -145,7 +189,7 @@ def _phase_legend(fig, h: _History, title: str = "program in control") -> None:
         for p in h.phases()
     ]
     if handles:
-        fig.legend(handles=handles, loc="outside lower center", ncols=len(handles), fontsize=8,
+        fig.legend(handles=handles, loc="lower center", bbox_to_anchor=(0.5, 0.0), ncols=len(handles), fontsize=8,
                    title=title, title_fontsize=8, frameon=False)
 
 
@@ -182,43 +226,65 @@ def _time_axis(ax, h: _History) -> None:
 
 
 def _mark_events(ax, h: _History, x_name: str, x_scale: float, y_name: str, y_scale: float,
-                 xlim: tuple[float, float]) -> None:
-    """Mark the events inside ``xlim`` on an x-y trajectory plot; label those not crowded."""
+                 xlim: tuple[float, float], names=None) -> None:
+    """Mark the events inside ``xlim`` on an x-y trajectory plot and label them without crowding:
+    a label goes only where it keeps 9 % of the width from the last one, labels alternate above and
+    below the curve, and those in the right quarter are right-aligned so that none is clipped."""
     span = abs(xlim[1] - xlim[0]) or 1.0
+    lo = min(xlim)
     last_x = None
+    flip = False
     for e in h.events:
+        if names is not None and e["name"] not in names:
+            continue
         x = h.at(x_name, float(e["t"])) / x_scale
         y = h.at(y_name, float(e["t"])) / y_scale
         if not (np.isfinite(x) and np.isfinite(y)) or not (min(xlim) <= x <= max(xlim)):
             continue
         ax.plot([x], [y], marker="o", ms=4.5, mfc="white", mec="black", mew=1.0, zorder=5)
-        if last_x is None or abs(x - last_x) > 0.06 * span:
-            ax.annotate(str(e["name"]).replace("_", " "), (x, y), xytext=(4, 6), textcoords="offset points",
-                        fontsize=7.5, rotation=30, ha="left", va="bottom")
+        if last_x is None or abs(x - last_x) > 0.09 * span:
+            right = (x - lo) / span > 0.75
+            y0, y1 = ax.get_ylim()
+            fy = (y - y0) / ((y1 - y0) or 1.0)
+            below = (flip or fy > 0.85) and fy > 0.2  # never below the axis, never above the top
+            dy = -14 if below else 8
+            ax.annotate(str(e["name"]).replace("_", " "), (x, y), xytext=(-5 if right else 5, dy),
+                        textcoords="offset points", fontsize=7.5, ha="right" if right else "left",
+                        va="top" if below else "bottom", annotation_clip=True,
+                        bbox={"facecolor": "white", "edgecolor": "none", "alpha": 0.75, "pad": 0.5})
             last_x = x
+            flip = not flip
 
 
 # -- figures --------------------------------------------------------------------------------------
 
 
 def _profile(h: _History):
-    """Altitude against downrange to the site: whole descent (km) and approach/landing (m)."""
-    fig, (full, near) = _figure(2, 8.0)
+    """Altitude against downrange to the site: the whole descent (km), the approach from P64 (km, m)
+    and the terminal descent, P65/P66, at metre scale (where those programs can be seen at all)."""
+    fig = _new_figure(10.0, 9.6, layout=None)
+    gs = _grid(fig, 2, 2, gap_in=0.95)
+    full = fig.add_subplot(gs[0, :])
+    near = fig.add_subplot(gs[1, 0])
+    term = fig.add_subplot(gs[1, 1])
     x, alt = h["downrange_m"], h["altitude_m"]
     fig.suptitle(f"{h.scenario}: descent profile, altitude over downrange to the landing site "
                  "(cf. R-695 Fig 2)")
     ok = np.isfinite(x) & np.isfinite(alt)
     if not ok.any():
-        _no_data(full)
-        _no_data(near)
+        for ax in (full, near, term):
+            _no_data(ax)
         return fig
 
     _by_phase(full, h, x / 1000.0, alt / 1000.0)
     lim = (float(np.nanmin(x[ok])) / 1000.0, max(float(np.nanmax(x[ok])) / 1000.0, 0.0))
     pad = 0.02 * (lim[1] - lim[0] or 1.0)
     full.set_xlim(lim[0] - pad, lim[1] + pad)
-    full.set_ylim(bottom=min(0.0, float(np.nanmin(alt[ok])) / 1000.0))
-    _mark_events(full, h, "downrange_m", 1000.0, "altitude_m", 1000.0, (lim[0] - pad, lim[1] + pad))
+    full.set_ylim(bottom=min(0.0, float(np.nanmin(alt[ok])) / 1000.0), top=1.15 * float(np.nanmax(alt[ok])) / 1000.0)
+    # the late events crowd at this scale: they are labelled in the panels below
+    _mark_events(full, h, "downrange_m", 1000.0, "altitude_m", 1000.0, (lim[0] - pad, lim[1] + pad),
+                 names={"ullage", "ignition", "throttle_up", "throttle_recovery", "lr_altitude_data_good",
+                        "lr_velocity_data_good", "p64", "high_gate"})
     full.set_xlabel("downrange to the landing site [km] (negative before the site)")
     full.set_ylabel("altitude [km]")
     _feet_axis(full, FT, "altitude [1000 ft]")  # km / 0.3048 = thousands of feet
@@ -228,24 +294,41 @@ def _profile(h: _History):
     # approach and landing: from the first sample of P64 or later (else the last tenth)
     later = [a for p, a, _ in h.runs if p >= 64]
     first = later[0] if later else max(0, h.n - max(h.n // 10, 2))
+    _panel(near, h, first, ok, 1000.0, "downrange to the landing site [km]")
+    _feet_axis(near, FT, "altitude [ft]")
+    near.set_title("approach and landing (from P64)" if later else "end of the descent", fontsize=10)
+    # terminal descent: from P65/P66 entry (else the last 150 m of altitude)
+    terminal = [a for p, a, _ in h.runs if p >= 65]
+    if terminal:
+        tfirst = terminal[0]
+    else:
+        low = np.flatnonzero(ok & (alt > 150.0))
+        tfirst = int(low[-1]) if low.size else first
+    tfirst = max(0, tfirst - 2)  # a little of the program before, for context
+    _panel(term, h, tfirst, ok, 1.0, "downrange to the landing site [m]")
+    term.set_title("terminal descent (P65/P66), metres" if terminal else "last 150 m of altitude", fontsize=10)
+    _feet_axis(term, FT, "altitude [ft]")
+    return fig
+
+
+def _panel(ax, h: _History, first: int, ok, x_scale: float, xlabel: str) -> None:
+    """Altitude [m] over downrange (/ ``x_scale``) from sample ``first`` on, events marked."""
+    x, alt = h["downrange_m"], h["altitude_m"]
     sel = np.zeros(h.n, dtype=bool)
     sel[first:] = True
     sel &= ok
     if sel.sum() >= 2:
         xs, ys = np.where(sel, x, np.nan), np.where(sel, alt, np.nan)
-        _by_phase(near, h, xs / 1000.0, ys)
-        lo, hi = float(np.nanmin(xs)) / 1000.0, max(float(np.nanmax(xs)) / 1000.0, 0.0)
-        pad = 0.03 * (hi - lo or 1.0)
-        near.set_xlim(lo - pad, hi + pad)
-        near.set_ylim(bottom=min(0.0, float(np.nanmin(ys))))
-        _mark_events(near, h, "downrange_m", 1000.0, "altitude_m", 1.0, (lo - pad, hi + pad))
+        _by_phase(ax, h, xs / x_scale, ys, lw=2.2)
+        lo, hi = float(np.nanmin(xs)) / x_scale, max(float(np.nanmax(xs)) / x_scale, 0.0)
+        pad = 0.04 * (hi - lo or 1.0)
+        ax.set_xlim(lo - pad, hi + pad)
+        ax.set_ylim(bottom=min(0.0, float(np.nanmin(ys))), top=1.18 * float(np.nanmax(ys)) + 1.0)
+        _mark_events(ax, h, "downrange_m", x_scale, "altitude_m", 1.0, (lo - pad, hi + pad))
     else:
-        _no_data(near)
-    near.set_xlabel("downrange to the landing site [km]")
-    near.set_ylabel("altitude [m]")
-    _feet_axis(near, FT, "altitude [ft]")
-    near.set_title("approach and landing (from P64)" if later else "end of the descent", fontsize=10)
-    return fig
+        _no_data(ax)
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel("altitude [m]")
 
 
 def _thrust(h: _History):
@@ -409,7 +492,7 @@ def _radar(h: _History):
         alt_ax.plot(h["t"][new], lr_alt[new], ".", ms=3.0, color="#17becf", label="radar altitude (each reading)")
         alt_ax.plot(h["t"], nav_alt, color="#9467bd", lw=1.0, ls="--", label="navigated altitude (LGC)")
         alt_ax.set_yscale("symlog", linthresh=100.0)
-        alt_ax.legend(loc="upper right", fontsize=8)
+        alt_ax.legend(loc="lower left", fontsize=8)  # the curve falls to the right: lower left is free
     else:
         _no_data(dh_ax, "no landing-radar reading was used in this flight")
         _no_data(alt_ax, "radar off, or never in its data window")
@@ -474,7 +557,7 @@ def comparison_plot(runs, path) -> Path:
     rate_ax.axhline(0.0, color="0.3", lw=0.8)
     rate_ax.set_xlabel("time from DPS ignition t [s]")
     err_ax.legend(loc="upper right", fontsize=8)
-    fig.savefig(path)
+    save_png(fig, path)
     return path
 
 
@@ -504,5 +587,5 @@ def pitch_sweep_plot(rows, path) -> Path:
         ax.legend(loc="upper right", fontsize=8)
     a1.text(60.0, 0.98, " R-695: about 60 deg", transform=a1.get_xaxis_transform(), fontsize=8, va="top", color="0.3")
     a2.set_xlabel("P63 terminal pitch from vertical theta_PBRF [deg]")
-    fig.savefig(path)
+    save_png(fig, path)
     return path

@@ -1,0 +1,122 @@
+"""One look for every matplotlib figure of the package, and the cheap way to draw and save them.
+
+Every figure (flight plots, campaign plots, radar-signal plots, the gains heatmap) is made by
+:func:`figure`: an Agg canvas (no GUI backend, no pyplot state), the same size scale, fonts, grid
+and colours. :func:`save` writes PNG (and, for the HTML report, SVG) from the very same figure,
+so a figure is drawn once however many files it goes to.
+
+Why the settings are what they are (measured with ``benchmarks/pictures.py``): the cost of a
+``savefig`` grows with the pixels and the vertices drawn, so histories are decimated before
+drawing (:func:`decimate_indices`), PNGs are written at 90 dpi (a 10-inch figure is 900 px wide)
+and ``bbox_inches`` is never "tight" (a tight box draws the figure twice).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+#: PNG resolution: 10-inch figures come out 900 px wide.
+PNG_DPI = 90
+#: Points kept per curve when a history is decimated for drawing.
+MAX_POINTS = 1500
+
+RC = {
+    "font.size": 9.0,
+    "axes.titlesize": 10.0,
+    "axes.labelsize": 9.0,
+    "legend.fontsize": 8.0,
+    "xtick.labelsize": 8.0,
+    "ytick.labelsize": 8.0,
+    "axes.grid": True,
+    "grid.color": "0.85",
+    "grid.linewidth": 0.6,
+    "axes.spines.top": False,
+    "axes.prop_cycle": None,  # set in apply_style (needs cycler)
+    "svg.fonttype": "none",  # text stays text in SVG: smaller files, faster to write
+    "path.simplify": True,
+    "path.simplify_threshold": 0.5,
+    "agg.path.chunksize": 10000,
+}
+
+#: The categorical colours of the package (tab10 order).
+COLORS = ("#1f77b4", "#ff7f0e", "#2ca02c", "#d62728", "#9467bd", "#8c564b", "#e377c2", "#7f7f7f", "#bcbd22",
+          "#17becf")
+
+_applied = False
+
+
+def apply_style() -> None:
+    """Set the package's matplotlib rcParams once per process."""
+    global _applied
+    if _applied:
+        return
+    import matplotlib as mpl
+    from cycler import cycler
+
+    rc = dict(RC)
+    rc["axes.prop_cycle"] = cycler(color=list(COLORS))
+    mpl.rcParams.update(rc)
+    _applied = True
+
+
+def figure(width: float, height: float, layout: str | None = "constrained"):
+    """A new matplotlib Figure on an Agg canvas, in the package style."""
+    apply_style()
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(width, height), dpi=PNG_DPI, layout=layout)
+    FigureCanvasAgg(fig)
+    return fig
+
+
+def save_png(fig, path) -> None:
+    fig.savefig(path, format="png", dpi=PNG_DPI, pil_kwargs={"compress_level": 1})
+
+
+def svg_text(fig) -> str:
+    """The figure as an inline ``<svg>`` element (no XML prologue)."""
+    import io
+
+    buf = io.StringIO()
+    fig.savefig(buf, format="svg")
+    text = buf.getvalue()
+    i = text.find("<svg")
+    return text[i:] if i >= 0 else text
+
+
+def decimate_indices(n: int, keep=(), max_points: int = MAX_POINTS) -> np.ndarray:
+    """Sorted indices of about ``max_points`` evenly spaced samples of ``n``, plus the first and
+    last and every index in ``keep`` (program changes, estimate updates: what must not vanish)."""
+    if n <= max_points:
+        return np.arange(n)
+    step = int(np.ceil(n / max_points))
+    parts = [np.arange(0, n, step), np.array([n - 1])]
+    for k in keep:
+        k = np.asarray(k, dtype=int).ravel()
+        parts.append(k[(k >= 0) & (k < n)])
+    return np.unique(np.concatenate(parts))
+
+
+def si_feet(meters, digits: int | None = None) -> str:
+    """A length in SI with a sensible unit and precision, and feet beside: '1 466 km (4 810 000 ft)'."""
+    try:
+        v = float(meters)
+    except (TypeError, ValueError):
+        return "n/a"
+    if not np.isfinite(v):
+        return "n/a"
+    v = v + 0.0  # no "-0.00 m"
+    if abs(v) < 0.005:
+        v = 0.0
+    ft = v / 0.3048
+    if abs(v) >= 10_000.0:
+        si = f"{v / 1000.0:,.1f} km" if abs(v) < 100_000.0 else f"{v / 1000.0:,.0f} km"
+    elif abs(v) >= 100.0:
+        si = f"{v:,.0f} m"
+    elif abs(v) >= 10.0:
+        si = f"{v:.1f} m"
+    else:
+        si = f"{v:.2f} m"
+    fts = f"{ft:,.0f} ft" if abs(ft) >= 100.0 else (f"{ft:.1f} ft" if abs(ft) >= 10.0 else f"{ft:.2f} ft")
+    return f"{si} ({fts})".replace(",", "\u2009")  # thin-space thousands: 1 466 km
