@@ -72,7 +72,8 @@ def test_notable_runs_list_failures_with_standout_inputs_and_replay():
     names = [s[0] for s in r0["standout"]]
     assert ("vehicle.mass" in names) == (abs(z) >= 2.0)
     worst = [r for r in rows if r["why"].startswith("largest miss")]
-    assert worst and worst[0]["run_id"] == int(df[df.outcome == "landed"].sort_values("miss_distance_m").run_id.iloc[-1])
+    largest = df[df.outcome == "landed"].sort_values("miss_distance_m").run_id.iloc[-1]
+    assert worst and worst[0]["run_id"] == int(largest)
     text = render_readable(df, "mc/a11")
     assert "site.crossrange [m]" in text and "--from-campaign mc/a11" in text
 

@@ -171,3 +171,26 @@ def campaign_run_scenario(outdir, run_id: int) -> Scenario:
         raise InputError(f"--run: {run_id!r} is not a run of this campaign; allowed: 0 to {m['runs'] - 1}")
     sc, _drawn, _noise = scenario_for_run(m["scenario"], m["scenario_source"], m["spec"], m["seed"], run_id)
     return sc
+
+
+# -- notebooks (apollo_descent/notebook.py) -------------------------------------------------------
+def campaign(scenario: str = "apollo11", runs: int = 100, dispersions="apollo11", seed: int = 0, overrides=None,
+             progress: bool = True):
+    """A dispersed campaign flown in memory, as a DataFrame, with a progress bar (see notebook.campaign)."""
+    from .notebook import campaign as _campaign
+
+    return _campaign(scenario, runs, dispersions, seed, overrides, progress)
+
+
+def load_runs(outdir):
+    """The rows of a campaign directory as a DataFrame (see notebook.load_runs)."""
+    from .notebook import load_runs as _load_runs
+
+    return _load_runs(outdir)
+
+
+def compare(a: Result, b: Result, labels=("a", "b")):
+    """Two flights' events and touchdown side by side, with differences (see notebook.compare)."""
+    from .notebook import compare as _compare
+
+    return _compare(a, b, labels)

@@ -353,9 +353,9 @@ def _fly(args, out, err) -> int:
             "constants": getattr(scenario, "constants_name", ""), "scenario_raw": getattr(scenario, "raw", {})}
     files = write_outputs(result, outdir, meta) if outdir is not None else []
     if args.report and outdir is not None:
-        from apollo_descent.report.html import write_report
+        from apollo_descent.report.html import interactive_path, write_report
 
-        files.append(write_report(outdir))
+        files += [write_report(outdir, result=result, meta=meta), interactive_path(outdir / "report.html")]
     if args.json:
         print(json.dumps(summary), file=out)
         if files:
@@ -424,7 +424,9 @@ def _report(args, out, err) -> int:
         raise InputError(f"report: {args.dir!r} is not a directory (give a 'fly --out' or 'montecarlo --out' DIR)")
     target = _check_outfile(args.out or str(d / "report.html"), args.force)
     path = write_report(d, target)
-    print(f"report written to {path}", file=out)
+    from apollo_descent.report.html import interactive_path
+
+    print(f"report written to {path} (interactive: {interactive_path(path)})", file=out)
     return 0
 
 
@@ -438,7 +440,7 @@ def _montecarlo(args, out, err) -> int:
 
         m = read_manifest(args.dir)
         df = load_runs(args.dir)
-        s = summarize(df)
+        s = summarize(df, args.dir)
         if args.json:
             print(json.dumps(s, default=float), file=out)
         else:

@@ -134,7 +134,8 @@ def sensitivity(df, top: int | None = None) -> list[dict]:
 def replay_command(campaign_dir, run_id: int) -> str:
     import shlex
 
-    return f"apollo-descent fly --from-campaign {shlex.quote(str(campaign_dir))} --run {int(run_id)} --out run{int(run_id)}"
+    rid = int(run_id)
+    return f"apollo-descent fly --from-campaign {shlex.quote(str(campaign_dir))} --run {rid} --out run{rid}"
 
 
 def standout_inputs(df, row_index, k: int = 3, z_min: float = 2.0) -> list[tuple[str, float, float, str]]:
@@ -218,7 +219,8 @@ def render_readable(df, campaign_dir=".", top: int = 8) -> str:
     if sens:
         lines.append("what the outcome and the miss depend on (mutual information, bits; share of the entropy):")
         for r in sens:
-            lines.append(f"  {with_unit(r['input']):48s} outcome {r['mi_outcome_bits']:.3f} ({100 * r['share_outcome']:4.1f} %)"
+            lines.append(f"  {with_unit(r['input']):48s} outcome {r['mi_outcome_bits']:.3f} "
+                         f"({100 * r['share_outcome']:4.1f} %)"
                          f"  miss {r['mi_miss_bits']:.3f} ({100 * r['share_miss']:4.1f} %)")
     notable = notable_runs(df, campaign_dir)
     if notable:

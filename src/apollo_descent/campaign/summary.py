@@ -31,8 +31,9 @@ def ellipse(cov: np.ndarray, k: float):
     return k * math.sqrt(max(w[0], 0.0)), k * math.sqrt(max(w[1], 0.0)), math.atan2(v[1, 0], v[0, 0])
 
 
-def summarize(df) -> dict:
-    """Statistics of a campaign's rows (a DataFrame of campaign.runner rows)."""
+def summarize(df, campaign_dir="DIR") -> dict:
+    """Statistics of a campaign's rows (a DataFrame of campaign.runner rows). ``campaign_dir``
+    goes into the replay commands of the notable runs."""
     n = len(df)
     outcomes = df["outcome"].value_counts().to_dict()
     k = int(sum(outcomes.get(o, 0) for o in SAFE))
@@ -66,7 +67,13 @@ def summarize(df) -> dict:
                 v = np.abs(v)
             out[col] = {"mean": float(np.nanmean(v)), "std": float(np.nanstd(v)), "p99": float(np.nanpercentile(v, 99)),
                         "max": float(np.nanmax(v))}
-    out["influence"] = influence(df)
+    # mutual information, not a rank correlation: it sees V-shaped relations and two-sided
+    # failures (campaign/sensitivity.py); the old ranking stays available as influence(df)
+    from .sensitivity import notable_runs, outcome_breakdown, sensitivity
+
+    out["influence"] = sensitivity(df, top=8)
+    out["breakdown"] = outcome_breakdown(df)
+    out["notable"] = notable_runs(df, campaign_dir)
     return out
 
 
@@ -134,11 +141,28 @@ def render(s: dict, manifest: dict | None = None) -> str:
             v = s[col]
             lines.append(f"{label}: mean {v['mean']:.2f}, sigma {v['std']:.2f}, 99th percentile {v['p99']:.2f}, "
                          f"max {v['max']:.2f}")
-    if s["influence"]:
-        lines.append("most influential dispersed inputs (rank correlation with failure / with the landing point):")
-        for r in s["influence"]:
-            lines.append(f"  {r['input']:45s} {r['corr_failure']:+.2f} / {r['corr_miss']:+.2f}")
+    lines += _readable_lines(s)
     return "\n".join(lines) + "\n"
+
+
+def _readable_lines(s: dict) -> list[str]:
+    from .sensitivity import with_unit
+
+    lines = []
+    if s.get("influence"):
+        lines.append("what the outcome and the miss depend on (mutual information in bits, and the share of the "
+                     "outcome's / the miss's entropy it explains):")
+        for r in s["influence"]:
+            lines.append(f"  {with_unit(r['input']):50s} outcome {r['mi_outcome_bits']:.3f} "
+                         f"({100 * r['share_outcome']:4.1f} %)  miss {r['mi_miss_bits']:.3f} "
+                         f"({100 * r['share_miss']:4.1f} %)")
+    if s.get("notable"):
+        lines.append("runs to look at (inputs that stand out: z-score against the campaign):")
+        for r in s["notable"]:
+            so = "; ".join(f"{k} = {v:.4g}{' ' + u if u else ''} (z {z:+.1f})" for k, v, z, u in r["standout"])
+            lines.append(f"  run {r['run_id']}: {r['why']}" + (f"; {so}" if so else ""))
+            lines.append(f"    {r['replay']}")
+    return lines
 
 
 def plots(df, s: dict, outdir) -> list[Path]:
@@ -148,7 +172,9 @@ def plots(df, s: dict, outdir) -> list[Path]:
     paths = []
     for name, _caption, fig in figures(df, s):
         paths.append(outdir / f"{name}.png")
-        fig.savefig(paths[-1])
+        from ..report.style import save_png
+
+        save_png(fig, paths[-1])
     return paths
 
 
@@ -159,15 +185,15 @@ FIGURE_CAPTIONS = {"landing": "landing points with the 1- and 3-sigma ellipses o
 
 def figures(df, s: dict) -> list:
     """(name, caption, Figure) of the campaign plots."""
-    from matplotlib.backends.backend_agg import FigureCanvasAgg
-    from matplotlib.figure import Figure
     from matplotlib.patches import Ellipse
+
+    from ..report.style import figure as _figure
+    from .sensitivity import with_unit
 
     colors = {"landed": "#2ca02c", "hard_landing": "#ff7f0e", "crashed": "#d62728", "out_of_propellant": "#9467bd",
               "aborted": "#7f7f7f", "error": "#000000"}
     figs = []
-    fig = Figure(figsize=(8.5, 7.5), dpi=110, layout="constrained")
-    FigureCanvasAgg(fig)
+    fig = _figure(8.5, 7.5)
     ax = fig.subplots()
     for outcome, g in df.groupby("outcome"):
         ax.plot(g["landing_downrange_m"], g["landing_crossrange_m"], ".", ms=4, color=colors.get(outcome, "c"),
@@ -190,8 +216,7 @@ def figures(df, s: dict) -> list:
     ax.set_title(f"landing dispersion, {s['runs']} runs: {100 * s['success_rate']:.1f} % landed safely")
     figs.append(("landing", FIGURE_CAPTIONS["landing"], fig))
 
-    fig = Figure(figsize=(10, 7), dpi=110, layout="constrained")
-    FigureCanvasAgg(fig)
+    fig = _figure(10, 7)
     axes = fig.subplots(2, 2).ravel()
     ok = df[df["outcome"].isin(("landed", "hard_landing"))]
     for ax, (col, label, absval) in zip(axes, (
@@ -210,9 +235,8 @@ def figures(df, s: dict) -> list:
     fig.suptitle("touchdown statistics of the landed runs")
     figs.append(("histograms", FIGURE_CAPTIONS["histograms"], fig))
 
-    infl = s["influence"][:4]
-    fig = Figure(figsize=(10, 3.2 * max(1, (len(infl) + 1) // 2)), dpi=110, layout="constrained")
-    FigureCanvasAgg(fig)
+    infl = [r for r in s["influence"] if df[f"in.{r['input']}"].dtype.kind in "fiu"][:4]
+    fig = _figure(10, 3.2 * max(1, (len(infl) + 1) // 2))
     axes = np.atleast_1d(fig.subplots(max(1, (len(infl) + 1) // 2), 2)).ravel()
     for ax, r in zip(axes, infl, strict=False):
         x = df[f"in.{r['input']}"].to_numpy(float)
@@ -220,9 +244,10 @@ def figures(df, s: dict) -> list:
             ax.plot(g[f"in.{r['input']}"], g["miss_distance_m"], ".", ms=3, color=colors.get(outcome, "c"),
                     label=outcome)
         ax.set_yscale("symlog", linthresh=10.0)
-        ax.set_xlabel(f"{r['input']} (SI)")
+        ax.set_xlabel(with_unit(r["input"]))
         ax.set_ylabel("miss distance [m]")
-        ax.set_title(f"rank corr. with failure {r['corr_failure']:+.2f}, with miss {r['corr_miss']:+.2f}", fontsize=9)
+        ax.set_title(f"mutual information: outcome {r['mi_outcome_bits']:.3f} bits, miss {r['mi_miss_bits']:.3f} bits",
+                     fontsize=9)
         ax.grid(True, color="0.85")
         ax.set_xlim(np.nanmin(x), np.nanmax(x))
     if infl:

@@ -9,7 +9,6 @@ a user's files (scenario names, descriptions, paths) is HTML-escaped.
 from __future__ import annotations
 
 import html
-import io
 import json
 import math
 import time
@@ -64,11 +63,37 @@ def _num(x, fmt="{:.1f}", unit="") -> str:
 
 
 def _svg(fig) -> str:
-    buf = io.StringIO()
-    fig.savefig(buf, format="svg")
-    text = buf.getvalue()
-    i = text.find("<svg")
-    return text[i:] if i >= 0 else text
+    from .style import svg_text
+
+    return svg_text(fig)
+
+
+def _len(x) -> str:
+    """A length in SI with a sensible precision and feet beside ('7.9 km (25 953 ft)')."""
+    from .style import si_feet
+
+    return si_feet(x)
+
+
+def _speed(x) -> str:
+    try:
+        v = float(x)
+    except (TypeError, ValueError):
+        return "n/a"
+    if not math.isfinite(v):
+        return "n/a"
+    v = 0.0 if abs(v) < 0.005 else v
+    return f"{v:.2f} m/s ({v / 0.3048:.1f} ft/s)"
+
+
+def _kg(x) -> str:
+    try:
+        v = float(x)
+    except (TypeError, ValueError):
+        return "n/a"
+    if not math.isfinite(v):
+        return "n/a"
+    return f"{v:,.0f} kg ({v / 0.45359237:,.0f} lb)".replace(",", "\u2009")
 
 
 def _table(headers, rows, left=(0,)) -> str:
@@ -101,18 +126,18 @@ def flight_comparison(result) -> list[tuple[str, str, str]]:
         _num((p64["t"] - rec["t"]) if p64 and rec else None, "{:.0f}", "s"))
     p63 = h[h.phase == 63]
     add("thrust at P63 terminus", _num(p63.thrust_pct.iloc[-1] if len(p63) else None, "{:.1f}", "%"))
-    add("P64 initial altitude", _num(p64["altitude_m"] / 1000 if p64 else None, "{:.2f}", "km"))
-    add("P64 initial ground range", _num(p64["range_to_site_m"] / 1000 if p64 else None, "{:.2f}", "km"))
-    add("P64 initial altitude rate", _num(p64["altitude_rate_mps"] if p64 else None, "{:.1f}", "m/s"))
-    add("P64 initial forward velocity", _num(p64["horizontal_velocity_mps"] if p64 else None, "{:.1f}", "m/s"))
+    add("P64 initial altitude", _len(p64["altitude_m"] if p64 else None))
+    add("P64 initial ground range", _len(p64["range_to_site_m"] if p64 else None))
+    add("P64 initial altitude rate", _speed(p64["altitude_rate_mps"] if p64 else None))
+    add("P64 initial forward velocity", _speed(p64["horizontal_velocity_mps"] if p64 else None))
     add("P64 duration", _num((term["t"] - p64["t"]) if term and p64 else None, "{:.0f}", "s"))
     m64 = h[h.phase == 64]
     add("P64 thrust", (f"{m64.thrust_pct.iloc[0]:.1f} % at start, {m64.thrust_pct.min():.1f}-"
                        f"{m64.thrust_pct.max():.1f} %") if len(m64) else "n/a")
     add("time in the forbidden band 65-93 %", _num(result.info.get("time_in_forbidden_band_s"), "{:.2f}", "s"))
-    add("terminal phase entry altitude", _num(term["altitude_m"] if term else None, "{:.1f}", "m"))
-    add("terminal phase entry ground range", _num(term["range_to_site_m"] if term else None, "{:.1f}", "m"))
-    add("propellant consumed", _num(result.propellant_used_kg, "{:.0f}", "kg"))
+    add("terminal phase entry altitude", _len(term["altitude_m"] if term else None))
+    add("terminal phase entry ground range", _len(term["range_to_site_m"] if term else None))
+    add("propellant consumed", _kg(result.propellant_used_kg))
     return rows
 
 
@@ -128,20 +153,20 @@ def flight_html(result, meta: dict | None = None) -> str:
              f"constant set <b>{esc(result.info.get('constants', meta.get('constants', 'n/a')))}</b>. "
              f"{esc(meta.get('description', ''))}</p>",
              f"<p>Outcome: <span class=\"{'ok' if ok else 'bad'}\">{esc(result.outcome)}</span>; propellant used "
-             f"{esc(_num(result.propellant_used_kg, '{:.0f}', 'kg'))}.</p>",
+             f"{esc(_kg(result.propellant_used_kg))}.</p>",
              "<h2>Event timeline</h2>",
-             _table(["event", "t [s]", "altitude [m]", "altitude rate [m/s]", "horizontal velocity [m/s]",
-                     "range to site [m]", "mass [kg]", "thrust [%]"],
-                    [(x["name"], _num(x["t"]), _num(x["altitude_m"]), _num(x["altitude_rate_mps"], "{:.2f}"),
-                      _num(x["horizontal_velocity_mps"], "{:.2f}"), _num(x["range_to_site_m"]),
-                      _num(x["mass_kg"], "{:.0f}"), _num(x["thrust_pct"])) for x in result.events]),
+             _table(["event", "t [s]", "altitude", "altitude rate", "horizontal velocity",
+                     "range to site", "mass", "thrust [%]"],
+                    [(x["name"], _num(x["t"]), _len(x["altitude_m"]), _speed(x["altitude_rate_mps"]),
+                      _speed(x["horizontal_velocity_mps"]), _len(x["range_to_site_m"]),
+                      _kg(x["mass_kg"]), _num(x["thrust_pct"])) for x in result.events]),
              "<h2>Touchdown</h2>",
              _table(["quantity", "value"], [
-                 ("vertical velocity", _num(result.touchdown.get("vertical_velocity_mps"), "{:.2f}", "m/s")),
-                 ("horizontal velocity", _num(result.touchdown.get("horizontal_velocity_mps"), "{:.2f}", "m/s")),
+                 ("vertical velocity", _speed(result.touchdown.get("vertical_velocity_mps"))),
+                 ("horizontal velocity", _speed(result.touchdown.get("horizontal_velocity_mps"))),
                  ("tilt from vertical", _num(result.touchdown.get("tilt_deg"), "{:.1f}", "deg")),
-                 ("miss distance", _num(result.touchdown.get("miss_distance_m"), "{:.1f}", "m")),
-                 ("propellant remaining", _num(result.touchdown.get("propellant_remaining_kg"), "{:.0f}", "kg"))]),
+                 ("miss distance", _len(result.touchdown.get("miss_distance_m"))),
+                 ("propellant remaining", _kg(result.touchdown.get("propellant_remaining_kg")))]),
              "<h2>This flight and R-695's typical values</h2>",
              _table(["quantity", "this flight", "R-695 typical"], flight_comparison(result)),
              "<h2>Program alarms</h2>",
@@ -160,7 +185,7 @@ def campaign_html(outdir) -> str:
 
     m = read_manifest(outdir)
     df = load_runs(outdir)
-    s = summarize(df)
+    s = summarize(df, outdir)
     title = "apollo-descent campaign"
     lo, hi = s["success_ci95"]
     parts = [f"<h1>{esc(title)}</h1>",
@@ -175,25 +200,59 @@ def campaign_html(outdir) -> str:
     if "landing" in s:
         L = s["landing"]  # noqa: N806
         parts += ["<h2>Landing dispersion</h2>", _table(["quantity", "value"], [
-            ("landings", L["n"]), ("mean downrange / crossrange", f"{L['mean_downrange_m']:.1f} / "
-                                                                  f"{L['mean_crossrange_m']:.1f} m"),
+            ("landings", L["n"]), ("mean downrange / crossrange", f"{_len(L['mean_downrange_m'])} / "
+                                                                  f"{_len(L['mean_crossrange_m'])}"),
             ("1-sigma downrange / crossrange", f"{L['sigma_downrange_m']:.1f} / {L['sigma_crossrange_m']:.1f} m"),
             ("1-sigma ellipse semi-axes", f"{L['ellipse_1sigma_m'][0]:.1f} x {L['ellipse_1sigma_m'][1]:.1f} m"),
             ("3-sigma ellipse semi-axes", f"{L['ellipse_3sigma_m'][0]:.1f} x {L['ellipse_3sigma_m'][1]:.1f} m"),
-            ("CEP", f"{L['CEP_m']:.1f} m"), ("largest miss", f"{L['max_miss_m']:.1f} m")]),
+            ("CEP", _len(L["CEP_m"])), ("largest miss", _len(L["max_miss_m"]))]),
             "<h2>Propellant and touchdown</h2>",
-            _table(["quantity", "value"], [("propellant remaining " + k, f"{v:.0f} kg")
+            _table(["quantity", "value"], [("propellant remaining, " + _STAT.get(k, k), _kg(v))
                                            for k, v in s["propellant_remaining_kg"].items()]
-                   + [(f"{c} {k}", f"{s[c][k]:.2f}") for c in ("vertical_velocity_mps", "horizontal_velocity_mps",
-                                                               "tilt_deg") for k in ("mean", "std", "p99", "max")])]
-    if s["influence"]:
-        parts += ["<h2>Most influential dispersed inputs</h2>",
-                  _table(["input", "rank corr. with failure", "rank corr. with landing point"],
-                         [(r["input"], f"{r['corr_failure']:+.2f}", f"{r['corr_miss']:+.2f}") for r in s["influence"]])]
+                   + [(f"{label}, {_STAT[k]}", fmt(s[c][k])) for c, label, fmt in (
+                       ("vertical_velocity_mps", "|vertical velocity| at touchdown", _speed),
+                       ("horizontal_velocity_mps", "horizontal velocity at touchdown", _speed),
+                       ("tilt_deg", "tilt at touchdown", lambda v: f"{v:.2f} deg"))
+                      for k in ("mean", "std", "p99", "max")])]
+    parts += _campaign_readable(s)
     parts.append("<h2>Plots</h2>")
     for name, cap, fig in figures(df, s):
         parts.append(f'<figure id="{esc(name)}">{_svg(fig)}<figcaption>{esc(cap)}</figcaption></figure>')
     return _page(title, "".join(parts))
+
+
+_STAT = {"mean": "mean", "std": "standard deviation", "p99": "99th percentile", "max": "largest", "min": "smallest",
+         "p1": "1st percentile", "p5": "5th percentile", "p50": "median", "p95": "95th percentile"}
+
+
+def _campaign_readable(s: dict) -> list[str]:
+    """Breakdown by outcome, the sensitivity ranking (with units) and the runs to look at."""
+    from ..campaign.sensitivity import with_unit
+
+    parts = []
+    if s.get("breakdown"):
+        parts += ["<h2>Outcomes</h2>", _table(["outcome", "runs", "share", "95 % interval", "program alarms (runs)"], [
+            (r["outcome"], r["runs"], f"{100 * r['share']:.1f} %",
+             f"{100 * r['ci95'][0]:.1f}-{100 * r['ci95'][1]:.1f} %",
+             ", ".join(f"{k}: {v}" for k, v in sorted(r["alarms"].items())) or "none") for r in s["breakdown"]],
+            left=(0, 4))]
+    if s.get("influence"):
+        parts += ["<h2>What the outcome and the miss depend on</h2>",
+                  "<p>Mutual information between each dispersed input and the outcome (a category) and the miss "
+                  "distance of the runs that came down, in bits, and the share of the outcome's (the miss's) "
+                  "entropy that knowing the input removes. Unlike a rank correlation it sees V-shaped relations "
+                  "and inputs that cause different failures at their two ends.</p>",
+                  _table(["input [SI unit]", "outcome [bits]", "share", "miss [bits]", "share"],
+                         [(with_unit(r["input"]), f"{r['mi_outcome_bits']:.3f}", f"{100 * r['share_outcome']:.1f} %",
+                           f"{r['mi_miss_bits']:.3f}", f"{100 * r['share_miss']:.1f} %") for r in s["influence"]])]
+    if s.get("notable"):
+        parts += ["<h2>Runs to look at</h2>",
+                  _table(["run", "outcome", "why", "inputs that stand out (z-score)", "fly it again"],
+                         [(r["run_id"], r["outcome"], r["why"],
+                           "; ".join(f"{k} = {v:.4g}{' ' + u if u else ''} (z {z:+.1f})"
+                                     for k, v, z, u in r["standout"])
+                           or "none beyond 2 sigma", r["replay"]) for r in s["notable"]], left=(1, 2, 3, 4))]
+    return parts
 
 
 def load_flight(outdir):
@@ -238,14 +297,30 @@ def save_flight(result, outdir, meta: dict) -> Path:
     return p
 
 
-def write_report(outdir, path=None) -> Path:
-    """The report of a flight (fly --out) or campaign (montecarlo --out) directory."""
+def interactive_path(report_path) -> Path:
+    """Where the interactive report goes beside a report file: DIR/interactive.html beside
+    DIR/report.html, else NAME.interactive.html."""
+    p = Path(report_path)
+    return p.with_name("interactive.html") if p.name == "report.html" else p.with_name(p.stem + ".interactive.html")
+
+
+def write_report(outdir, path=None, result=None, meta=None, interactive: bool = True) -> Path:
+    """The report of a flight (fly --out) or campaign (montecarlo --out) directory; returns its path.
+
+    ``result`` (and ``meta``): the flight just flown, so that its figures, already drawn for the
+    PNGs, are not drawn again (else it is read from DIR). With ``interactive`` the interactive
+    report (:mod:`apollo_descent.report.interactive`) is written beside it (:func:`interactive_path`)."""
     d = Path(outdir)
     path = Path(path) if path else d / "report.html"
     if (d / "manifest.json").is_file():
         text = campaign_html(d)
     else:
-        r, meta = load_flight(d)
-        text = flight_html(r, meta)
+        if result is None:
+            result, meta = load_flight(d)
+        text = flight_html(result, meta or {})
     path.write_text(text, encoding="utf-8")
+    if interactive:
+        from .interactive import write_interactive
+
+        write_interactive(d, interactive_path(path), result=result, meta=meta)
     return path

@@ -96,6 +96,24 @@ class Result:
 
         return pd.DataFrame({k: np.asarray(v) for k, v in self.history_arrays.items()})
 
+    # -- display (notebooks, the REPL): report/display.py --------------------------------------------
+    def __repr__(self) -> str:
+        from ..report.display import result_repr
+
+        return result_repr(self)
+
+    def _repr_html_(self) -> str:
+        from ..report.display import result_html
+
+        return result_html(self)
+
+    def plot(self, kind: str = "profile"):
+        """A matplotlib Figure of this descent: ``profile`` (default), ``thrust``, ``altitude_rate``,
+        ``attitude``, ``propellant``, ``radar`` or ``navigation`` (the plots of ``fly --out``)."""
+        from ..report.display import result_plot
+
+        return result_plot(self, kind)
+
 
 def _clean(x):
     """JSON-safe scalar: numpy -> Python, NaN -> None (never a silent NaN in output)."""
