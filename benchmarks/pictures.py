@@ -84,10 +84,11 @@ def _time(tree, name, args, repeat) -> tuple[float, float]:
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--base", type=Path, help="a baseline checkout to time in the same run")
+    ap.add_argument("--this", type=Path, default=HERE, help="the checkout to time (default: this one)")
     ap.add_argument("--repeat", type=int, default=3)
     ap.add_argument("--runs", type=int, default=10_000, help="rows of the campaign summarised")
     a = ap.parse_args(argv)
-    trees = ([("base", a.base.resolve())] if a.base else []) + [("this", HERE)]
+    trees = ([("base", a.base.resolve())] if a.base else []) + [("this", a.this.resolve())]
     work = Path(tempfile.mkdtemp(prefix="bench-pictures-"))
     try:
         for name, tree in trees:  # warm numba's cache of each checkout (not timed)

@@ -351,7 +351,7 @@ def _fly(args, out, err) -> int:
     summary = result.summary
     meta = {"source": getattr(scenario, "source", ""), "description": getattr(scenario, "description", ""),
             "constants": getattr(scenario, "constants_name", ""), "scenario_raw": getattr(scenario, "raw", {})}
-    files = write_outputs(result, outdir, meta) if outdir is not None else []
+    files = write_outputs(result, outdir, meta, svg=args.report) if outdir is not None else []
     if args.report and outdir is not None:
         from apollo_descent.report.html import interactive_path, write_report
 
@@ -631,7 +631,7 @@ def _check_outdir(path: str, force: bool) -> Path:
     return outdir
 
 
-def write_outputs(result, outdir, meta: dict | None = None) -> list[Path]:
+def write_outputs(result, outdir, meta: dict | None = None, svg: bool = False) -> list[Path]:
     """Write the time histories, the summary, result.json (what 'report' needs) and the plots of
     ``result`` into ``outdir``."""
     from apollo_descent.report.html import save_flight
@@ -645,7 +645,7 @@ def write_outputs(result, outdir, meta: dict | None = None) -> list[Path]:
     history.to_csv(csv, index=False)
     summary.write_text(json.dumps(result.summary, indent=2) + "\n", encoding="utf-8")
     saved = save_flight(result, outdir, meta or {})
-    return [parquet, csv, summary, saved, *flight_plots(result, outdir)]
+    return [parquet, csv, summary, saved, *flight_plots(result, outdir, svg=svg)]
 
 
 def _constant_set_name(scenario, result) -> str:

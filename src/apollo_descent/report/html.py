@@ -143,7 +143,7 @@ def flight_comparison(result) -> list[tuple[str, str, str]]:
 
 def flight_html(result, meta: dict | None = None) -> str:
     """The HTML text of a flight report."""
-    from .plots import flight_figures
+    from .plots import flight_svgs
 
     meta = meta or {}
     title = f"apollo-descent flight: {result.scenario}"
@@ -173,8 +173,8 @@ def flight_html(result, meta: dict | None = None) -> str:
              (_table(["code", "t [s]"], [(a["code"], _num(a["t"])) for a in result.alarms]) if result.alarms
               else "<p>No program alarms.</p>"),
              "<h2>Plots</h2>"]
-    for name, caption, fig in flight_figures(result):
-        parts.append(f'<figure id="{esc(name[:-4])}">{_svg(fig)}<figcaption>{esc(caption)}</figcaption></figure>')
+    for name, caption, svg in flight_svgs(result):
+        parts.append(f'<figure id="{esc(name[:-4])}">{svg}<figcaption>{esc(caption)}</figcaption></figure>')
     return _page(title, "".join(parts))
 
 

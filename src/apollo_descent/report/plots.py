@@ -45,36 +45,97 @@ PLOT_TITLES = ("descent profile (cf. R-695 Fig 2)", "thrust and guidance thrust 
 
 
 _LAST: list = [None, None]  # [result, figures]: the figures of the last result drawn (drawn once, saved twice)
+_SVG: list = [None, None]  # [result, {file name: svg text}] drawn by flight_plots(..., svg=True)
 
 
 def flight_figures(result) -> list:
     """(file name, title, matplotlib Figure) of each flight plot, in the order of PLOT_FILES.
 
-    The figures of the last result drawn are kept, so that the PNGs (``fly --out``) and the SVGs of
-    the HTML report (``--report``) come from the same figures, drawn once."""
+    The figures of the last result drawn here are kept, so that asking again costs nothing."""
     if _LAST[0] is result:
         return _LAST[1]
     h = _History(result)
-    makers = (_profile, _thrust, _altitude_rate, _attitude, _propellant, _radar, _navigation)
-    figs = [(name, title, make(h)) for name, title, make in zip(PLOT_FILES, PLOT_TITLES, makers, strict=True)]
+    figs = [(name, title, make(h)) for name, title, make in zip(PLOT_FILES, PLOT_TITLES, _MAKERS, strict=True)]
     _LAST[:] = [result, figs]
     return figs
 
 
-def flight_plots(result, outdir) -> list[Path]:
+def plot_workers() -> int:
+    """Processes that draw a flight's figures: ``$APOLLO_DESCENT_PLOT_WORKERS``, else up to 4 of the
+    CPUs this process may use; 1 (in this process) where processes cannot be forked."""
+    import multiprocessing as mp
+    import os
+
+    env = os.environ.get("APOLLO_DESCENT_PLOT_WORKERS", "").strip()
+    if env.isdigit() and int(env) >= 1:
+        n = int(env)
+    else:
+        try:
+            n = len(os.sched_getaffinity(0))
+        except (AttributeError, OSError):
+            n = os.cpu_count() or 1
+        n = min(n, 4)
+    return n if n > 1 and "fork" in mp.get_all_start_methods() else 1
+
+
+def _draw(job):
+    """Draw the named figures of a result, write their PNGs and/or return their SVG text."""
+    result, names, png_dir, svg = job
+    from .style import svg_text
+
+    h = _History(result)
+    out = []
+    for name in names:
+        fig = _MAKERS[PLOT_FILES.index(name)](h)
+        if png_dir is not None:
+            save_png(fig, Path(png_dir) / name)
+        out.append((name, svg_text(fig) if svg else None))
+    return out
+
+
+def render_flight(result, png_dir=None, svg: bool = False, workers: int | None = None) -> dict:
+    """Draw every flight figure once; write its PNG into ``png_dir`` (if given) and return
+    {file name: SVG text or None}. The figures are shared among :func:`plot_workers` forked
+    processes (matplotlib's drawing is the cost: one figure ~0.3 s; benchmarks/pictures.py)."""
+    workers = plot_workers() if workers is None else max(1, int(workers))
+    if png_dir is not None:
+        Path(png_dir).mkdir(parents=True, exist_ok=True)
+    # heaviest first, dealt round-robin: each worker gets a similar share
+    order = ["profile.png", "navigation.png", "radar.png", "attitude.png", "propellant.png", "altitude_rate.png",
+             "thrust.png"]
+    chunks = [order[i::workers] for i in range(workers) if order[i::workers]]
+    if len(chunks) == 1:
+        done = _draw((result, chunks[0], png_dir, svg))
+    else:
+        import multiprocessing as mp
+
+        jobs = [(result, c, None if png_dir is None else str(png_dir), svg) for c in chunks]
+        with mp.get_context("fork").Pool(len(chunks)) as pool:
+            first = pool.map_async(_draw, jobs[1:])
+            done = _draw(jobs[0]) + [x for part in first.get() for x in part]  # this process draws a share too
+    svgs = dict(done)
+    if svg:
+        _SVG[:] = [result, svgs]
+    return {name: svgs[name] for name in PLOT_FILES}
+
+
+def flight_svgs(result) -> list[tuple[str, str, str]]:
+    """(file name, title, SVG text) of each flight plot: those drawn with the PNGs when
+    ``flight_plots(..., svg=True)`` drew this very result, else drawn now."""
+    svgs = _SVG[1] if _SVG[0] is result else render_flight(result, svg=True)
+    return [(name, title, svgs[name]) for name, title in zip(PLOT_FILES, PLOT_TITLES, strict=True)]
+
+
+def flight_plots(result, outdir, svg: bool = False) -> list[Path]:
     """Write the PNG plots of ``result`` (a :class:`~apollo_descent.sim.result.Result`) into ``outdir``.
 
     Returns the paths written, in the order of :data:`PLOT_FILES`. ``outdir`` is created if needed;
-    existing files of the same names are replaced.
+    existing files of the same names are replaced. With ``svg`` the SVG text of each figure is kept
+    too, from the same drawing, for the HTML report that follows (:func:`flight_svgs`).
     """
     outdir = Path(outdir)
-    outdir.mkdir(parents=True, exist_ok=True)
-    paths = []
-    for name, _title, fig in flight_figures(result):
-        path = outdir / name
-        save_png(fig, path)
-        paths.append(path)
-    return paths
+    render_flight(result, outdir, svg=svg)
+    return [outdir / name for name in PLOT_FILES]
 
 
 # -- data -----------------------------------------------------------------------------------------
@@ -526,6 +587,9 @@ def _navigation(h: _History):
                       fontsize=7, rotation=90, va="bottom", color="0.3")
     _phase_legend(fig, h)
     return fig
+
+
+_MAKERS = (_profile, _thrust, _altitude_rate, _attitude, _propellant, _radar, _navigation)
 
 
 def comparison_plot(runs, path) -> Path:
