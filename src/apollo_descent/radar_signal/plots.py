@@ -20,12 +20,10 @@ PLOT_FILES = ("spectrum.png", "sawtooth.png", "tracker_error.png")
 
 
 def _figure(w, h):
-    from matplotlib.backends.backend_agg import FigureCanvasAgg
-    from matplotlib.figure import Figure
+    """A figure in the package's one style (report/style.py: fonts, grid, colours, Agg canvas)."""
+    from ..report.style import figure
 
-    fig = Figure(figsize=(w, h), dpi=100)
-    FigureCanvasAgg(fig)
-    return fig
+    return figure(w, h, layout=None)  # each figure calls tight_layout itself
 
 
 def _psd(x, fs, nseg=4096):
@@ -139,6 +137,8 @@ def write_plots(scene, outdir) -> list[Path]:
     for name, make in zip(PLOT_FILES, (spectrum_figure, sawtooth_figure, tracker_figure), strict=True):
         fig = make(scene)
         path = outdir / name
-        fig.savefig(path)
+        from ..report.style import save_png
+
+        save_png(fig, path)
         paths.append(path)
     return paths

@@ -25,6 +25,17 @@ def _decimals(fmt: str) -> int:
     return int(fmt[i + 1]) if i >= 0 and fmt[i + 1].isdigit() else 0
 
 
+def _dist(x) -> str:
+    """A distance: metres below 10 km, kilometres above ('1466.2 km', not '1466157.4 m')."""
+    try:
+        v = float(x)
+    except (TypeError, ValueError):
+        return "n/a"
+    if not math.isfinite(v):
+        return "n/a"
+    return f"{v / 1000.0:.1f} km" if abs(v) >= 10_000.0 else f"{_f(v)} m"
+
+
 def _touchdown_line(r) -> str:
     td = r.touchdown
     return (f"vertical {_f(td.get('vertical_velocity_mps'), '{:.2f}')} m/s, horizontal "
@@ -41,7 +52,7 @@ def result_repr(r) -> str:
     for e in r.events:
         lines.append(f"  {str(e.get('name')):24s} t {_f(e.get('t')):>7s} s  altitude {_f(e.get('altitude_m')):>9s} m  "
                      f"rate {_f(e.get('altitude_rate_mps'), '{:.2f}'):>7s} m/s  "
-                     f"range {_f(e.get('range_to_site_m')):>10s} m")
+                     f"range {_dist(e.get('range_to_site_m')):>10s}")
     if r.alarms:
         lines.append("  alarms: " + ", ".join(f"{a['code']} at t {_f(a['t'])} s" for a in r.alarms))
     return "\n".join(lines)

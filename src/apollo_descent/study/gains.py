@@ -197,8 +197,6 @@ def gains_note(table, redesignation) -> str:
 
 def plot_gains_study(study: GainsStudy, outdir) -> list[Path]:
     """Heat maps of the plane, one row per T criterion; the explicit point is starred."""
-    from matplotlib.backends.backend_agg import FigureCanvasAgg
-    from matplotlib.figure import Figure
 
     t = study.table
     crits = list(dict.fromkeys(t["criterion"]))
@@ -206,8 +204,9 @@ def plot_gains_study(study: GainsStudy, outdir) -> list[Path]:
                ("miss_m", "touchdown miss [m]")]
     if study.redesignation is not None:
         metrics += [("penalty_kg", "redesignation penalty [kg]"), ("tau_pos_s", "1/e time, position [s]")]
-    fig = Figure(figsize=(3.6 * len(metrics) + 0.5, 3.4 * len(crits) + 0.6), dpi=110, layout="constrained")
-    FigureCanvasAgg(fig)
+    from ..report.style import figure as _style_figure
+
+    fig = _style_figure(3.6 * len(metrics) + 0.5, 3.4 * len(crits) + 0.6)
     axes = fig.subplots(len(crits), len(metrics), squeeze=False)
     fig.suptitle("implicit guidance-parameter plane (Eqs 5-6), P64; * = explicit point K_R 12, K_V -6; "
                  "x = not landed")
@@ -235,7 +234,10 @@ def plot_gains_study(study: GainsStudy, outdir) -> list[Path]:
                     if fail[a, b]:
                         ax.plot(b, a, "x", color="#d62728", ms=8, mew=2)
                     elif np.isfinite(Z[a, b]):
-                        ax.text(b, a, f"{Z[a, b]:.0f}", ha="center", va="center", fontsize=6, color="w")
+                        # dark text on the light (yellow) end of viridis, white on the dark end
+                        r_, g_, b_, _ = im.cmap(im.norm(Z[a, b]))
+                        ink = "k" if 0.299 * r_ + 0.587 * g_ + 0.114 * b_ > 0.5 else "w"
+                        ax.text(b, a, f"{Z[a, b]:.0f}", ha="center", va="center", fontsize=6, color=ink)
             ex = d[d["explicit_point"]]
             if not ex.empty:
                 ax.plot(pts.index(ex.iloc[0]["P_over_T"]), zs.index(ex.iloc[0]["zeta"]), "*", color="#ff7f0e",
