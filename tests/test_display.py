@@ -7,11 +7,11 @@ import dataclasses
 
 import numpy as np
 import pytest
-from test_plots import fake_result
 
 from apollo_descent import api
 from apollo_descent.errors import InputError
 from apollo_descent.report.style import decimate_indices, si_feet
+from test_plots import fake_result
 
 
 def test_repr_is_readable():
