@@ -66,11 +66,11 @@ def test_notable_runs_list_failures_with_standout_inputs_and_replay():
     assert failed and all(r["outcome"] != "landed" for r in failed)
     r0 = failed[0]
     assert r0["replay"] == f"apollo-descent fly --from-campaign mc/a11 --run {r0['run_id']} --out run{r0['run_id']}"
-    # a failure comes from |vehicle.mass| > 1.3 sigma-ish: it stands out when its z is above 2
+    # a failure comes from |vehicle.mass| > 1.3: it stands out when its |z| is 1.5 or more
     x = df.loc[df.run_id == r0["run_id"], "in.vehicle.mass"].iloc[0]
     z = (x - df["in.vehicle.mass"].mean()) / df["in.vehicle.mass"].std(ddof=0)
     names = [s[0] for s in r0["standout"]]
-    assert ("vehicle.mass" in names) == (abs(z) >= 2.0)
+    assert ("vehicle.mass" in names) == (abs(z) >= 1.5)
     worst = [r for r in rows if r["why"].startswith("largest miss")]
     largest = df[df.outcome == "landed"].sort_values("miss_distance_m").run_id.iloc[-1]
     assert worst and worst[0]["run_id"] == int(largest)

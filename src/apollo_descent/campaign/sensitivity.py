@@ -138,7 +138,7 @@ def replay_command(campaign_dir, run_id: int) -> str:
     return f"apollo-descent fly --from-campaign {shlex.quote(str(campaign_dir))} --run {rid} --out run{rid}"
 
 
-def standout_inputs(df, row_index, k: int = 3, z_min: float = 2.0) -> list[tuple[str, float, float, str]]:
+def standout_inputs(df, row_index, k: int = 3, z_min: float = 1.5) -> list[tuple[str, float, float, str]]:
     """The (at most ``k``) numeric inputs of one run furthest from the campaign's mean, as
     (input, value, z-score, unit), |z| >= ``z_min``, largest first."""
     out = []

@@ -149,6 +149,13 @@ def _readable_lines(s: dict) -> list[str]:
     from .sensitivity import with_unit
 
     lines = []
+    if s.get("breakdown"):
+        lines.append("by outcome (runs, share, 95 % interval, program alarms):")
+        for r in s["breakdown"]:
+            lo, hi = r["ci95"]
+            al = ", ".join(f"{k} in {v}" for k, v in sorted(r["alarms"].items())) or "no alarms"
+            lines.append(f"  {r['outcome']:18s} {r['runs']:6d}  {100 * r['share']:5.1f} % "
+                         f"({100 * lo:.1f}-{100 * hi:.1f} %)  {al}")
     if s.get("influence"):
         lines.append("what the outcome and the miss depend on (mutual information in bits, and the share of the "
                      "outcome's / the miss's entropy it explains):")

@@ -251,7 +251,7 @@ def _campaign_readable(s: dict) -> list[str]:
                          [(r["run_id"], r["outcome"], r["why"],
                            "; ".join(f"{k} = {v:.4g}{' ' + u if u else ''} (z {z:+.1f})"
                                      for k, v, z, u in r["standout"])
-                           or "none beyond 2 sigma", r["replay"]) for r in s["notable"]], left=(1, 2, 3, 4))]
+                           or "none beyond 1.5 sigma", r["replay"]) for r in s["notable"]], left=(1, 2, 3, 4))]
     return parts
 
 
