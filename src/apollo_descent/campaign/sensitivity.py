@@ -101,8 +101,8 @@ def sensitivity(df, top: int | None = None) -> list[dict]:
     ``share_outcome`` and ``share_miss`` (fractions of the entropy explained), and ``score``
     (the larger share, the ranking key)."""
     cols = [c for c in df.columns if c.startswith("in.")]
-    outcome = df["outcome"].astype(str).to_numpy()
-    h_out = _entropy(np.unique(outcome, return_inverse=True)[1].ravel()) if len(df) else 0.0
+    outcome = np.unique(df["outcome"].astype(str).to_numpy(), return_inverse=True)[1].ravel()  # codes
+    h_out = _entropy(outcome) if len(df) else 0.0
     down = df["outcome"].isin(DOWN).to_numpy()
     miss = df["miss_distance_m"].to_numpy(float) if "miss_distance_m" in df else np.full(len(df), np.nan)
     mok = down & np.isfinite(miss)
@@ -138,20 +138,27 @@ def replay_command(campaign_dir, run_id: int) -> str:
     return f"apollo-descent fly --from-campaign {shlex.quote(str(campaign_dir))} --run {rid} --out run{rid}"
 
 
-def standout_inputs(df, row_index, k: int = 3, z_min: float = 1.5) -> list[tuple[str, float, float, str]]:
+def _input_stats(df) -> dict:
+    """{column: (values, mean, standard deviation)} of the numeric inputs that vary."""
+    stats = {}
+    for c in (c for c in df.columns if c.startswith("in.")):
+        if df[c].dtype.kind not in "fiu":
+            continue
+        v = df[c].to_numpy(float)
+        sd = float(np.nanstd(v))
+        if sd > 0:
+            stats[c] = (v, float(np.nanmean(v)), sd)
+    return stats
+
+
+def standout_inputs(df, row_index, k: int = 3, z_min: float = 1.5, stats=None) -> list[tuple[str, float, float, str]]:
     """The (at most ``k``) numeric inputs of one run furthest from the campaign's mean, as
     (input, value, z-score, unit), |z| >= ``z_min``, largest first."""
+    stats = _input_stats(df) if stats is None else stats
     out = []
-    for c in (c for c in df.columns if c.startswith("in.")):
-        col = df[c]
-        if col.dtype.kind not in "fiu":
-            continue
-        v = col.to_numpy(float)
-        sd = np.nanstd(v)
-        if not sd > 0:
-            continue
-        x = float(col.iloc[row_index])
-        z = (x - np.nanmean(v)) / sd
+    for c, (v, mean, sd) in stats.items():
+        x = float(v[row_index])
+        z = (x - mean) / sd
         if abs(z) >= z_min:
             out.append((c[3:], x, float(z), input_unit(c)))
     out.sort(key=lambda r: -abs(r[2]))
@@ -164,6 +171,7 @@ def notable_runs(df, campaign_dir=".", n_failed: int = 10, n_worst: int = 3) -> 
     ``run_id``, ``outcome``, ``why`` (what makes it notable), ``standout`` (see
     :func:`standout_inputs`) and ``replay`` (the command to fly it again)."""
     rows, seen = [], set()
+    stats = _input_stats(df)
 
     def add(i, why):
         rid = int(df["run_id"].iloc[i])
@@ -171,7 +179,7 @@ def notable_runs(df, campaign_dir=".", n_failed: int = 10, n_worst: int = 3) -> 
             return
         seen.add(rid)
         rows.append({"run_id": rid, "outcome": str(df["outcome"].iloc[i]), "why": why,
-                     "standout": standout_inputs(df, i), "replay": replay_command(campaign_dir, rid)})
+                     "standout": standout_inputs(df, i, stats=stats), "replay": replay_command(campaign_dir, rid)})
 
     failed = np.flatnonzero(~df["outcome"].isin(SAFE).to_numpy())
     for i in failed[:n_failed]:

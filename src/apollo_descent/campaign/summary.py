@@ -195,13 +195,15 @@ def figures(df, s: dict) -> list:
     from matplotlib.patches import Ellipse
 
     from ..report.style import figure as _figure
+    from ..report.style import fixed_margins
     from .sensitivity import with_unit
 
     colors = {"landed": "#2ca02c", "hard_landing": "#ff7f0e", "crashed": "#d62728", "out_of_propellant": "#9467bd",
               "aborted": "#7f7f7f", "error": "#000000"}
     figs = []
-    fig = _figure(8.5, 7.5)
+    fig = _figure(8.5, 7.5, layout=None)
     ax = fig.subplots()
+    fixed_margins(fig, right=0.4, top=0.5)
     for outcome, g in df.groupby("outcome"):
         ax.plot(g["landing_downrange_m"], g["landing_crossrange_m"], ".", ms=4, color=colors.get(outcome, "c"),
                 label=f"{outcome} ({len(g)})")
@@ -223,8 +225,9 @@ def figures(df, s: dict) -> list:
     ax.set_title(f"landing dispersion, {s['runs']} runs: {100 * s['success_rate']:.1f} % landed safely")
     figs.append(("landing", FIGURE_CAPTIONS["landing"], fig))
 
-    fig = _figure(10, 7)
+    fig = _figure(10, 7, layout=None)
     axes = fig.subplots(2, 2).ravel()
+    fixed_margins(fig, top=0.6)
     ok = df[df["outcome"].isin(("landed", "hard_landing"))]
     for ax, (col, label, absval) in zip(axes, (
             ("propellant_remaining_kg", "propellant remaining at touchdown [kg]", False),
@@ -243,8 +246,9 @@ def figures(df, s: dict) -> list:
     figs.append(("histograms", FIGURE_CAPTIONS["histograms"], fig))
 
     infl = [r for r in s["influence"] if df[f"in.{r['input']}"].dtype.kind in "fiu"][:4]
-    fig = _figure(10, 3.2 * max(1, (len(infl) + 1) // 2))
+    fig = _figure(10, 3.2 * max(1, (len(infl) + 1) // 2), layout=None)
     axes = np.atleast_1d(fig.subplots(max(1, (len(infl) + 1) // 2), 2)).ravel()
+    fixed_margins(fig, top=0.75, hgap=0.85)
     for ax, r in zip(axes, infl, strict=False):
         x = df[f"in.{r['input']}"].to_numpy(float)
         for outcome, g in df.groupby("outcome"):

@@ -120,3 +120,21 @@ def si_feet(meters, digits: int | None = None) -> str:
         si = f"{v:.2f} m"
     fts = f"{ft:,.0f} ft" if abs(ft) >= 100.0 else (f"{ft:.1f} ft" if abs(ft) >= 10.0 else f"{ft:.2f} ft")
     return f"{si} ({fts})".replace(",", "\u2009")  # thin-space thousands: 1 466 km
+
+
+def fixed_margins(fig, left: float = 0.85, right: float = 0.3, top: float = 0.65, bottom: float = 0.6,
+                  hgap: float = 0.75, wgap: float = 0.8) -> None:
+    """Place a figure's subplot grid with margins and gaps in inches (instead of a layout engine,
+    which draws the figure an extra time to measure it)."""
+    w, h = fig.get_size_inches()
+    gs = None
+    for ax in fig.axes:
+        ss = ax.get_subplotspec()
+        if ss is not None:
+            gs = ss.get_gridspec()
+            break
+    nrows, ncols = gs.get_geometry() if gs is not None else (1, 1)
+    ax_h = (h - top - bottom - (nrows - 1) * hgap) / nrows
+    ax_w = (w - left - right - (ncols - 1) * wgap) / ncols
+    fig.subplots_adjust(left=left / w, right=1.0 - right / w, top=1.0 - top / h, bottom=bottom / h,
+                        hspace=hgap / ax_h if nrows > 1 else 0.2, wspace=wgap / ax_w if ncols > 1 else 0.2)
