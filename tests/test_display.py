@@ -72,3 +72,14 @@ def test_decimation_keeps_what_must_not_vanish():
     assert idx[0] == 0 and idx[-1] == 9999 and {3, 5, 7} <= set(idx.tolist())
     assert len(idx) <= 110 and np.all(np.diff(idx) > 0)
     assert len(decimate_indices(50, keep, max_points=100)) == 50
+
+
+def test_interactive_page_is_self_contained_and_escaped():
+    from apollo_descent.report.interactive import flight_interactive_html
+
+    r = fake_result(p65=True)
+    r.scenario = "x</script><script>alert(1)</script>"
+    page = flight_interactive_html(r, {"source": "<i>src</i>"})
+    assert "<script>alert" not in page and "</script><script>alert" not in page
+    assert "<script src" not in page and "https://" not in page.split("<script>")[0]  # nothing fetched
+    assert page.count("<script>") == 2  # plotly.js and the page's own script

@@ -114,6 +114,9 @@ def test_flight_report_renders(browser, tmp_path, capsys):
     assert main(["fly", str(evil), "--out", str(out), "--report"]) == 0
     html = (out / "report.html").read_text()
     assert "<script>" not in html and "&lt;script&gt;" in html and "&lt;img" in html
+    # the interactive report beside it, with the same escaping
+    inter = (out / "interactive.html").read_text()
+    assert "<script>alert" not in inter and "x&lt;script&gt;alert(1)&lt;/script&gt;" in inter
     info, errors = _open(browser, out / "report.html", "report-flight.png")
     assert errors == []
     assert info["figures"] == 7 and all(a > 50_000 for a in info["svg_areas"]), info
@@ -125,6 +128,7 @@ def test_flight_report_renders(browser, tmp_path, capsys):
 def test_campaign_report_renders(browser, tmp_path):
     api.monte_carlo(tmp_path / "mc", runs=20, workers=2, batch_size=10)
     assert main(["report", str(tmp_path / "mc")]) == 0
+    assert (tmp_path / "mc" / "interactive.html").is_file()
     info, errors = _open(browser, tmp_path / "mc" / "report.html", "report-campaign.png")
     assert errors == []
     assert info["figures"] == 3 and all(a > 50_000 for a in info["svg_areas"]), info

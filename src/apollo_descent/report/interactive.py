@@ -55,6 +55,13 @@ def _clean(a) -> list:
     return out
 
 
+def _json(data) -> str:
+    """JSON safe inside a <script> element: '<', '>' and '&' as \\u escapes (a scenario named
+    '</script>...' cannot end the script)."""
+    return (json.dumps(data, allow_nan=False).replace("<", "\\u003c").replace(">", "\\u003e")
+            .replace("&", "\\u0026"))
+
+
 def _page(title: str, body: str, script: str) -> str:
     css = """
 body{font-family:system-ui,-apple-system,"Segoe UI",Roboto,sans-serif;margin:16px auto;max-width:1200px;color:#222}
@@ -104,7 +111,7 @@ def flight_interactive_html(result, meta: dict | None = None) -> str:
             "<div class=\"lab\">R3 altitude [ft]</div><div class=\"reg\" id=\"r3\"></div>"
             "<div class=\"lab\" id=\"dskysi\" style=\"margin-top:.6em\"></div></div></div>"
             "<div id=\"series\" class=\"plot\" style=\"height:620px\"></div>")
-    return _page(title, body, "const D = " + json.dumps(data, allow_nan=False) + ";\n" + _script("flight"))
+    return _page(title, body, "const D = " + _json(data) + ";\n" + _script("flight"))
 
 
 def campaign_interactive_html(outdir) -> str:
@@ -138,7 +145,7 @@ def campaign_interactive_html(outdir) -> str:
             f"{len(df)} runs. Hover a landing point for its run and the command that flies it again.</p>"
             "<div id=\"landing\" class=\"plot\" style=\"height:560px\"></div>"
             "<div id=\"sens\" class=\"plot\"></div><div id=\"hist\" class=\"plot\"></div>")
-    return _page(title, body, "const D = " + json.dumps(data, allow_nan=False) + ";\n" + _script("campaign"))
+    return _page(title, body, "const D = " + _json(data) + ";\n" + _script("campaign"))
 
 
 def write_interactive(outdir, path=None, result=None, meta=None) -> Path:
