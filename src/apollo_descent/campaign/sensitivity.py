@@ -27,7 +27,7 @@ SAFE = ("landed",)
 DOWN = ("landed", "hard_landing")
 
 _DIM_UNITS = {"length": "m", "time": "s", "mass": "kg", "force": "N", "speed": "m/s", "acceleration": "m/s²",
-              "angle": "rad", "rate": "rad/s", "angular_accel": "rad/s²", "fraction": "(fraction)",
+              "angle": "rad", "rate": "rad/s", "angular_accel": "rad/s²", "fraction": "fraction",
               "float": "", "int": "", "bool": "", "str": ""}
 
 

@@ -202,9 +202,9 @@ def campaign_html(outdir) -> str:
         parts += ["<h2>Landing dispersion</h2>", _table(["quantity", "value"], [
             ("landings", L["n"]), ("mean downrange / crossrange", f"{_len(L['mean_downrange_m'])} / "
                                                                   f"{_len(L['mean_crossrange_m'])}"),
-            ("1-sigma downrange / crossrange", f"{L['sigma_downrange_m']:.1f} / {L['sigma_crossrange_m']:.1f} m"),
-            ("1-sigma ellipse semi-axes", f"{L['ellipse_1sigma_m'][0]:.1f} x {L['ellipse_1sigma_m'][1]:.1f} m"),
-            ("3-sigma ellipse semi-axes", f"{L['ellipse_3sigma_m'][0]:.1f} x {L['ellipse_3sigma_m'][1]:.1f} m"),
+            ("1-sigma downrange / crossrange", f"{_len(L['sigma_downrange_m'])} / {_len(L['sigma_crossrange_m'])}"),
+            ("1-sigma ellipse semi-axes", f"{_len(L['ellipse_1sigma_m'][0])} x {_len(L['ellipse_1sigma_m'][1])}"),
+            ("3-sigma ellipse semi-axes", f"{_len(L['ellipse_3sigma_m'][0])} x {_len(L['ellipse_3sigma_m'][1])}"),
             ("CEP", _len(L["CEP_m"])), ("largest miss", _len(L["max_miss_m"]))]),
             "<h2>Propellant and touchdown</h2>",
             _table(["quantity", "value"], [("propellant remaining, " + _STAT.get(k, k), _kg(v))
@@ -241,7 +241,9 @@ def _campaign_readable(s: dict) -> list[str]:
                   "<p>Mutual information between each dispersed input and the outcome (a category) and the miss "
                   "distance of the runs that came down, in bits, and the share of the outcome's (the miss's) "
                   "entropy that knowing the input removes. Unlike a rank correlation it sees V-shaped relations "
-                  "and inputs that cause different failures at their two ends.</p>",
+                  "and inputs that cause different failures at their two ends."
+                  + (f" With {s['runs']} runs these estimates are noisy: a few hundred runs or more make them "
+                     "reliable." if s["runs"] < 300 else "") + "</p>",
                   _table(["input [SI unit]", "outcome [bits]", "share", "miss [bits]", "share"],
                          [(with_unit(r["input"]), f"{r['mi_outcome_bits']:.3f}", f"{100 * r['share_outcome']:.1f} %",
                            f"{r['mi_miss_bits']:.3f}", f"{100 * r['share_miss']:.1f} %") for r in s["influence"]])]
