@@ -229,6 +229,7 @@ def plot_gains_study(study: GainsStudy, outdir) -> list[Path]:
             im = ax.imshow(shown, origin="lower", aspect="auto", cmap="viridis", vmin=vmin,
                            vmax=vmax if vmax > vmin else vmin + 1.0)
             fig.colorbar(im, ax=ax, shrink=0.85)
+            ax.grid(False)  # no grid over the cells (the package style grids every axes)
             for a in range(len(zs)):
                 for b in range(len(pts)):
                     if fail[a, b]:
