@@ -62,7 +62,7 @@ def flight_figures(result) -> list:
 
 def plot_workers() -> int:
     """Processes that draw a flight's figures: ``$APOLLO_DESCENT_PLOT_WORKERS``, else up to 4 of the
-    CPUs this process may use; 1 (in this process) where processes cannot be forked."""
+    CPUs this process may use; 1 (in this process) where forking is not safe or not possible."""
     import multiprocessing as mp
     import os
 
@@ -75,7 +75,13 @@ def plot_workers() -> int:
         except (AttributeError, OSError):
             n = os.cpu_count() or 1
         n = min(n, 4)
-    return n if n > 1 and "fork" in mp.get_all_start_methods() else 1
+    # fork only a plain program: not a notebook kernel (its zmq threads), not from a side thread
+    import sys
+    import threading
+
+    safe = ("ipykernel" not in sys.modules and threading.current_thread() is threading.main_thread()
+            and "fork" in mp.get_all_start_methods())
+    return n if n > 1 and safe else 1
 
 
 def _draw(job):
@@ -109,6 +115,15 @@ def render_flight(result, png_dir=None, svg: bool = False, workers: int | None =
     else:
         import multiprocessing as mp
 
+        # import matplotlib before forking: the workers inherit it instead of each importing it
+        import matplotlib.backends.backend_agg  # noqa: F401
+        import matplotlib.backends.backend_svg  # noqa: F401
+        import matplotlib.figure  # noqa: F401
+        import matplotlib.lines  # noqa: F401
+
+        from .style import apply_style
+
+        apply_style()
         jobs = [(result, c, None if png_dir is None else str(png_dir), svg) for c in chunks]
         with mp.get_context("fork").Pool(len(chunks)) as pool:
             first = pool.map_async(_draw, jobs[1:])
