@@ -83,3 +83,16 @@ def test_interactive_page_is_self_contained_and_escaped():
     assert "<script>alert" not in page and "</script><script>alert" not in page
     assert "<script src" not in page and "https://" not in page.split("<script>")[0]  # nothing fetched
     assert page.count("<script>") == 2  # plotly.js and the page's own script
+
+
+def test_figures_drawn_in_workers_equal_those_drawn_here(tmp_path):
+    from apollo_descent.report.plots import PLOT_FILES, flight_svgs, render_flight
+
+    r = fake_result(p65=True)
+    one = render_flight(r, tmp_path / "one", svg=True, workers=1)
+    two = render_flight(r, tmp_path / "two", svg=True, workers=2)
+    for name in PLOT_FILES:
+        assert (tmp_path / "one" / name).read_bytes() == (tmp_path / "two" / name).read_bytes(), name
+        assert one[name].startswith("<svg") and len(two[name]) > 10_000
+    # the report takes the SVGs of that drawing (no second drawing)
+    assert [s for _, _, s in flight_svgs(r)] == [two[n] for n in PLOT_FILES]
