@@ -19,12 +19,12 @@ from .. import __version__
 RESULT_FILE = "result.json"
 
 _CSS = """
-body{font-family:system-ui,-apple-system,"Segoe UI",Roboto,sans-serif;margin:24px auto;max-width:1120px;
+body{font-family:system-ui,-apple-system,"Segoe UI",Roboto,sans-serif;margin:24px auto;max-width:1240px;
 color:#222;line-height:1.4}
 h1{font-size:1.6em;margin-bottom:.2em}h2{font-size:1.25em;border-bottom:2px solid #ddd;padding-bottom:.2em;
 margin-top:1.6em}
-table{border-collapse:collapse;margin:.6em 0;font-size:.92em}th,td{border:1px solid #ccc;padding:3px 8px;
-text-align:right}th{background:#f2f2f2}td.l,th.l{text-align:left}
+table{border-collapse:collapse;margin:.6em 0;font-size:.84em}th,td{border:1px solid #ccc;padding:3px 8px;
+text-align:right;white-space:nowrap}th{background:#f2f2f2}td.l,th.l{text-align:left}
 .meta{color:#555}.ok{color:#2ca02c;font-weight:600}.bad{color:#d62728;font-weight:600}
 figure{margin:1em 0;border:1px solid #eee;padding:6px}figcaption{font-size:.9em;color:#444}
 figure svg{width:100%;height:auto}
@@ -83,7 +83,7 @@ def _speed(x) -> str:
     if not math.isfinite(v):
         return "n/a"
     v = 0.0 if abs(v) < 0.005 else v
-    return f"{v:.2f} m/s ({v / 0.3048:.1f} ft/s)"
+    return f"{v:.1f} m/s ({v / 0.3048:.0f} ft/s)" if abs(v) >= 100.0 else f"{v:.2f} m/s ({v / 0.3048:.1f} ft/s)"
 
 
 def _kg(x) -> str:
