@@ -354,11 +354,11 @@ def _fly(args, out, err) -> int:
     summary = result.summary
     meta = {"source": getattr(scenario, "source", ""), "description": getattr(scenario, "description", ""),
             "constants": getattr(scenario, "constants_name", ""), "scenario_raw": getattr(scenario, "raw", {})}
-    files = write_outputs(result, outdir, meta) if outdir is not None else []
+    files = write_outputs(result, outdir, meta, svg=args.report) if outdir is not None else []
     if args.report and outdir is not None:
-        from apollo_descent.report.html import write_report
+        from apollo_descent.report.html import interactive_path, write_report
 
-        files.append(write_report(outdir))
+        files += [write_report(outdir, result=result, meta=meta), interactive_path(outdir / "report.html")]
     if args.json:
         print(json.dumps(summary), file=out)
         if files:
@@ -427,7 +427,9 @@ def _report(args, out, err) -> int:
         raise InputError(f"report: {args.dir!r} is not a directory (give a 'fly --out' or 'montecarlo --out' DIR)")
     target = _check_outfile(args.out or str(d / "report.html"), args.force)
     path = write_report(d, target)
-    print(f"report written to {path}", file=out)
+    from apollo_descent.report.html import interactive_path
+
+    print(f"report written to {path} (interactive: {interactive_path(path)})", file=out)
     return 0
 
 
@@ -441,7 +443,7 @@ def _montecarlo(args, out, err) -> int:
 
         m = read_manifest(args.dir)
         df = load_runs(args.dir)
-        s = summarize(df)
+        s = summarize(df, args.dir)
         if args.json:
             print(json.dumps(s, default=float), file=out)
         else:
@@ -632,7 +634,7 @@ def _check_outdir(path: str, force: bool) -> Path:
     return outdir
 
 
-def write_outputs(result, outdir, meta: dict | None = None) -> list[Path]:
+def write_outputs(result, outdir, meta: dict | None = None, svg: bool = False) -> list[Path]:
     """Write the time histories, the summary, result.json (what 'report' needs) and the plots of
     ``result`` into ``outdir``."""
     from apollo_descent.report.html import save_flight
@@ -646,7 +648,7 @@ def write_outputs(result, outdir, meta: dict | None = None) -> list[Path]:
     history.to_csv(csv, index=False)
     summary.write_text(json.dumps(result.summary, indent=2) + "\n", encoding="utf-8")
     saved = save_flight(result, outdir, meta or {})
-    return [parquet, csv, summary, saved, *flight_plots(result, outdir)]
+    return [parquet, csv, summary, saved, *flight_plots(result, outdir, svg=svg)]
 
 
 def _constant_set_name(scenario, result) -> str:
