@@ -1,4 +1,4 @@
-"""Solve times of the fuel-optimal descent (ground/optimal.py): the standard case (r695, P64 terminus,
+"""Solve times of the fuel-optimal descent (study/optimal.py): the standard case (r695, P64 terminus,
 R-695's throttling constraint, central gravity, 150 intervals) repeated, then every constraint set at
 both terminals, and the node count's effect on the standard case.
 
@@ -20,7 +20,7 @@ def main() -> None:
     name = sys.argv[1] if len(sys.argv) > 1 else "r695"
     n = int(sys.argv[2]) if len(sys.argv) > 2 else 3
     from apollo_descent import api
-    from apollo_descent.ground import optimal as opt_mod
+    from apollo_descent.study import optimal as opt_mod
 
     t = time.perf_counter()
     import cvxpy  # noqa: F401

@@ -59,8 +59,11 @@ def fake_api(monkeypatch):
         calls.append(("fly", scenario))
         return result
 
+    import apollo_descent.api as real_api
+
     module = types.ModuleType("apollo_descent.api")
     module.load_scenario, module.fly = load_scenario, fly
+    module.__getattr__ = lambda name: getattr(real_api, name)  # the rest (file writing, ...) is the real api
     monkeypatch.setitem(sys.modules, "apollo_descent.api", module)
     monkeypatch.setattr(apollo_descent, "api", module, raising=False)
     monkeypatch.setattr("apollo_descent.jit.announce_compile", lambda stream: False)

@@ -13,7 +13,7 @@ import time
 import pytest
 
 from apollo_descent.cli import main
-from apollo_descent.crew.live import LiveFlight, dsky
+from apollo_descent.cli.live import LiveFlight, dsky
 from apollo_descent.sim.scenario import read_scenario_file
 
 pytestmark = pytest.mark.slow

@@ -1,4 +1,4 @@
-"""The fuel-optimal descent (ground/optimal.py) on problems with known answers; no flights here.
+"""The fuel-optimal descent (study/optimal.py) on problems with known answers; no flights here.
 
 The analytic reference is derived in this file: a one-dimensional vertical descent in uniform
 gravity with thrust bounds [Fmin, Fmax]. Pontryagin, maximising the final mass: the thrust points
@@ -32,7 +32,7 @@ pytest.importorskip("cvxpy")
 pytest.importorskip("clarabel")
 
 from apollo_descent.errors import InputError  # noqa: E402
-from apollo_descent.ground import optimal as opt_mod  # noqa: E402
+from apollo_descent.study import optimal as opt_mod  # noqa: E402
 
 G_MOON = 1.6279
 VE = 2955.9

@@ -18,9 +18,9 @@ pytest.importorskip("cvxpy")
 pytest.importorskip("clarabel")
 
 from apollo_descent import api  # noqa: E402
+from apollo_descent.cli import optimal as optimal_commands  # noqa: E402
 from apollo_descent.errors import InputError  # noqa: E402
-from apollo_descent.ground import optimal as opt_mod  # noqa: E402
-from apollo_descent.ground import optimal_commands  # noqa: E402
+from apollo_descent.study import optimal as opt_mod  # noqa: E402
 
 pytestmark = pytest.mark.slow
 

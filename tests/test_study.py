@@ -11,7 +11,7 @@ import math
 import numpy as np
 import pytest
 
-from apollo_descent.study import commands
+from apollo_descent.cli import study as commands
 from apollo_descent.study.common import decay_time, excess_over
 from apollo_descent.study.gains import QUICK_DAMPINGS, QUICK_PERIOD_RATIOS, run_gains_study
 from apollo_descent.study.redesignation import (
@@ -35,9 +35,14 @@ def _parser():
 
 
 def _run(argv):
-    args = _parser().parse_args(argv)
+    """The command through cli.main, as the user runs it (errors become one line there)."""
+    import contextlib
+
+    from apollo_descent import cli
+
     out, err = io.StringIO(), io.StringIO()
-    rc = commands.run(args, out, err)
+    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+        rc = cli.main(list(argv))
     return rc, out.getvalue(), err.getvalue()
 
 
@@ -82,7 +87,7 @@ def test_cli_rejects_bad_input_in_one_line(tmp_path):
                        (["study", "gains", "--redesignation", "0", "0", "30"], "--no-redesignation"),
                        (["study", "gains", "--redesignation", "0.5", "1", "30"], "whole click"),
                        (["study", "gains", "--period-ratio", "0.3"], "--period-ratio"),
-                       (["study", "redesignation", "--out", str(tmp_path)], "holds files"),
+                       (["study", "redesignation", "--out", str(tmp_path)], "not empty"),
                        (["study"], "choose a study")):
         rc, out, err = _run(argv)
         assert rc == 2, argv

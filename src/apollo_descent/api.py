@@ -8,11 +8,56 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 from .errors import InputError
 from .sim.result import Result
-from .sim.scenario import Scenario, builtin_names, load_scenario
+from .sim.scenario import Scenario, build_scenario, builtin_names
+from .sim.scenario import load_scenario as _load_scenario
+from .sim.scenario import read_scenario_file as _read_scenario_file
 
-__all__ = ["InputError", "Result", "Scenario", "builtin_names", "fly", "load_scenario"]
+__all__ = ["InputError", "Result", "Scenario", "build_scenario", "builtin_names", "fly", "load_scenario"]
+
+#: the data files of a flight directory written by :func:`save_flight` (plots and result.json besides)
+FLIGHT_DATA_FILES = ("history.parquet", "history.csv", "summary.json")
+#: exit status of ``montecarlo`` when more than half of a campaign's runs are error rows
+CAMPAIGN_MOSTLY_FAILED = 3
+
+
+def read_scenario_file(name_or_path) -> tuple[dict, str]:
+    """The raw table of a built-in scenario or a TOML file; an empty file is refused (it would fly
+    the defaults without a word)."""
+    raw, src = _read_scenario_file(name_or_path)
+    if not raw and not isinstance(name_or_path, dict):
+        raise InputError(f"scenario: {src} is empty; a scenario file needs at least one table or key (start "
+                         "from 'apollo-descent new-scenario FILE', or name a built-in scenario)")
+    return raw, src
+
+
+def load_scenario(name_or_path: str = "apollo11", overrides=None, targets: str | None = None) -> Scenario:
+    """Read a built-in scenario (``apollo11``, ``r695``...) or a TOML file, apply ``--set`` style
+    overrides (``["vehicle.mass=15000 kg", ...]``) and an optional targets file (the output of
+    ``apollo-descent target --out``), and validate. Errors are one line (:class:`InputError`)."""
+    from .tomlfiles import read_toml
+
+    read_scenario_file(name_or_path)  # refuses an empty file
+    if targets is None:
+        return _load_scenario(name_or_path, overrides)
+    traw, tsrc = read_toml(targets, {}, "--targets", "targets file")
+    unknown = set(traw) - {"targets", "ignition", "constants_override", "targeting"}
+    if unknown:
+        raise InputError(f"--targets: {tsrc} has an unknown table {sorted(unknown)[0]!r}; allowed: targets, "
+                         "ignition, constants_override, targeting")
+    if "targets" not in traw and "ignition" not in traw:
+        raise InputError(f"--targets: {tsrc} has no [targets] or [ignition] table")
+    for sec in ("targets", "ignition", "constants_override", "targeting"):
+        if sec in traw and not isinstance(traw[sec], dict):
+            raise InputError(f"--targets: {tsrc}: {sec} is not a table")
+    _load_scenario(name_or_path, overrides)  # the scenario's own errors first, without the prefix below
+    try:
+        return _load_scenario(name_or_path, overrides, traw)
+    except InputError as e:
+        raise InputError(f"--targets {tsrc}: {e}") from None
 
 
 def fly(scenario: Scenario | str = "apollo11", overrides=None) -> Result:
@@ -33,47 +78,16 @@ def fly(scenario: Scenario | str = "apollo11", overrides=None) -> Result:
 
 def constraint_set_names() -> list[str]:
     """Built-in targeting constraint sets (``r695``, ``apollo11``)."""
-    from importlib import resources
+    from .ground.constraints import constraint_set_names as names
 
-    d = resources.files("apollo_descent") / "scenarios" / "constraints"
-    return sorted(p.name[:-5] for p in d.iterdir() if p.name.endswith(".toml"))
+    return names()
 
 
 def load_constraints(name_or_path: str | dict = "r695") -> dict:
-    """A targeting constraint set: a built-in name, a TOML path or an already-read table.
+    """A targeting constraint set (see :func:`apollo_descent.ground.constraints.load_constraints`)."""
+    from .ground.constraints import load_constraints as load
 
-    Returns {"scenario", "approach": ApproachConstraints, "braking": BrakingConstraints,
-    "TAPM", "TAPI"} (TAPM/TAPI None: swept).
-    """
-    from importlib import resources
-
-    from .ground.targeting import BrakingConstraints
-    from .ground.targeting_approach import ApproachConstraints
-    from .tomlfiles import read_toml
-
-    d = resources.files("apollo_descent") / "scenarios" / "constraints"
-    builtins = {n: d / f"{n}.toml" for n in constraint_set_names()}
-    raw, src = read_toml(name_or_path, builtins, "constraints", "built-in constraint set", lambda n: n)
-    bad = set(raw) - {"scenario", "approach", "braking", "sweep"}
-    if bad:
-        raise InputError(f"constraints: unknown key {sorted(bad)[0]!r} in {src}; allowed: scenario, approach, "
-                         "braking, sweep")
-    sweep = raw.get("sweep", {})
-    if not isinstance(sweep, dict) or set(sweep) - {"TAPM", "TAPI"}:
-        raise InputError("constraints.sweep: allowed keys are TAPM and TAPI (fixed times, s; omit both to sweep)")
-    from .units import parse_quantity
-
-    def t(key):
-        if key not in sweep:
-            return None
-        try:
-            return parse_quantity(sweep[key], "time")
-        except ValueError as e:
-            raise InputError(f"constraints.sweep.{key}: {e}") from None
-
-    return {"scenario": raw.get("scenario", "r695"), "approach": ApproachConstraints.from_dict(raw.get("approach", {})),
-            "braking": BrakingConstraints.from_dict(raw.get("braking", {})), "TAPM": t("TAPM"), "TAPI": t("TAPI"),
-            "source": src}
+    return load(name_or_path)
 
 
 def target(constraints: str | dict = "r695", scenario: str | None = None, overrides=None, progress=None,
@@ -90,7 +104,7 @@ def target(constraints: str | dict = "r695", scenario: str | None = None, overri
 
     from .ground.targeting import run_targeting
     from .sim.run import fly_scenario
-    from .sim.scenario import apply_overrides, build_scenario, read_scenario_file
+    from .sim.scenario import apply_overrides
 
     c = load_constraints(constraints)
     b = c["braking"]
@@ -109,7 +123,7 @@ def target(constraints: str | dict = "r695", scenario: str | None = None, overri
         r.setdefault("radar", {})["enabled"] = False  # perfect navigation in the targeting loop
         for sec, vals in (extra or {}).items():
             r.setdefault(sec, {}).update(vals)
-        return fly_scenario(build_scenario(r, "<targeting>"))
+        return fly_scenario(build_scenario(r, "<targeting>"))  # the simulator is handed in: ground/ never imports sim/
 
     orbit = {"perilune_altitude": base["orbit.perilune_altitude"], "apolune_altitude": base["orbit.apolune_altitude"],
              "crossrange": base["site.crossrange"], "site_radius": base["site.radius"]}
@@ -134,7 +148,7 @@ def monte_carlo(outdir, scenario: str = "apollo11", spec: str = "apollo11", runs
     """
     from .campaign.dispersions import load_spec
     from .campaign.runner import CampaignConfig, run_campaign
-    from .sim.scenario import apply_overrides, build_scenario, read_scenario_file
+    from .sim.scenario import apply_overrides
 
     if isinstance(runs, bool) or not isinstance(runs, int) or not 1 <= runs <= 10_000_000:
         raise InputError(f"--runs: {runs!r} is not a run count; allowed: 1 to 10 000 000")
@@ -162,6 +176,32 @@ def campaign_summary(outdir) -> dict:
     return summarize(load_runs(outdir))
 
 
+def campaign_report(outdir, plots_dir=None) -> dict:
+    """The statistics of a campaign directory, their text and their plots: {"summary", "manifest",
+    "text", "plots"} (the plots written into ``plots_dir``, default ``outdir/plots``)."""
+    from .campaign.runner import load_runs, read_manifest
+    from .campaign.summary import plots, render, summarize
+
+    m = read_manifest(outdir)
+    df = load_runs(outdir)
+    s = summarize(df)
+    pdir = Path(plots_dir) if plots_dir else Path(outdir) / "plots"
+    return {"summary": s, "manifest": m, "text": render(s, m), "plots": plots(df, s, pdir)}
+
+
+def campaign_errors(outdir) -> dict:
+    """Error rows of a campaign: {"runs", "errors", "reason"} (the most frequent error message)."""
+    from .campaign.runner import load_runs
+
+    df = load_runs(outdir)
+    err = df[df["outcome"] == "error"] if "outcome" in df else df.iloc[:0]
+    reason = ""
+    if len(err) and "error" in err:
+        counts = err["error"].astype(str).value_counts()
+        reason = f"{counts.index[0]} ({int(counts.iloc[0])} runs)"
+    return {"runs": int(len(df)), "errors": int(len(err)), "reason": reason}
+
+
 def campaign_run_scenario(outdir, run_id: int) -> Scenario:
     """The scenario of run ``run_id`` of a campaign, to fly it again alone with its full history."""
     from .campaign.runner import read_manifest, scenario_for_run
@@ -171,3 +211,148 @@ def campaign_run_scenario(outdir, run_id: int) -> Scenario:
         raise InputError(f"--run: {run_id!r} is not a run of this campaign; allowed: 0 to {m['runs'] - 1}")
     sc, _drawn, _noise = scenario_for_run(m["scenario"], m["scenario_source"], m["spec"], m["seed"], run_id)
     return sc
+
+
+def save_flight(result: Result, outdir, meta: dict | None = None) -> list[Path]:
+    """Write the time histories (Parquet, CSV), the summary, result.json (what ``report`` and
+    ``replay`` read) and the plots of ``result`` into ``outdir`` (created if needed); returns the
+    files. ``meta``: the scenario's source, description, constant set and raw table."""
+    import json
+
+    from .report.html import save_flight as save_record
+    from .report.plots import flight_plots
+
+    outdir = Path(outdir)
+    outdir.mkdir(parents=True, exist_ok=True)
+    history = result.history()
+    parquet, csv, summary = (outdir / name for name in FLIGHT_DATA_FILES)
+    history.to_parquet(parquet, index=False)
+    history.to_csv(csv, index=False)
+    summary.write_text(json.dumps(result.summary, indent=2) + "\n", encoding="utf-8")
+    saved = save_record(result, outdir, meta or {})
+    return [parquet, csv, summary, saved, *flight_plots(result, outdir)]
+
+
+def write_report(directory, target=None) -> Path:
+    """Write the self-contained HTML report of a flight or campaign directory; returns its path."""
+    from .report.html import write_report as write
+
+    return write(directory, target) if target is not None else write(directory)
+
+
+def write_targets(result, path, header: str = "") -> Path:
+    """Write a :class:`~apollo_descent.ground.targeting.TargetingResult` as the TOML file that
+    ``fly --targets`` reads."""
+    from .ground.targeting import targets_toml
+
+    path = Path(path)
+    path.write_text(targets_toml(result, header), encoding="utf-8")
+    return path
+
+
+def pitch_sweep(constraints="r695", pitches=(60.0,), scenario=None, overrides=None, progress=None) -> dict:
+    """Target and fly each terminal pitch (deg): see :func:`apollo_descent.study.pitch.pitch_sweep`."""
+    from .study.pitch import pitch_sweep as sweep
+
+    return sweep(target, load_constraints(constraints), constraints, pitches, scenario, overrides, progress)
+
+
+def pitch_sweep_plot(sweep: dict, path) -> Path:
+    """The propellant-vs-terminal-pitch plot of a :func:`pitch_sweep` (PNG)."""
+    from .report.plots import pitch_sweep_plot as plot
+
+    plot([(r["pitch_deg"], r["to_tbrf_kg"], r["result"].flight.propellant_used_kg, r["result"].converged)
+          for r in sweep["rows"]], Path(path))
+    return Path(path)
+
+
+def redesignation_study(*args, **kw):
+    """The P64 redesignation study (:func:`apollo_descent.study.redesignation.run_redesignation_study`)."""
+    from .study.redesignation import run_redesignation_study
+
+    return run_redesignation_study(*args, **kw)
+
+
+def gains_study(*args, **kw):
+    """The implicit-guidance gains study (:func:`apollo_descent.study.gains.run_gains_study`)."""
+    from .study.gains import run_gains_study
+
+    return run_gains_study(*args, **kw)
+
+
+def optimal_constraint_sets() -> dict:
+    """The constraint sets of the fuel-optimal comparison: {name: (description, Options fields)}."""
+    from .study.optimal import CONSTRAINT_SETS
+
+    return dict(CONSTRAINT_SETS)
+
+
+def check_optimal_available() -> None:
+    """Raise a one-line :class:`InputError` when the optional solver (cvxpy, Clarabel) is missing."""
+    from .study.optimal import _import_cvxpy
+
+    _import_cvxpy()
+
+
+def optimal_comparison(result: Result, scenario: Scenario, terminal: str = "p64", sets=None, nodes: int = 150,
+                       include_uniform: bool = True, progress=None) -> dict:
+    """The flown propellant of ``result`` against the fuel-optimal descent for each constraint set:
+    {"segment", "rows", "yang_gap_kg"} (see :func:`apollo_descent.study.optimal.compare_with_flight`)."""
+    from .study.optimal import YANG_GAP_KG, Vehicle, compare_with_flight, flight_segment
+
+    veh = Vehicle.from_scenario(scenario)
+    seg = flight_segment(result, terminal, veh, float(scenario.values["site"]["radius"]))
+    rows = compare_with_flight(result, terminal, sets, vehicle=veh, nodes=nodes, scenario=scenario,
+                               include_uniform=include_uniform, progress=progress)
+    return {"segment": seg, "rows": rows, "yang_gap_kg": YANG_GAP_KG}
+
+
+def optimal_plots(rows: list, directory) -> list[Path]:
+    """Trajectory and thrust plots of :func:`optimal_comparison` rows (flown vs optimal)."""
+    from .report.optimal_plots import comparison_plots
+
+    return comparison_plots(rows, directory)
+
+
+def announce_compile(stream) -> None:
+    """Say on ``stream`` (once, when the first flight really starts) that the flight software is
+    being compiled; None stops it (see :mod:`apollo_descent.jit`)."""
+    from . import jit
+
+    jit.announce_compile_before_first_flight(stream)
+
+
+def scenario_template() -> str:
+    """A scenario file holding every field with its default, commented out (``new-scenario``): it
+    flies the defaults as written, and each line says what the field takes."""
+    import json
+    import math
+
+    from .sim.scenario import SCHEMA
+
+    def toml(v):
+        if isinstance(v, bool):
+            return "true" if v else "false"
+        if isinstance(v, float):
+            return repr(v) if math.isfinite(v) else '"n/a"'
+        if isinstance(v, (list, tuple)):
+            return "[" + ", ".join(toml(x) for x in v) + "]"
+        return json.dumps(v)
+
+    kinds = {"float": "number", "int": "integer", "bool": "true or false", "str": "text",
+             "actions": "list of tables with a trigger", "trigger": "table with a trigger",
+             "profile": "list of [downrange, height]", "windows": "list of [start, end] s"}
+    lines = ["# apollo-descent scenario (written by 'apollo-descent new-scenario').",
+             "# Every field is shown with its default, commented out: remove the '#' and change the value.",
+             "# Numbers are SI; strings may carry units: \"30000 ft\", \"0.3 deg\", \"15100 kg\".",
+             "", 'name = "my-descent"', 'description = "a descent of my own"',
+             '# constants = "r695"          # onboard constant set: r695, luminary099',
+             "# [constants_override]        # single LGC constants, e.g. LEADTIME = 2.2", ""]
+    for sec, fields in SCHEMA.items():
+        lines.append(f"[{sec}]")
+        for key, (kind, default) in fields.items():
+            what = kinds.get(kind, kind.replace("vec3:", "3 x ").replace("pair:", "2 x "))
+            value = "(set by the constant set)" if default is None else toml(default)
+            lines.append(f"# {key} = {value}".ljust(48) + f"  # {what}")
+        lines.append("")
+    return "\n".join(lines)

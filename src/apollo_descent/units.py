@@ -1,4 +1,5 @@
-"""Exact conversion factors to SI, and nothing else (plus the tiny parser for "30000 ft").
+"""Exact conversion factors to SI and the few physical constants shared by the layers (plus the
+tiny parser for "30000 ft").
 
 Inside the package everything is SI (m, s, kg, N, rad). Feet, degrees and percent of rated thrust
 appear only at the edges: scenario files and displays.
@@ -19,6 +20,10 @@ KM = 1000.0
 
 #: F_RATED of the descent engine, R-695 "rated thrust of 46 706 newtons" (= 10 500 lbf).
 F_RATED = 46706.0
+#: The Moon's gravitational parameter, m^3/s^2 [Luminary 099 CONTROLLED CONSTANTS, MUM].
+MU_MOON = 4.902778e12
+#: The Moon's sidereal rotation rate, rad/s [Luminary 099 OMEGMOON].
+OMEGA_MOON = 2.66169947e-6
 
 # unit word -> (factor to SI, dimension)
 _UNITS = {

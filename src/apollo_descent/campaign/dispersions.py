@@ -29,7 +29,7 @@ import numpy as np
 
 from ..errors import InputError
 from ..sim.scenario import SCHEMA
-from ..tomlfiles import read_toml
+from ..tomlfiles import convert, read_toml
 from ..units import parse_quantity
 
 DISTS = ("normal", "uniform", "truncnormal", "choice")
@@ -178,15 +178,7 @@ def _item(tbl: dict, where: str) -> Dispersion:
         raise InputError(f"{where}: {key} is a {dim}; only dist = 'choice' applies")
 
     def q(name):
-        v = tbl[name]
-        if dim == "float" or (isinstance(v, (int, float)) and not isinstance(v, bool)):
-            if isinstance(v, bool) or not isinstance(v, (int, float)):
-                raise InputError(f"{where}.{name}: {v!r} is not a number")
-            return float(v)
-        try:
-            return parse_quantity(v, dim)
-        except ValueError as e:
-            raise InputError(f"{where}.{name}: {e}") from None
+        return convert(f"{where}.{name}", tbl[name], dim)
 
     p: dict = {}
     if dist == "choice":
@@ -221,12 +213,7 @@ def _item(tbl: dict, where: str) -> Dispersion:
 
 
 def q_val(v, dim, where):
-    if isinstance(v, (int, float)) and not isinstance(v, bool):
-        return float(v)
-    try:
-        return parse_quantity(v, dim)
-    except ValueError as e:
-        raise InputError(f"{where}: {e}") from None
+    return convert(where, v, dim)
 
 
 def builtin_specs() -> list[str]:

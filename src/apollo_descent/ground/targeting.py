@@ -20,10 +20,9 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..errors import InputError
+from ..tomlfiles import parse_table
+from ..units import F_RATED, MU_MOON
 from .targeting_approach import ApproachConstraints, approach_targets, phi, sweep_approach
-
-F_RATED = 46706.0
-MU_MOON = 4.902778e12
 
 
 def achieved_jerk_snap(T, RTG, VTG, ATG, RG, VG):
@@ -53,30 +52,12 @@ class BrakingConstraints:
     @classmethod
     def from_dict(cls, d) -> BrakingConstraints:
         """From a [braking] table: numbers in SI (angles in radians) or strings with units."""
-        from ..units import parse_quantity
-
         fields = {"TBRF": "time", "terminal_pitch": "angle", "terminal_thrust_pct": "float",
                   "initial_mass_estimate": "mass", "KJ": "float", "throttle_duration": "time",
                   "KTH": "speed", "exhaust_velocity": "speed", "tolerance": "float", "max_simulations": "int"}
         names = {"terminal_pitch": "theta_PBRF", "terminal_thrust_pct": "FBRF_pct", "initial_mass_estimate": "MBRF0",
                  "exhaust_velocity": "VEX", "tolerance": "tol", "max_simulations": "max_sims"}
-        if not isinstance(d, dict):
-            raise InputError(f"braking: {d!r} is not a table; allowed keys: {', '.join(fields)}")
-        kw = {}
-        for key, value in d.items():
-            if key not in fields:
-                raise InputError(f"braking.{key}: unknown field; allowed: {', '.join(fields)}")
-            dim = fields[key]
-            if dim in ("float", "int"):
-                if isinstance(value, bool) or not isinstance(value, (int, float)):
-                    raise InputError(f"braking.{key}: {value!r} is not a number")
-                v = int(value) if dim == "int" else float(value)
-            else:
-                try:
-                    v = parse_quantity(value, dim)
-                except ValueError as e:
-                    raise InputError(f"braking.{key}: {e}") from None
-            kw[names.get(key, key)] = v
+        kw = parse_table(d, fields, "braking", names)
         b = cls(**kw)
         b.check()
         return b
@@ -105,6 +86,14 @@ class BrakingConstraints:
             bad("KJ", self.KJ, "0.5-2")
         if not 20.0 <= self.throttle_duration <= 400.0:
             bad("throttle_duration", self.throttle_duration, "20-400 s")
+        if not 0.0 < self.KTH <= 10000.0:
+            bad("KTH", self.KTH, "0-10 000 m/s per s")
+        if not 1500.0 < self.VEX < 4000.0:
+            bad("exhaust_velocity", self.VEX, "1500-4000 m/s")
+        if not 0.0 < self.tol <= 0.1:
+            bad("tolerance", self.tol, "0-0.1")
+        if not 1 <= self.max_sims <= 100:
+            bad("max_simulations", self.max_sims, "1-100")
 
 
 # ---------------------------------------------------------------------------------------------

@@ -28,10 +28,10 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from apollo_descent.errors import InputError
-from apollo_descent.units import DEG, F_RATED, parse_quantity
+from apollo_descent.tomlfiles import parse_table
+from apollo_descent.units import DEG, F_RATED, MU_MOON
 
 # ---- constants (ground-program defaults) ------------------------------------------------------
-MU_MOON = 4.902778e12  # m^3/s^2, [L099 CONTROLLED_CONSTANTS MUM]
 R_SITE = 1735418.0  # m, Apollo 11 landing-site radius [PAD11 RLS]
 GM_SURFACE = MU_MOON / R_SITE**2  # m/s^2 = 1.62792, R-695 "GM ... valid at the lunar surface"
 VEX_DPS = 2955.9  # m/s, DPS exhaust velocity [L099 DPSVEX 2955.89]
@@ -188,24 +188,8 @@ class ApproachConstraints:
         of rated thrust, or strings with a ``%`` unit. Unknown keys and bad values raise
         ``InputError`` with a one-line message naming the field.
         """
-        if not isinstance(d, dict):
-            raise InputError(f"approach: {d!r} is not a table of constraints; allowed keys: {', '.join(_FIELDS)}")
-        kwargs = {}
-        for key, value in d.items():
-            if key not in _FIELDS:
-                raise InputError(f"approach.{key}: unknown field; allowed: {', '.join(_FIELDS)}")
-            dim, allowed = _FIELDS[key]
-            try:
-                if dim == "percent":
-                    if isinstance(value, str):
-                        kwargs[key] = 100.0 * parse_quantity(value, "fraction")
-                    else:
-                        kwargs[key] = parse_quantity(value)
-                else:
-                    kwargs[key] = parse_quantity(value, dim)
-            except ValueError as exc:
-                raise InputError(f"approach.{key}: {exc}; allowed: {allowed}") from None
-        return cls(**kwargs)
+        return cls(**parse_table(d, {k: dim for k, (dim, _) in _FIELDS.items()}, "approach",
+                                 allowed={k: a for k, (_, a) in _FIELDS.items()}))
 
 
 # =================================================================================================

@@ -1,7 +1,7 @@
 """PNG plots of the flown descent against the fuel-optimal one (matplotlib, Agg canvas; imported
 inside the functions).
 
-:func:`comparison_plots` takes the rows of :func:`apollo_descent.ground.optimal.compare_with_flight`
+:func:`comparison_plots` takes the rows of :func:`apollo_descent.study.optimal.compare_with_flight`
 and writes, for each terminal (P64 terminus, touchdown):
 
 * ``optimal_<terminal>_<set>.png`` for each constraint set: the trajectory (altitude above the site

@@ -19,7 +19,6 @@ from pathlib import Path
 
 from ..errors import InputError
 from ..lgc.constants import CONSTANT_SETS, LGCConstants, constant_set
-from ..units import parse_quantity
 
 # key: (dimension or type, default). Dimensions are those of units.parse_quantity;
 # "int", "bool", "str", "vec3:<dim>", "pair:<dim>" are structural.
@@ -231,18 +230,9 @@ def apply_overrides(raw: dict, overrides) -> dict:
 
 
 def _quantity(field_name: str, value, dim: str) -> float:
-    if dim == "float":
-        if isinstance(value, bool) or not isinstance(value, (int, float)):
-            raise InputError(f"{field_name}: {value!r} is not a number")
-        v = float(value)
-    else:
-        try:
-            v = parse_quantity(value, dim)
-        except ValueError as e:
-            raise InputError(f"{field_name}: {e}") from None
-    if not math.isfinite(v):
-        raise InputError(f"{field_name}: {value!r} is not a finite number")
-    return v
+    from ..tomlfiles import convert  # the one table-value parser (one-line errors)
+
+    return convert(field_name, value, dim)
 
 
 def _trigger(field_name: str, tbl) -> tuple[str, float]:
@@ -262,14 +252,8 @@ def _trigger(field_name: str, tbl) -> tuple[str, float]:
 
 def _convert(section: str, key: str, value, kind: str):
     name = f"{section}.{key}"
-    if kind == "str":
-        if not isinstance(value, str):
-            raise InputError(f"{name}: {value!r} is not a string")
-        return value
-    if kind == "bool":
-        if not isinstance(value, bool):
-            raise InputError(f"{name}: {value!r} is not true or false")
-        return value
+    if kind in ("str", "bool", "int"):
+        return _quantity(name, value, kind)
     if kind.startswith("vec3:") or kind.startswith("pair:"):
         n = 3 if kind.startswith("vec3") else 2
         if not isinstance(value, list) or len(value) != n:
@@ -288,10 +272,6 @@ def _convert(section: str, key: str, value, kind: str):
         if any(b <= a for a, b in zip(xs, xs[1:], strict=False)):
             raise InputError(f"{name}: downrange values must increase strictly, got {xs}")
         return pts
-    if kind == "int":
-        if isinstance(value, bool) or not isinstance(value, int) or value < 0:
-            raise InputError(f"{name}: {value!r} is not a non-negative integer")
-        return value
     if kind == "windows":
         if not isinstance(value, list):
             raise InputError(f"{name}: {value!r} is not a list of [start, end] pairs")
@@ -454,6 +434,11 @@ def _check_physics(v: dict, K: LGCConstants) -> None:
     need(200 <= sim["max_flight_time"] <= 3000, "sim.max_flight_time", sim["max_flight_time"], "200-3000 s")
     need(0.01 <= sim["history_interval"] <= 10, "sim.history_interval", sim["history_interval"], "0.01-10 s")
     need(0 <= sim["pipa_quantum"] <= 1, "sim.pipa_quantum", sim["pipa_quantum"], "0-1 m/s")
+    need(sim["seed"] < 2**32, "sim.seed", sim["seed"], "0 to 2^32 - 1 (larger seeds would alias smaller ones)")
+    need(0.05 <= veh["attitude_gain"] <= 50.0, "vehicle.attitude_gain", veh["attitude_gain"], "0.05-50 1/s")
+    for key in ("GUIDMODE_BRAK", "GUIDMODE_APPR", "TCRIT_BRAK", "TCRIT_APPR"):  # switches: 0 or 1
+        need(getattr(K, key) in (0.0, 1.0), f"constants_override.{key}", getattr(K, key),
+             "0 (as flown) or 1 (R-695's unflown alternative)")
     nav, rad = v["navigation"], v["radar"]
     need(nav["errors_at"] in ("ignition", "p63"), "navigation.errors_at", nav["errors_at"], "ignition, p63")
     need(abs(nav["initial_altitude_error"]) <= 10e3, "navigation.initial_altitude_error",

@@ -96,10 +96,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..errors import InputError
-from ..lgc.constants import F_RATED
+from ..units import F_RATED, MU_MOON, OMEGA_MOON  # OMEGA_MOON: sidereal rotation, about +right (+YP)
 
-MU_MOON = 4.902778e12  # m^3/s^2, [L099 CONTROLLED_CONSTANTS MUM] (the simulator's value)
-OMEGA_MOON = 2.66169947e-6  # rad/s, [L099 OMEGMOON] sidereal rotation, about +right (+YP)
 R_SITE = 1735418.0  # m, R-695 / Apollo 11 landing-site radius (scenario site.radius)
 VEX_DPS = 2955.9  # m/s, DPS exhaust velocity (scenario vehicle.exhaust_velocity)
 FMAX_PCT = 93.0250933863453  # %, maximum-thrust point [L099 FMAXPOS = 3467 pulses], R-695 "about 93 %"

@@ -1,11 +1,6 @@
-"""``apollo-descent study redesignation|gains``: argument parsing and printing only.
-
-The CLI wires it with two calls (cli.py)::
-
-    from apollo_descent.study import commands as study_commands
-    study_commands.add_parser(commands, _Parser)              # in build_parser()
-    if args.command == "study":                               # in main()
-        return study_commands.run(args, sys.stdout, sys.stderr)
+"""``apollo-descent study redesignation|gains``: argument parsing and printing only; the studies
+run through :mod:`apollo_descent.api` (their grid defaults come from ``study.defaults``, a module of
+constants).
 
 Bad input gives one line ``apollo-descent: error: ...`` on ``err`` and status 2.
 """
@@ -15,10 +10,9 @@ from __future__ import annotations
 import argparse
 import json
 import math
-from pathlib import Path
 
 from ..errors import InputError
-from .defaults import (
+from ..study.defaults import (
     DEFAULT_AZ,
     DEFAULT_DAMPING,
     DEFAULT_DAMPINGS,
@@ -29,8 +23,9 @@ from .defaults import (
     DEFAULT_TIMES,
     VARIANTS,
 )
+from .common import PROG, api, check_outdir, finite
 
-PROG = "apollo-descent"
+NAMES = ("study",)
 
 
 def add_parser(subparsers, parser_class=argparse.ArgumentParser):
@@ -68,19 +63,19 @@ def add_parser(subparsers, parser_class=argparse.ArgumentParser):
             "from the (displaced) reference trajectory the redesignation added."
         ),
     )
-    red.add_argument("--times", nargs="+", type=float, default=list(DEFAULT_TIMES), metavar="S",
+    red.add_argument("--times", nargs="+", type=finite, default=list(DEFAULT_TIMES), metavar="S",
                      help="redesignation times, s after P64 starts (default: "
                           f"{' '.join(f'{t:g}' for t in DEFAULT_TIMES)})")
     red.add_argument("--el", nargs="+", type=int, default=list(DEFAULT_EL), metavar="N",
                      help=f"EL click counts, + = downrange (default: {' '.join(map(str, DEFAULT_EL))})")
     red.add_argument("--az", nargs="+", type=int, default=list(DEFAULT_AZ), metavar="N",
                      help=f"AZ click counts, + = right (default: {' '.join(map(str, DEFAULT_AZ))})")
-    red.add_argument("--zeta", type=float, default=DEFAULT_DAMPING,
+    red.add_argument("--zeta", type=finite, default=DEFAULT_DAMPING,
                      help=f"implicit damping ratio zeta, Eq 6 (default {DEFAULT_DAMPING:g})")
-    red.add_argument("--period-ratio", type=float, default=DEFAULT_PERIOD_RATIO, metavar="P/T",
+    red.add_argument("--period-ratio", type=finite, default=DEFAULT_PERIOD_RATIO, metavar="P/T",
                      help=f"implicit period ratio P/T, Eq 5, negative (default {DEFAULT_PERIOD_RATIO:g})")
-    red.add_argument("--kr", type=float, metavar="K_R", help="implicit K_R directly (with --kv; overrides zeta, P/T)")
-    red.add_argument("--kv", type=float, metavar="K_V", help="implicit K_V directly (with --kr)")
+    red.add_argument("--kr", type=finite, metavar="K_R", help="implicit K_R directly (with --kv; overrides zeta, P/T)")
+    red.add_argument("--kv", type=finite, metavar="K_V", help="implicit K_V directly (with --kr)")
     red.add_argument("--variants", nargs="+", choices=list(VARIANTS), default=list(VARIANTS), metavar="NAME",
                      help=f"guidance variants ({', '.join(VARIANTS)}; default: all)")
     _common(red)
@@ -95,14 +90,14 @@ def add_parser(subparsers, parser_class=argparse.ArgumentParser):
             "redesignation; the explicit point (zeta = sqrt 3/2, P/T = -pi/sqrt 3) is always included."
         ),
     )
-    gains.add_argument("--zeta", nargs="+", type=float, default=list(DEFAULT_DAMPINGS), metavar="Z",
+    gains.add_argument("--zeta", nargs="+", type=finite, default=list(DEFAULT_DAMPINGS), metavar="Z",
                        help="damping ratios (default: 0.5 0.7 0.866 1 1.5 2)")
-    gains.add_argument("--period-ratio", nargs="+", type=float, default=list(DEFAULT_PERIOD_RATIOS), metavar="P/T",
+    gains.add_argument("--period-ratio", nargs="+", type=finite, default=list(DEFAULT_PERIOD_RATIOS), metavar="P/T",
                        help="period ratios, negative (default: -0.6 -0.8 -1 -1.25 -1.814 -2.5 -3.5 -5)")
     gains.add_argument("--criterion", choices=("eq12", "position", "both"), default="both",
                        help="criterion for T: Eq 12 (as flown), zero downrange position error, or both (default)")
     d = DEFAULT_REDESIGNATION
-    gains.add_argument("--redesignation", nargs=3, type=float, metavar=("AZ", "EL", "S"),
+    gains.add_argument("--redesignation", nargs=3, type=finite, metavar=("AZ", "EL", "S"),
                        default=[d["az"], d["el"], d["after_p64"]],
                        help=f"the redesignation flown at each point: AZ and EL clicks, s after P64 (default: "
                             f"{d['az']} {d['el']} {d['after_p64']:g})")
@@ -116,22 +111,6 @@ def _common(p) -> None:
     p.add_argument("--out", metavar="DIR", help="write the tables (CSV), the note and the plots (PNG) here")
     p.add_argument("--force", action="store_true", help="let --out write into a directory that holds files")
     p.add_argument("--json", action="store_true", help="print the results as JSON instead of text")
-
-
-def _fail(err, message: str) -> int:
-    print(f"{PROG}: error: {' '.join(str(message).split())}", file=err)
-    return 2
-
-
-def _check_outdir(path, force: bool) -> Path | None:
-    if path is None:
-        return None
-    d = Path(path)
-    if d.exists() and not d.is_dir():
-        raise InputError(f"--out: {path!r} exists and is not a directory; give a new or empty directory")
-    if d.is_dir() and any(d.iterdir()) and not force:
-        raise InputError(f"--out: {path!r} holds files; give a new or empty directory or add --force")
-    return d
 
 
 def _jsonable(o):
@@ -148,25 +127,21 @@ def _jsonable(o):
 
 def run(args, out, err) -> int:
     """Run ``apollo-descent study ...`` from parsed ``args``; returns the exit status."""
-    try:
-        if getattr(args, "study_command", None) is None:
-            raise InputError(f"study: choose a study: redesignation, gains (see '{PROG} study --help')")
-        outdir = _check_outdir(args.out, args.force)
-        if args.study_command == "redesignation":
-            return _redesignation(args, outdir, out, err)
-        return _gains(args, outdir, out, err)
-    except InputError as exc:
-        return _fail(err, str(exc))
+    if getattr(args, "study_command", None) is None:
+        raise InputError(f"study: choose a study: redesignation, gains (see '{PROG} study --help')")
+    outdir = check_outdir(args.out, args.force)
+    if args.study_command == "redesignation":
+        return _redesignation(args, outdir, out, err)
+    return _gains(args, outdir, out, err)
 
 
 def _redesignation(args, outdir, out, err) -> int:
-    from .defaults import QUICK_AZ, QUICK_EL, QUICK_TIMES
-    from .redesignation import run_redesignation_study
+    from ..study.defaults import QUICK_AZ, QUICK_EL, QUICK_TIMES
 
     if (args.kr is None) != (args.kv is None):
         raise InputError("--kr and --kv go together (or give --zeta and --period-ratio)")
     times, el, az = (QUICK_TIMES, QUICK_EL, QUICK_AZ) if args.quick else (args.times, args.el, args.az)
-    s = run_redesignation_study(times, el, az, variants=tuple(args.variants), period_ratio=args.period_ratio,
+    s = api().redesignation_study(times, el, az, variants=tuple(args.variants), period_ratio=args.period_ratio,
                                 damping=args.zeta, KR=args.kr, KV=args.kv)
     return _emit(s, args, outdir, out, lambda: {
         "implicit_gains": {"K_R": s.KR, "K_V": s.KV}, "targets": s.targets_source,
@@ -175,8 +150,7 @@ def _redesignation(args, outdir, out, err) -> int:
 
 
 def _gains(args, outdir, out, err) -> int:
-    from .defaults import CRITERIA, QUICK_DAMPINGS, QUICK_PERIOD_RATIOS
-    from .gains import run_gains_study
+    from ..study.defaults import CRITERIA, QUICK_DAMPINGS, QUICK_PERIOD_RATIOS
 
     zs, pts = (QUICK_DAMPINGS, QUICK_PERIOD_RATIOS) if args.quick else (args.zeta, args.period_ratio)
     crits = tuple(CRITERIA) if args.criterion == "both" else (args.criterion,)
@@ -190,7 +164,7 @@ def _gains(args, outdir, out, err) -> int:
         red = {"after_p64": t, "az": int(az), "el": int(el)}
         if red["az"] == 0 and red["el"] == 0:
             raise InputError("--redesignation: AZ and EL are both 0 (use --no-redesignation)")
-    s = run_gains_study(zs, pts, crits, red)
+    s = api().gains_study(zs, pts, crits, red)
     return _emit(s, args, outdir, out, lambda: {
         "redesignation": red, "targets": s.targets_source, "points": s.table.to_dict("records"), "note": s.note})
 

@@ -4,34 +4,32 @@
 [--set KEY=VALUE ...] [--plot DIR] [--force]``
 
 Flies the scenario with perfect navigation (landing radar off), then, for each constraint set of
-:data:`apollo_descent.ground.optimal.CONSTRAINT_SETS`, computes the fuel-optimal descent between
+:data:`apollo_descent.study.optimal.CONSTRAINT_SETS`, computes the fuel-optimal descent between
 the same states under the same DPS limits and prints the propellant of both, the difference in kg,
 the final times and the solve time, next to R-695's statement that the Apollo guidance and
 targeting are within 16 kg of the optimum satisfying the same throttling constraint.
 
-Wiring (cli.py): ``optimal_commands.add_parser(commands, _Parser)`` in ``build_parser`` and
-``optimal_commands.run(args, sys.stdout, sys.stderr)`` for ``args.command == "optimal"``. Bad input
-raises :class:`~apollo_descent.errors.InputError` (one line, exit status 2 in cli.main).
+Everything it computes comes through :mod:`apollo_descent.api`. Bad input raises
+:class:`~apollo_descent.errors.InputError` (one line, exit status 2 in cli.main); the scenario is
+checked before the optional solver is looked for.
 """
 
 from __future__ import annotations
 
 import argparse
 import math
-from pathlib import Path
 
 from ..errors import InputError
+from .common import PROG, api, check_outdir, override
 
-PROG = "apollo-descent"
 DEFAULT_SCENARIO = "r695"
+NAMES = ("optimal",)
 
 
 def add_parser(subparsers, parser_class=argparse.ArgumentParser):
     """Add the ``optimal`` command to ``subparsers`` (the object ``add_subparsers`` returned);
     ``parser_class`` is the CLI's parser class (one-line errors). Returns the new parser."""
-    from .optimal import CONSTRAINT_SETS
-
-    names = ", ".join(CONSTRAINT_SETS)
+    names = ", ".join(api().optimal_constraint_sets())
     # argparse builds sub-parsers with the class the sub-parsers action holds (the parent's class by
     # default); use parser_class for this one
     saved = getattr(subparsers, "_parser_class", None)
@@ -87,7 +85,7 @@ def _make(subparsers, names):
     p.add_argument("--sets", metavar="NAMES", help=f"comma-separated constraint sets (default: all of {names})")
     p.add_argument("--nodes", type=int, default=150, metavar="N",
                    help="discretisation intervals of each optimal trajectory (default 150)")
-    p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+    p.add_argument("--set", action="append", type=override, default=[], metavar="KEY=VALUE",
                    help="override a scenario field for the flight (as for fly)")
     p.add_argument("--no-uniform", action="store_true", help="leave out the flat-Moon (uniform gravity) row")
     p.add_argument("--plot", metavar="DIR",
@@ -97,7 +95,7 @@ def _make(subparsers, names):
 
 
 def _sets(text):
-    from .optimal import CONSTRAINT_SETS
+    CONSTRAINT_SETS = api().optimal_constraint_sets()  # noqa: N806
 
     if text is None:
         return list(CONSTRAINT_SETS)
@@ -111,25 +109,12 @@ def _sets(text):
     return list(dict.fromkeys(names))
 
 
-def _plot_dir(path, force):
-    if path is None:
-        return None
-    d = Path(path)
-    if d.exists():
-        if not d.is_dir():
-            raise InputError(f"--plot: {path!r} exists and is not a directory; give a new or empty directory")
-        if not force and any(d.iterdir()):
-            raise InputError(f"--plot: directory {path!r} is not empty; give a new or empty directory, or add --force")
-    return d
-
-
 def _fmt(x, nd):
     return "n/a" if x is None or not math.isfinite(x) else f"{x:.{nd}f}"
 
 
-def render_rows(rows, seg) -> list[str]:
-    """The text table of one terminal's rows."""
-    from .optimal import YANG_GAP_KG
+def render_rows(rows, seg, YANG_GAP_KG: float = 16.0) -> list[str]:  # noqa: N803
+    """The text table of one terminal's rows (``YANG_GAP_KG``: R-695's gap, from api.optimal_comparison)."""
 
     end = "P64 terminus" if seg["terminal_name"] == "p64" else "touchdown"
     lines = [
@@ -174,20 +159,18 @@ def render_rows(rows, seg) -> list[str]:
 def run(args, out, err) -> int:
     """Run ``apollo-descent optimal`` with parsed ``args``; text on ``out``, progress on ``err``."""
     from .. import __version__
-    from .optimal import _import_cvxpy, compare_with_flight, flight_segment
 
     sets = _sets(args.sets)
     if not (isinstance(args.nodes, int) and 20 <= args.nodes <= 1000):
         raise InputError(f"--nodes: {args.nodes!r} is not allowed; give an integer from 20 to 1000")
-    plot_dir = _plot_dir(args.plot, args.force)
+    plot_dir = check_outdir(args.plot, args.force, "--plot")
     terminals = ["p64", "touchdown"] if args.terminal == "both" else [args.terminal]
-    _import_cvxpy()  # a missing optional dependency is reported before flying
-    from .. import api
-
+    a = api()
     overrides = list(args.set or []) + ["radar.enabled=false"]
-    scenario = api.load_scenario(args.scenario, overrides)
+    scenario = a.load_scenario(args.scenario, overrides)  # bad input first, then the optional solver
+    a.check_optimal_available()  # a missing optional dependency is reported before flying
     print(f"{PROG}: flying {scenario.name} (perfect navigation)...", file=err, flush=True)
-    result = api.fly(scenario)
+    result = a.fly(scenario)
     out.write(f"{PROG} {__version__}: fuel-optimal descent vs the flown {scenario.name} descent "
               f"(perfect navigation; outcome {result.outcome}, {result.propellant_used_kg:.0f} kg ignition to "
               "touchdown)\n")
@@ -195,24 +178,17 @@ def run(args, out, err) -> int:
               "gravity linearised about the path and iterated, Moon-fixed rotating frame; same initial and terminal\n"
               "states (position, velocity) and the same DPS thrust limits as the flight\n")
     all_rows = []
-    from .optimal import Vehicle
-
-    veh = Vehicle.from_scenario(scenario)
     for term in terminals:
-        seg = flight_segment(result, term, veh, float(scenario.values["site"]["radius"]))
-
         def progress(row, term=term):
             print(f"{PROG}: {term} {row['constraint_set']} ({row['gravity']}): {row['optimal_kg']:.1f} kg in "
                   f"{row['solve_time_s']:.2f} s", file=err, flush=True)
 
-        rows = compare_with_flight(result, term, sets, vehicle=veh, nodes=args.nodes, scenario=scenario,
+        cmp = a.optimal_comparison(result, scenario, term, sets, nodes=args.nodes,
                                    include_uniform=not args.no_uniform, progress=progress)
-        out.write("\n" + "\n".join(render_rows(rows, seg)) + "\n")
-        all_rows += rows
+        out.write("\n" + "\n".join(render_rows(cmp["rows"], cmp["segment"], cmp["yang_gap_kg"])) + "\n")
+        all_rows += cmp["rows"]
     if plot_dir is not None:
-        from ..report.optimal_plots import comparison_plots
-
-        files = comparison_plots(all_rows, plot_dir)
+        files = a.optimal_plots(all_rows, plot_dir)
         out.write(f"\nfiles: {len(files)} plots written to {plot_dir} ({', '.join(f.name for f in files)})\n")
     out.flush()
     return 0

@@ -1,4 +1,4 @@
-"""The crew in the loop: a live DSKY view of a descent, flown at real time or faster, with the
+"""The live view of the command line (``fly --live``): a DSKY view of a descent, flown at real time or faster, with the
 commander's inputs from the keyboard.
 
 How it stays exact: a flight is deterministic (same scenario, same inputs, same seed: the same
@@ -20,7 +20,8 @@ import time
 
 import numpy as np
 
-FT = 0.3048
+from ..units import FT
+
 KEYS_HELP = "arrows: redesignate (P64) | p: take over (P66) | up/down: ROD (P66) | +/-: speed | q: quit"
 
 
@@ -54,11 +55,10 @@ class LiveFlight:
         return raw
 
     def _fly(self):
-        from ..sim.run import fly_scenario
-        from ..sim.scenario import build_scenario
+        from .common import api
 
-        sc = build_scenario(self.scenario_raw(), self.source)
-        self.result = fly_scenario(sc)
+        a = api()
+        self.result = a.fly(a.build_scenario(self.scenario_raw(), self.source))
         self.result.info["crew_inputs"] = [dict(a) for a in self.inputs]
         self.result.info["scenario_raw"] = self.scenario_raw()
         self._h = self.result.history_arrays

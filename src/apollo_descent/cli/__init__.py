@@ -1,0 +1,114 @@
+"""The ``apollo-descent`` command: a module per command, each calling :mod:`apollo_descent.api`.
+
+``apollo-descent COMMAND ...``; ``main(argv)`` returns the exit status. Each command module has
+``NAMES`` (the command words it answers), ``add_parser(subparsers, parser_class)`` and
+``run(args, out, err)``. Bad input (unknown scenario, bad ``--set``, an unreadable file, an
+``--out`` directory that holds files) gives one line ``apollo-descent: error: ...`` on stderr and
+exit status 2, without a traceback.
+
+Adding a command: write ``cli/NAME.py`` with those three names and add NAME to ``COMMANDS``
+(optional commands, such as ``dsky``, are registered when their module is present).
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import importlib.util
+import os
+import sys
+
+from .. import __version__
+from ..errors import InputError
+from .common import PROG, UsageError, api
+from .common import Parser as _Parser
+from .common import UsageError as _UsageError
+from .fly import constant_set_name as _constant_set_name
+
+#: the command modules, in the order of the help (each: NAMES, add_parser, run)
+COMMANDS = ("fly", "montecarlo", "report", "radar", "study", "optimal", "replay", "target", "new_scenario")
+#: command modules registered only when present (the lead drops cli/dsky.py in: no other edit)
+OPTIONAL_COMMANDS = ("dsky",)
+
+__all__ = ["COMMANDS", "PROG", "build_parser", "main"]
+_ = (_Parser, _UsageError, _constant_set_name)  # names the tests use
+
+
+def _modules():
+    mods = [importlib.import_module(f"{__name__}.{name}") for name in COMMANDS]
+    for name in OPTIONAL_COMMANDS:
+        if importlib.util.find_spec(f"{__name__}.{name}") is not None:
+            mods.append(importlib.import_module(f"{__name__}.{name}"))
+    return mods
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The argument parser of ``apollo-descent``; its ``command_modules`` map each command word to
+    its module."""
+    parser = _Parser(
+        prog=PROG,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+        description=(
+            "Fly Apollo lunar-module descents closed-loop, from DPS ignition to touchdown: the\n"
+            "LGC's P63 braking, P64 approach and P66 rate-of-descent programs with the ignition\n"
+            "algorithm, THROT and ATT as Draper report R-695 (Klumpp, 1971) describes them, fed\n"
+            "by simulated IMU and landing-radar data and flying a simulated LM over the Moon."
+        ),
+        epilog=f"Run '{PROG} fly --help' for the options of a flight.",
+    )
+    parser.add_argument("--version", action="version", version=f"{PROG} {__version__}")
+    commands = parser.add_subparsers(dest="command", metavar="COMMAND", title="commands")
+    table = {}
+    for mod in _modules():
+        mod.add_parser(commands, _Parser)
+        table.update(dict.fromkeys(mod.NAMES, mod))
+    parser.command_modules = table
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Run ``apollo-descent`` with ``argv`` (default ``sys.argv[1:]``); returns the exit status."""
+    argv = list(sys.argv[1:] if argv is None else argv)
+    try:
+        api().announce_compile(sys.stderr)
+    except AttributeError:  # a stand-in api (tests)
+        pass
+    try:
+        if argv[:2] == ["montecarlo", "summary"]:  # its own parser: its own --help and options
+            from . import montecarlo
+
+            try:
+                args = montecarlo.summary_parser(_Parser).parse_args(argv[2:])
+            except SystemExit as stop:  # --help
+                return stop.code if isinstance(stop.code, int) else 0
+            return montecarlo.run_summary(args, sys.stdout, sys.stderr)
+        parser = build_parser()
+        table = parser.command_modules
+        try:
+            args = parser.parse_args(argv)
+        except SystemExit as stop:  # --help, --version
+            return stop.code if isinstance(stop.code, int) else 0
+        if args.command is None:
+            raise UsageError(f"choose a command: {', '.join(table)} (see '{PROG} --help')")
+        return table[args.command].run(args, sys.stdout, sys.stderr)
+    except (UsageError, InputError, ValueError) as exc:
+        return _fail(str(exc))
+    except BrokenPipeError:  # stdout closed early (| head): stop quietly
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 1
+    except OSError as exc:  # unreadable scenario or targets file, unwritable --out
+        where = f"{exc.filename}: " if getattr(exc, "filename", None) else ""
+        return _fail(f"{where}{exc.strerror or exc}")
+    except KeyboardInterrupt:
+        print(f"{PROG}: interrupted", file=sys.stderr)
+        return 130
+    finally:
+        try:
+            api().announce_compile(None)
+        except AttributeError:
+            pass
+
+
+def _fail(message: str, status: int = 2) -> int:
+    print(f"{PROG}: error: {' '.join(message.split())}", file=sys.stderr)
+    return status
