@@ -146,7 +146,7 @@ def monte_carlo(outdir, scenario: str = "apollo11", spec: str = "apollo11", runs
     the part of it spent compiling or loading the flight software and starting workers, and new
     runs per second of flying after that. The rows are in ``outdir/runs/*.parquet``.
     """
-    from .campaign.dispersions import load_spec
+    from .campaign.dispersions import check_against_scenario, load_spec
     from .campaign.runner import CampaignConfig, run_campaign
     from .sim.scenario import apply_overrides
 
@@ -159,10 +159,14 @@ def monte_carlo(outdir, scenario: str = "apollo11", spec: str = "apollo11", runs
     if batch_size is not None and (isinstance(batch_size, bool) or not isinstance(batch_size, int)
                                    or not 1 <= batch_size <= 10_000):
         raise InputError(f"--batch: {batch_size!r} is not a batch size; allowed: 1 to 10 000")
+    out = Path(outdir)
+    if out.exists() and not out.is_dir():
+        raise InputError(f"--out: {str(outdir)!r} exists and is not a directory; give a new or empty directory")
     raw, src = read_scenario_file(scenario)
     raw = apply_overrides(raw, overrides)
-    build_scenario(raw, src)  # one-line errors before anything is written
+    base = build_scenario(raw, src)  # one-line errors before anything is written
     sp = load_spec(spec)
+    check_against_scenario(sp, raw, base, build_scenario)  # a spec that would fill the campaign with error rows
     cfg = CampaignConfig(raw, src, sp.raw, sp.source, seed, runs)
     return run_campaign(outdir, cfg, workers=workers, scheduler=scheduler, resume=resume, batch_size=batch_size,
                         progress_stream=progress_stream)
@@ -186,7 +190,9 @@ def campaign_report(outdir, plots_dir=None) -> dict:
     df = load_runs(outdir)
     s = summarize(df)
     pdir = Path(plots_dir) if plots_dir else Path(outdir) / "plots"
-    return {"summary": s, "manifest": m, "text": render(s, m), "plots": plots(df, s, pdir)}
+    with _plain_text():
+        files = plots(df, s, pdir)
+    return {"summary": s, "manifest": m, "text": render(s, m), "plots": files}
 
 
 def campaign_errors(outdir) -> dict:
@@ -230,14 +236,74 @@ def save_flight(result: Result, outdir, meta: dict | None = None) -> list[Path]:
     history.to_csv(csv, index=False)
     summary.write_text(json.dumps(result.summary, indent=2) + "\n", encoding="utf-8")
     saved = save_record(result, outdir, meta or {})
-    return [parquet, csv, summary, saved, *flight_plots(result, outdir)]
+    with _plain_text():
+        return [parquet, csv, summary, saved, *flight_plots(result, outdir)]
+
+
+def _plain_text():
+    """Matplotlib settings under which a '$' in a scenario name is a dollar sign, not mathtext."""
+    import matplotlib
+
+    return matplotlib.rc_context({"text.parse_math": False})
+
+
+def check_flight_record(directory) -> None:
+    """Refuse (one-line InputError naming the file) a flight directory whose result.json or
+    history.parquet is not what ``fly --out`` writes."""
+    import json
+    import math
+
+    d = Path(directory)
+    f = d / "result.json"
+    if not f.is_file():
+        return  # write_report says what is missing
+    try:
+        data = json.loads(f.read_text(encoding="utf-8"))
+    except (ValueError, OSError) as e:
+        raise InputError(f"report: {f} is not a flight record of 'fly --out' (unreadable JSON: {e})") from None
+
+    def bad(what):
+        raise InputError(f"report: {f}: {what}; it is not a flight record of 'fly --out' (fly it again)")
+
+    if not isinstance(data, dict):
+        bad(f"a JSON object is expected, not {type(data).__name__}")
+    for key, kind in (("scenario", str), ("outcome", str), ("events", list), ("touchdown", dict),
+                      ("alarms", list)):
+        if not isinstance(data.get(key), kind):
+            bad(f"{key} is missing or not a {kind.__name__}")
+    prop = data.get("propellant_used_kg")
+    if prop is not None and (isinstance(prop, bool) or not isinstance(prop, (int, float)) or not math.isfinite(prop)):
+        bad(f"propellant_used_kg {prop!r} is not a number")
+    for i, e in enumerate(data["events"]):
+        t = e.get("t") if isinstance(e, dict) else None
+        if not isinstance(e, dict) or not isinstance(e.get("name"), str) or isinstance(t, bool) \
+                or not isinstance(t, (int, float, type(None))):
+            bad(f"events[{i}] is not an event with a name and a time")
+    for i, a in enumerate(data["alarms"]):
+        if not isinstance(a, dict) or "code" not in a:
+            bad(f"alarms[{i}] is not an alarm with a code")
+    if not isinstance(data.get("info", {}), dict) or not isinstance(data.get("meta", {}), dict):
+        bad("info or meta is not a table")
+    h = d / "history.parquet"
+    try:
+        import pyarrow.parquet as pq
+
+        cols = pq.read_schema(h).names
+    except Exception as e:  # noqa: BLE001 - any unreadable file: one line naming it
+        raise InputError(f"report: {h} is not a readable history (from 'fly --out'): "
+                         f"{' '.join(str(e).split())[:120]}") from None
+    if "t" not in cols:
+        raise InputError(f"report: {h} has no time column 't'; it is not a history of 'fly --out'")
 
 
 def write_report(directory, target=None) -> Path:
     """Write the self-contained HTML report of a flight or campaign directory; returns its path."""
     from .report.html import write_report as write
 
-    return write(directory, target) if target is not None else write(directory)
+    if not (Path(directory) / "manifest.json").is_file():
+        check_flight_record(directory)
+    with _plain_text():
+        return write(directory, target) if target is not None else write(directory)
 
 
 def write_targets(result, path, header: str = "") -> Path:
@@ -261,8 +327,9 @@ def pitch_sweep_plot(sweep: dict, path) -> Path:
     """The propellant-vs-terminal-pitch plot of a :func:`pitch_sweep` (PNG)."""
     from .report.plots import pitch_sweep_plot as plot
 
-    plot([(r["pitch_deg"], r["to_tbrf_kg"], r["result"].flight.propellant_used_kg, r["result"].converged)
-          for r in sweep["rows"]], Path(path))
+    with _plain_text():
+        plot([(r["pitch_deg"], r["to_tbrf_kg"], r["result"].flight.propellant_used_kg, r["result"].converged)
+              for r in sweep["rows"]], Path(path))
     return Path(path)
 
 
@@ -311,7 +378,8 @@ def optimal_plots(rows: list, directory) -> list[Path]:
     """Trajectory and thrust plots of :func:`optimal_comparison` rows (flown vs optimal)."""
     from .report.optimal_plots import comparison_plots
 
-    return comparison_plots(rows, directory)
+    with _plain_text():
+        return comparison_plots(rows, directory)
 
 
 def announce_compile(stream) -> None:

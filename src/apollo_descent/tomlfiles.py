@@ -23,6 +23,8 @@ def read_toml(name_or_path, builtins: dict, what: str, kind: str, builtin_source
         return tomllib.loads(builtins[name_or_path].read_text(encoding="utf-8")), src
     p = Path(name_or_path)
     if not p.is_file():
+        if not builtins:
+            raise InputError(f"{what}: {name_or_path!r} is not an existing file")
         raise InputError(f"{what}: {name_or_path!r} is neither a {kind} ({', '.join(sorted(builtins))}) "
                          "nor an existing file")
     try:

@@ -188,8 +188,9 @@ def _item(tbl: dict, where: str) -> Dispersion:
         p["values"] = vals if discrete else [q_val(v, dim, f"{where}.values") for v in vals]
         if "weights" in tbl:
             w = tbl["weights"]
-            if (not isinstance(w, list) or len(w) != len(vals) or any(not isinstance(x, (int, float)) or x < 0
-                                                                        for x in w) or sum(w) <= 0):
+            ok = isinstance(w, list) and len(w) == len(vals) and all(
+                not isinstance(x, bool) and isinstance(x, (int, float)) and math.isfinite(x) and x >= 0 for x in w)
+            if not ok or sum(w) <= 0:
                 raise InputError(f"{where}.weights: {w!r} must be {len(vals)} non-negative numbers, not all zero")
             p["weights"] = [float(x) for x in w]
         return Dispersion(key, dist, p)
@@ -249,7 +250,10 @@ def load_spec(name_or_path: str | dict) -> DispersionSpec:
     if not isinstance(tables, list):
         raise InputError("dispersions.disperse: write each as a [[disperse]] table")
     for i, tbl in enumerate(tables):
-        d = _item(tbl, f"disperse[{i}]")
+        try:
+            d = _item(tbl, f"disperse[{i}]")
+        except InputError as e:  # name the spec file too
+            raise InputError(f"--spec {src}: {e}" if src != "<dict>" else str(e)) from None
         items[d.key] = d  # an explicit entry replaces the group's
     if not items:
         raise InputError("dispersions: the spec disperses nothing; add groups or [[disperse]] tables")
@@ -285,3 +289,36 @@ def apply(raw: dict, drawn: dict, scenario_values: dict) -> dict:
         else:
             tbl[name] = value
     return raw
+
+
+def probe_values(d: Dispersion, nominal) -> list:
+    """Values of ``d`` that a campaign will draw often enough to matter: the centre and one sigma
+    either side (normal; within the bounds for truncnormal), both ends (uniform), every value
+    (choice). A spec whose probe values leave a scenario field's range would fill the campaign with
+    error rows."""
+    p = d.params
+    if d.dist == "choice":
+        return list(p["values"])
+    if d.dist == "uniform":
+        if "half_width" in p:
+            return [nominal - p["half_width"], nominal, nominal + p["half_width"]]
+        return [p["low"], 0.5 * (p["low"] + p["high"]), p["high"]]
+    mean = p.get("mean", nominal)
+    lo, hi = p.get("low", -math.inf), p.get("high", math.inf)
+    return [min(max(x, lo), hi) for x in (mean - p["sigma"], mean, mean + p["sigma"])]
+
+
+def check_against_scenario(spec: DispersionSpec, raw: dict, scenario, build) -> None:
+    """Refuse (one-line InputError) a spec that would make most runs error rows: each item's probe
+    values (:func:`probe_values`) are written into the scenario one at a time and validated with
+    ``build(raw, source)`` (the scenario builder, handed in)."""
+    nominal = nominal_values(spec, scenario)
+    for i, d in enumerate(spec.items):
+        for v in probe_values(d, nominal[d.key]):
+            if isinstance(v, float) and not math.isfinite(v):
+                raise InputError(f"{spec.source}: dispersion of {d.key}: it draws {v!r}; give finite parameters")
+            try:
+                build(apply(raw, {d.key: v}, scenario.values), "<dispersion check>")
+            except InputError as e:
+                raise InputError(f"{spec.source}: dispersion {i} of {d.key} ({d.dist}) draws values out of the "
+                                 f"scenario's range, e.g. {v!r}: {e}") from None

@@ -222,16 +222,48 @@ def load_runs(outdir) -> pd.DataFrame:  # noqa: F821
         raise InputError(f"campaign: {outdir} holds no finished runs (no {RUNS}/part-*.parquet)")
     # parts may differ in column types where one batch holds only nulls (an error column, say):
     # "permissive" promotes them
-    table = pa.concat_tables([pq.read_table(f) for f in files], promote_options="permissive")
+    tables = []
+    for f in files:
+        try:
+            t = pq.read_table(f)
+        except (OSError, pa.ArrowException, ValueError) as e:
+            raise InputError(f"campaign: {f} is not a readable part file ({' '.join(str(e).split())[:120]})") from None
+        missing = [c for c in ("run_id", "outcome") if c not in t.column_names]
+        if missing:
+            raise InputError(f"campaign: {f} is not a part file of a campaign (no column {missing[0]!r})")
+        tables.append(t)
+    try:
+        table = pa.concat_tables(tables, promote_options="permissive")
+    except (pa.ArrowException, ValueError) as e:
+        raise InputError(f"campaign: the part files of {d} do not fit together ({' '.join(str(e).split())[:120]})"
+                         ) from None
     df: pd.DataFrame = table.to_pandas()
     return df.sort_values("run_id").reset_index(drop=True)
 
 
+#: what a manifest must hold, and of which type (a campaign written by this package always does)
+MANIFEST_KEYS = {"scenario": dict, "scenario_source": str, "spec": dict, "spec_source": str, "seed": int, "runs": int}
+
+
 def read_manifest(outdir) -> dict:
+    """The campaign's manifest, checked: a one-line InputError naming the file when it is not one."""
     p = Path(outdir) / MANIFEST
     if not p.is_file():
         raise InputError(f"campaign: {outdir} is not a campaign directory (no {MANIFEST})")
-    return json.loads(p.read_text(encoding="utf-8"))
+    try:
+        m = json.loads(p.read_text(encoding="utf-8"))
+    except (ValueError, OSError) as e:  # UnicodeDecodeError and JSONDecodeError are ValueErrors
+        raise InputError(f"campaign: {p} is not a campaign manifest (unreadable JSON: {e})") from None
+    if not isinstance(m, dict):
+        raise InputError(f"campaign: {p} is not a campaign manifest (a JSON object is expected, not "
+                         f"{type(m).__name__})")
+    for key, kind in MANIFEST_KEYS.items():
+        if not isinstance(m.get(key), kind) or isinstance(m.get(key), bool):
+            raise InputError(f"campaign: {p}: {key} is missing or not a {kind.__name__}; the manifest is damaged "
+                             "(write the campaign again)")
+    if m["runs"] < 1 or m["seed"] < 0:
+        raise InputError(f"campaign: {p}: runs {m['runs']!r} or seed {m['seed']!r} is out of range")
+    return m
 
 
 # ---------------------------------------------------------------------------------------------
@@ -285,6 +317,8 @@ def run_campaign(outdir, config: CampaignConfig, workers: int | None = None, sch
     """Run (or resume) a campaign into ``outdir``. Returns {"done", "new", "seconds", "startup_seconds",
     "rate"} (see :func:`apollo_descent.api.monte_carlo`)."""
     outdir = Path(outdir)
+    if scheduler is not None:
+        _check_scheduler(scheduler)  # before anything is written or shown
     mpath = outdir / MANIFEST
     if mpath.exists():
         if not resume:
@@ -295,8 +329,57 @@ def run_campaign(outdir, config: CampaignConfig, workers: int | None = None, sch
             raise InputError(f"--resume: {outdir} holds a different campaign (scenario, spec or seed differ)")
         if config.runs < m["runs"]:
             config.runs = m["runs"]
-    elif outdir.exists() and any(outdir.iterdir()):
+    elif outdir.exists() and any(p.name != LOCK for p in outdir.iterdir()):
         raise InputError(f"--out: {outdir} is not empty and holds no campaign; give a new or empty directory")
+    with _campaign_lock(outdir):
+        return _run_locked(outdir, mpath, config, workers, scheduler, resume, batch_size, progress_stream)
+
+
+def _check_scheduler(scheduler) -> None:
+    if isinstance(scheduler, str) and not scheduler.startswith(("tcp://", "tls://", "inproc://", "ucx://")):
+        raise InputError(f"--scheduler: {scheduler!r} is not a scheduler address such as tcp://HOST:8786")
+    try:
+        import distributed  # noqa: F401
+    except ImportError:
+        raise InputError("--scheduler: dask.distributed is not installed; "
+                         "pip install 'apollo-descent[cluster]'") from None
+
+
+LOCK = ".lock"
+
+
+class _campaign_lock:  # noqa: N801 (a context manager, used as a function)
+    """An exclusive lock on a campaign directory while a campaign writes it (``DIR/.lock``, an
+    advisory ``flock``: the system releases it when the process ends, even after a crash). A second
+    campaign on the same directory gets a one-line InputError instead of writing rows twice."""
+
+    def __init__(self, outdir: Path):
+        self.outdir, self.fd = outdir, None
+
+    def __enter__(self):
+        self.outdir.mkdir(parents=True, exist_ok=True)
+        path = self.outdir / LOCK
+        self.fd = os.open(path, os.O_RDWR | os.O_CREAT, 0o644)
+        try:
+            import fcntl
+
+            fcntl.flock(self.fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except ImportError:  # no flock (Windows): no lock
+            pass
+        except OSError:
+            os.close(self.fd)
+            self.fd = None
+            raise InputError(f"--out: {self.outdir} is locked: another campaign is writing it now; wait for it to "
+                             "finish (then --resume continues it)") from None
+        return self
+
+    def __exit__(self, *exc):
+        if self.fd is not None:
+            os.close(self.fd)  # releases the lock
+        return False
+
+
+def _run_locked(outdir, mpath, config, workers, scheduler, resume, batch_size, progress_stream) -> dict:
     outdir.mkdir(parents=True, exist_ok=True)
     m = config.manifest()
     tmp = mpath.with_suffix(".json.tmp")

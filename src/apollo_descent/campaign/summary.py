@@ -31,8 +31,31 @@ def ellipse(cov: np.ndarray, k: float):
     return k * math.sqrt(max(w[0], 0.0)), k * math.sqrt(max(w[1], 0.0)), math.atan2(v[1, 0], v[0, 0])
 
 
+#: result columns the statistics and plots read; a campaign whose runs are all error rows has none
+RESULT_COLUMNS = ("landing_downrange_m", "landing_crossrange_m", "propellant_remaining_kg", "vertical_velocity_mps",
+                  "horizontal_velocity_mps", "tilt_deg", "miss_distance_m")
+
+
+def _complete(df):
+    """The rows with every result column present (NaN where no run was flown) and the dispersed
+    inputs numeric: true/false choices as 1/0, other words (a choice of strings) left out of the
+    numeric analysis as NaN."""
+    import pandas as pd
+
+    df = df.copy()
+    for c in RESULT_COLUMNS:
+        if c not in df:
+            df[c] = math.nan
+    for c in [c for c in df.columns if c.startswith("in.")]:
+        if df[c].dtype == object:
+            df[c] = pd.to_numeric(df[c].replace({"True": 1.0, "False": 0.0, True: 1.0, False: 0.0}),
+                                  errors="coerce")
+    return df
+
+
 def summarize(df) -> dict:
     """Statistics of a campaign's rows (a DataFrame of campaign.runner rows)."""
+    df = _complete(df)
     n = len(df)
     outcomes = df["outcome"].value_counts().to_dict()
     k = int(sum(outcomes.get(o, 0) for o in SAFE))
@@ -159,6 +182,7 @@ FIGURE_CAPTIONS = {"landing": "landing points with the 1- and 3-sigma ellipses o
 
 def figures(df, s: dict) -> list:
     """(name, caption, Figure) of the campaign plots."""
+    df = _complete(df)
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
     from matplotlib.patches import Ellipse

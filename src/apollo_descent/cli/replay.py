@@ -17,9 +17,11 @@ def add_parser(commands, parser_class=None):
     rp = commands.add_parser("replay", help="fly a recorded flight (a result.json of fly --out) again, exactly",
                              description="Fly again the scenario recorded in a result.json written by "
                                          "'fly --out DIR' (a live, piloted flight included: its inputs are in "
-                                         "the record) and check that the flight is the same. To save the "
-                                         "replay's own files, fly the recorded scenario with 'fly'.")
+                                         "the record) and check that the flight is the same.")
     rp.add_argument("file", metavar="FILE", help="DIR/result.json of a flight")
+    rp.add_argument("--out", metavar="DIR", help="also write the replay's time histories, summary and plots "
+                                                 "into DIR (as fly --out does)")
+    rp.add_argument("--force", action="store_true", help="let --out write into a directory that holds files")
     return rp
 
 

@@ -79,6 +79,7 @@ def run(args, out, err) -> int:
     pitches = _pitch_range(args.sweep_pitch) if args.sweep_pitch else None
     a = api()
     c = a.load_constraints(args.constraints)  # validates before any compile
+    a.load_scenario(args.scenario or c["scenario"], args.set or None)  # and the descent flown in the loop
     if pitches is not None:
         return _sweep(a, args, c, pitches, plotfile, out)
     fit = not args.no_coefficients

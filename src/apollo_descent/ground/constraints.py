@@ -35,6 +35,9 @@ def load_constraints(name_or_path: str | dict = "r695") -> dict:
     """
     builtins = {n: _folder() / f"{n}.toml" for n in constraint_set_names()}
     raw, src = read_toml(name_or_path, builtins, "constraints", "built-in constraint set", lambda n: n)
+    if not raw and not isinstance(name_or_path, dict):
+        raise InputError(f"constraints: {src} is empty; give at least one of {', '.join(TOP_KEYS)} (or a built-in "
+                         f"set: {', '.join(sorted(builtins))})")
     bad = set(raw) - set(TOP_KEYS)
     if bad:
         raise InputError(f"constraints: unknown key {sorted(bad)[0]!r} in {src}; allowed: {', '.join(TOP_KEYS)}")
