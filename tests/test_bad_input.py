@@ -56,7 +56,7 @@ SPECS = {  # dispersion specs
     "spec_mean_nan.toml": '[[disperse]]\nkey = "vehicle.mass"\ndist = "normal"\nsigma = 10.0\nmean = nan\n',
     "spec_low_inf.toml": '[[disperse]]\nkey = "vehicle.mass"\ndist = "uniform"\nlow = -inf\nhigh = 15200.0\n',
     "spec_sigma_huge.toml": '[[disperse]]\nkey = "vehicle.mass"\ndist = "normal"\nsigma = 1e300\n',
-    "spec_bounds_far.toml": '[[disperse]]\nkey = "vehicle.mass"\ndist = "uniform"\nlow = 1000.0\nhigh = 90000.0\n',
+    "spec_bounds_far.toml": '[[disperse]]\nkey = "vehicle.mass"\ndist = "uniform"\nlow = 1000.0\nhigh = 1e7\n',
     "spec_mean_out.toml": '[[disperse]]\nkey = "vehicle.mass"\ndist = "normal"\nsigma = 10.0\nmean = 40000.0\n',
     "spec_choice_nan.toml": '[[disperse]]\nkey = "vehicle.mass"\ndist = "choice"\nvalues = [nan, 15000.0]\n',
     "spec_choice_word.toml": '[[disperse]]\nkey = "radar.enabled"\ndist = "choice"\nvalues = [true, "maybe"]\n',

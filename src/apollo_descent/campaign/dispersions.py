@@ -291,34 +291,46 @@ def apply(raw: dict, drawn: dict, scenario_values: dict) -> dict:
     return raw
 
 
+#: the quantiles at which a dispersion is probed against the scenario's ranges
+PROBE_QUANTILES = tuple((k + 0.5) / 10.0 for k in range(10))
+
+
 def probe_values(d: Dispersion, nominal) -> list:
-    """Values of ``d`` that a campaign will draw often enough to matter: the centre and one sigma
-    either side (normal; within the bounds for truncnormal), both ends (uniform), every value
-    (choice). A spec whose probe values leave a scenario field's range would fill the campaign with
-    error rows."""
+    """Values standing for what a campaign draws from ``d``: its deciles' midpoints (the 5, 15, ...,
+    95 % quantiles) for normal, truncnormal and uniform; every value for choice."""
+    from statistics import NormalDist
+
     p = d.params
     if d.dist == "choice":
         return list(p["values"])
     if d.dist == "uniform":
-        if "half_width" in p:
-            return [nominal - p["half_width"], nominal, nominal + p["half_width"]]
-        return [p["low"], 0.5 * (p["low"] + p["high"]), p["high"]]
+        lo, hi = ((nominal - p["half_width"], nominal + p["half_width"]) if "half_width" in p else
+                  (p["low"], p["high"]))
+        return [lo + q * (hi - lo) for q in PROBE_QUANTILES]
     mean = p.get("mean", nominal)
     lo, hi = p.get("low", -math.inf), p.get("high", math.inf)
-    return [min(max(x, lo), hi) for x in (mean - p["sigma"], mean, mean + p["sigma"])]
+    return [min(max(mean + p["sigma"] * NormalDist().inv_cdf(q), lo), hi) for q in PROBE_QUANTILES]
 
 
 def check_against_scenario(spec: DispersionSpec, raw: dict, scenario, build) -> None:
-    """Refuse (one-line InputError) a spec that would make most runs error rows: each item's probe
-    values (:func:`probe_values`) are written into the scenario one at a time and validated with
-    ``build(raw, source)`` (the scenario builder, handed in)."""
+    """Refuse (one-line InputError) a spec under which most runs would be error rows: each item's
+    probe values (:func:`probe_values`) are written into the scenario one at a time and validated
+    with ``build(raw, source)`` (the scenario builder, handed in). A continuous dispersion is refused
+    when more than half of its probes leave the scenario's ranges (a wide one that sometimes does is
+    allowed: those runs are error rows, counted in the summary); a choice, when any value does."""
     nominal = nominal_values(spec, scenario)
     for i, d in enumerate(spec.items):
-        for v in probe_values(d, nominal[d.key]):
+        probes = probe_values(d, nominal[d.key])
+        failed = []
+        for v in probes:
             if isinstance(v, float) and not math.isfinite(v):
                 raise InputError(f"{spec.source}: dispersion of {d.key}: it draws {v!r}; give finite parameters")
             try:
                 build(apply(raw, {d.key: v}, scenario.values), "<dispersion check>")
             except InputError as e:
-                raise InputError(f"{spec.source}: dispersion {i} of {d.key} ({d.dist}) draws values out of the "
-                                 f"scenario's range, e.g. {v!r}: {e}") from None
+                failed.append((v, e))
+        if failed and (d.dist == "choice" or 2 * len(failed) > len(probes)):
+            v, e = failed[0]
+            share = "a value" if d.dist == "choice" else f"{len(failed)} of {len(probes)} deciles"
+            raise InputError(f"{spec.source}: dispersion {i} of {d.key} ({d.dist}): {share} out of the scenario's "
+                             f"range (most runs would be error rows), e.g. {v!r}: {e}")

@@ -47,9 +47,9 @@ def _complete(df):
         if c not in df:
             df[c] = math.nan
     for c in [c for c in df.columns if c.startswith("in.")]:
-        if df[c].dtype == object:
-            df[c] = pd.to_numeric(df[c].replace({"True": 1.0, "False": 0.0, True: 1.0, False: 0.0}),
-                                  errors="coerce")
+        if not pd.api.types.is_numeric_dtype(df[c]) or pd.api.types.is_bool_dtype(df[c]):
+            words = df[c].astype(object).map(lambda v: {"True": 1.0, "False": 0.0, True: 1.0, False: 0.0}.get(v, v))
+            df[c] = pd.to_numeric(words, errors="coerce").astype(float)
     return df
 
 
@@ -89,6 +89,12 @@ def summarize(df) -> dict:
                 v = np.abs(v)
             out[col] = {"mean": float(np.nanmean(v)), "std": float(np.nanstd(v)), "p99": float(np.nanpercentile(v, 99)),
                         "max": float(np.nanmax(v))}
+    err = df[df["outcome"] == "error"]
+    if len(err):
+        reasons = err["error"].astype(str).value_counts() if "error" in err else None
+        out["error_rows"] = {"runs": int(len(err)),
+                             "most_often": str(reasons.index[0]) if reasons is not None else "",
+                             "most_often_runs": int(reasons.iloc[0]) if reasons is not None else 0}
     out["influence"] = influence(df)
     return out
 
@@ -137,6 +143,10 @@ def render(s: dict, manifest: dict | None = None) -> str:
     lines.append(f"runs finished: {s['runs']}; landed safely: {100 * s['success_rate']:.1f} % "
                  f"(95 % interval {100 * lo:.1f}-{100 * hi:.1f} %)")
     lines.append("outcomes: " + ", ".join(f"{k} {v}" for k, v in sorted(s["outcomes"].items())))
+    if "error_rows" in s:
+        e = s["error_rows"]
+        lines.append(f"error rows: {e['runs']} of {s['runs']} runs could not be flown; most often "
+                     f"({e['most_often_runs']} runs): {' '.join(e['most_often'].split())[:200]}")
     lines.append("program alarms (runs): " + (", ".join(f"{k} {v}" for k, v in sorted(s["alarms_runs"].items()))
                                               or "none"))
     if "landing" in s:
