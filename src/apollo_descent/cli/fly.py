@@ -6,6 +6,7 @@ import argparse
 import json
 import os
 import sys
+import textwrap
 from pathlib import Path
 
 from .. import __version__
@@ -14,6 +15,8 @@ from ..units import FT, LBM
 from .common import DEFAULT_SCENARIO, NA, PROG, api, builtin_scenarios, check_outdir, finite, fmt, override
 
 NAMES = ("fly",)
+
+WIDTH = 100  # columns of the text report
 
 _CONSTANT_SET_TITLES = {
     "r695": "the values R-695 states",
@@ -225,7 +228,7 @@ def _align_brackets(column: list[str]) -> list[str]:
     parts = [c.split(" [", 1) if " [" in c else [c, ""] for c in column]
     w_si = max(len(p[0]) for p in parts)
     w_ft = max(len(p[1]) for p in parts)
-    return [(si.rjust(w_si) + ("  [" + ft if ft else "   ").rjust(w_ft + 3)) for si, ft in parts]
+    return [(si.rjust(w_si) + (" [" + ft if ft else "  ").rjust(w_ft + 2)) for si, ft in parts]
 
 
 def _events(summary) -> list:
@@ -238,30 +241,32 @@ def render_text(summary: dict, constant_set: str = NA, outdir=None, files=(),
     """The human-readable report of one flight from its ``Result.summary``; ``no_files`` is the note
     shown when no files were written."""
     title = _CONSTANT_SET_TITLES.get(constant_set)
+    first = f"{PROG} {__version__}: scenario {summary.get('scenario', NA)}, constant set {constant_set}"
+    if title:
+        first += f" ({title})" if len(first) + len(title) + 3 <= WIDTH else f"\n  ({title})"
     lines = [
-        f"{PROG} {__version__}: scenario {summary.get('scenario', NA)}, "
-        f"constant set {constant_set}" + (f" ({title})" if title else ""),
+        first,
         "",
         "Event timeline (t from DPS ignition; truth; thrust in % of 46 706 N rated)",
     ]
     head = [
-        ["event", "t", "altitude", "alt. rate", "horiz. vel.", "range to site", "mass", "thrust"],
-        ["", "s", "m [ft]", "m/s [ft/s]", "m/s [ft/s]", "m [ft]", "kg", "%"],
+        ["event", "t", "altitude", "alt. rate", "horiz. vel.", "range", "mass", "thrust"],
+        ["", "s", "m [ft]", "m/s [ft/s]", "m/s [ft/s]", "m", "kg", "%"],
     ]
     rows = [
         [
             str(e.get("name", "?")), fmt(e.get("t"), 1),
             _dual(e.get("altitude_m"), FT, 1, 0),
             _dual(e.get("altitude_rate_mps"), FT, 2, 1),
-            _dual(e.get("horizontal_velocity_mps"), FT, 2, 1),
-            _dual(e.get("range_to_site_m"), FT, 1, 0),
+            _dual(e.get("horizontal_velocity_mps"), FT, 1, 0),
+            fmt(e.get("range_to_site_m"), 0),
             fmt(e.get("mass_kg"), 0), fmt(e.get("thrust_pct"), 1),
         ]
         for e in _events(summary)
     ]
-    if rows:
+    if rows:  # within 100 columns
         columns = [list(c) for c in zip(*rows, strict=True)]
-        for i in (2, 3, 4, 5):  # SI and [feet] parts aligned on their own
+        for i in (2, 3, 4):  # SI and [feet] parts aligned on their own
             columns[i] = _align_brackets(columns[i])
         rows = [list(r) for r in zip(*columns, strict=True)]
         lines += ["  " + s for s in _table(head + rows, "<>>>>>>>")]
@@ -297,7 +302,8 @@ def render_text(summary: dict, constant_set: str = NA, outdir=None, files=(),
         lines.append(f"files: none written ({no_files})")
     else:
         names = ", ".join(Path(f).name for f in files)
-        lines.append(f"files: {len(files)} written to {outdir}{os.sep} ({names})")
+        lines += textwrap.wrap(f"({names})", WIDTH, initial_indent=f"files: {len(files)} written to {outdir}{os.sep} ",
+                               subsequent_indent="  ", break_on_hyphens=False, break_long_words=False)
     return "\n".join(lines) + "\n"
 
 

@@ -240,11 +240,12 @@ def _lateral(flight, t):
 
 
 def _f(v, spec: float) -> str:
-    if v is None:
-        w = int(spec)
-        return "n/a".rjust(w)
-    w, p = str(spec).split(".")
-    return f"{v:{w}.{p}f}"
+    """``v`` in a field of width.decimals ``spec`` (7.1: 7 wide, 1 decimal); n/a for None or NaN,
+    never '-0.0'."""
+    from .common import fmt
+
+    w, p = (int(x) for x in str(spec).split("."))
+    return fmt(v, p).rjust(w)
 
 
 def run_live(flight: LiveFlight, speed: float = 1.0, pilot: bool = False, t_start: float = -10.0,

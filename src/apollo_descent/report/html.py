@@ -60,7 +60,9 @@ def _num(x, fmt="{:.1f}", unit="") -> str:
         return "n/a"
     if not math.isfinite(v):
         return "n/a"
-    return fmt.format(v) + (f" {unit}" if unit else "")
+    text = fmt.format(v)
+    text = text[1:] if text.startswith("-") and not text.strip("-0.") else text  # never "-0.0"
+    return text + (f" {unit}" if unit else "")
 
 
 def _svg(fig) -> str:

@@ -293,3 +293,46 @@ def decay_time(t: np.ndarray, mag: np.ndarray, t0: float, floor: float = 0.0,
 def gains_label(KR: float, KV: float) -> str:
     pt, z = period_damping_from_gains(KR, KV)
     return f"K_R = {KR:.2f}, K_V = {KV:.2f} (P/T = {pt:.3f}, zeta = {z:.3f})"
+
+
+# ---------------------------------------------------------------------------------------------
+# text tables
+# ---------------------------------------------------------------------------------------------
+
+TEXT_WIDTH = 100  # columns: study tables are split into blocks no wider than this
+
+
+def number_text(x, decimals: int) -> str:
+    """A table cell: fixed decimals, 'n/a' for NaN/None/infinite, never '-0.0'."""
+    try:
+        xf = float(x)
+    except (TypeError, ValueError):
+        return str(x)
+    if not math.isfinite(xf):
+        return "n/a"
+    text = f"{xf:.{decimals}f}"
+    return text[1:] if text.startswith("-") and not text.strip("-0.") else text
+
+
+def text_table(df, decimals: int, keys: int = 1, width: int = TEXT_WIDTH) -> str:
+    """``df`` as aligned text: numbers by :func:`number_text`, and, where the table is wider than
+    ``width``, split into blocks of columns, each repeating the first ``keys`` columns."""
+    cells = {c: [number_text(v, decimals) if isinstance(v, (float, np.floating)) else
+                 ("n/a" if v is None else str(v)) for v in df[c]] for c in df.columns}
+
+    def render(block):
+        w = {c: max([len(str(c))] + [len(v) for v in cells[c]]) for c in block}
+        lines = ["  ".join(str(c).rjust(w[c]) for c in block)]
+        for i in range(len(df)):
+            lines.append("  ".join(cells[c][i].rjust(w[c]) for c in block))
+        return lines
+
+    head, rest = list(df.columns[:keys]), list(df.columns[keys:])
+    blocks, cur = [], []
+    for c in rest:
+        if cur and max(len(line) for line in render(head + cur + [c])) > width:
+            blocks.append(cur)
+            cur = []
+        cur.append(c)
+    blocks.append(cur)
+    return "\n\n".join("\n".join(render(head + b)) for b in blocks)

@@ -30,6 +30,7 @@ from .common import (
     implicit_gains,
     study_raw,
     study_targets,
+    text_table,
 )
 from .defaults import (  # noqa: F401  (QUICK_* re-exported for callers)
     CRITERIA,
@@ -71,13 +72,10 @@ class GainsStudy:
         return [p, q, *plot_gains_study(self, outdir)]
 
     def render(self) -> str:
-        import pandas as pd
-
         cols = ["criterion", "zeta", "P_over_T", "K_R", "K_V", "outcome", "propellant_kg", "miss_m", "p64_end_dev_m"]
         if self.redesignation is not None:
             cols += ["penalty_kg", "redes_outcome", "tau_pos_s", "tau_vel_s"]
-        with pd.option_context("display.width", 200, "display.max_columns", 40, "display.max_rows", 1000):
-            body = self.table[cols].to_string(index=False, float_format=lambda x: f"{x:.2f}")
+        body = text_table(self.table[cols], 2, keys=3)  # within 100 columns, n/a for what was not measured
         red = ("no redesignation" if self.redesignation is None else
                f"redesignation AZ {self.redesignation['az']:+d}, EL {self.redesignation['el']:+d} at P64 + "
                f"{self.redesignation['after_p64']:g} s")

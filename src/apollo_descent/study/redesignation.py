@@ -52,6 +52,7 @@ from .common import (
     implicit_gains,
     study_raw,
     study_targets,
+    text_table,
     variant_constants,
 )
 from .defaults import (  # noqa: F401  (QUICK_* re-exported for callers)
@@ -115,24 +116,22 @@ class RedesignationStudy:
         return paths
 
     def render(self) -> str:
-        """The text report: baselines, the summary table and the closing note."""
-        import pandas as pd
-
-        with pd.option_context("display.width", 200, "display.max_columns", 40, "display.max_rows", 400):
-            lines = [
-                "R-695 redesignation study: r695 descent, perfect navigation, variants change P64 only",
-                f"implicit gains: {gains_label(self.KR, self.KV)}; explicit = K_R 12, K_V -6",
-                f"targets: {self.targets_source}",
-                "",
-                "unredesignated flights (baseline of each variant):",
-                self.baselines.to_string(index=False, float_format=lambda x: f"{x:.1f}"),
-                "",
-                "propellant penalty [kg] vs the variant's baseline, and 1/e times [s] of the added deviation",
-                "(path = at the nearest point of the reference path; onboard = at the onboard T):",
-                self.summary.to_string(index=False, float_format=lambda x: f"{x:.1f}"),
-                "",
-                self.note,
-            ]
+        """The text report: baselines, the summary table and the closing note (tables within 100
+        columns, n/a for what was not measured)."""
+        lines = [
+            "R-695 redesignation study: r695 descent, perfect navigation, variants change P64 only",
+            f"implicit gains: {gains_label(self.KR, self.KV)}; explicit = K_R 12, K_V -6",
+            f"targets: {self.targets_source}",
+            "",
+            "unredesignated flights (baseline of each variant):",
+            text_table(self.baselines, 1, keys=1),
+            "",
+            "propellant penalty [kg] vs the variant's baseline, and 1/e times [s] of the added deviation",
+            "(path = at the nearest point of the reference path; onboard = at the onboard T):",
+            text_table(self.summary, 1, keys=2),
+            "",
+            self.note,
+        ]
         return "\n".join(lines)
 
 
