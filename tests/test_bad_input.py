@@ -432,3 +432,13 @@ def test_a_locked_campaign_directory_is_refused(tmp_path, capsys):
     assert status == 2 and out == "" and err.count("\n") == 1
     assert "locked" in err and str(d) in err
     assert not (d / "runs").exists()  # nothing written by the refused campaign
+
+
+def test_scheduler_without_dask_is_one_line_before_any_progress(tmp_path, capsys, monkeypatch):
+    monkeypatch.setitem(sys.modules, "distributed", None)  # import distributed -> ImportError
+    status = cli.main(["montecarlo", "--scheduler", "tcp://10.0.0.5:8786", "--runs", "5", "--out",
+                       str(tmp_path / "mc")])
+    out, err = capsys.readouterr()
+    assert status == 2 and out == "" and err.count("\n") == 1
+    assert "--scheduler" in err and "pip install 'apollo-descent[cluster]'" in err
+    assert not (tmp_path / "mc").exists()  # nothing written

@@ -38,26 +38,15 @@ def load_scenario(name_or_path: str = "apollo11", overrides=None, targets: str |
     """Read a built-in scenario (``apollo11``, ``r695``...) or a TOML file, apply ``--set`` style
     overrides (``["vehicle.mass=15000 kg", ...]``) and an optional targets file (the output of
     ``apollo-descent target --out``), and validate. Errors are one line (:class:`InputError`)."""
-    from .tomlfiles import read_toml
-
     read_scenario_file(name_or_path)  # refuses an empty file
     if targets is None:
         return _load_scenario(name_or_path, overrides)
-    traw, tsrc = read_toml(targets, {}, "--targets", "targets file")
-    unknown = set(traw) - {"targets", "ignition", "constants_override", "targeting"}
-    if unknown:
-        raise InputError(f"--targets: {tsrc} has an unknown table {sorted(unknown)[0]!r}; allowed: targets, "
-                         "ignition, constants_override, targeting")
-    if "targets" not in traw and "ignition" not in traw:
-        raise InputError(f"--targets: {tsrc} has no [targets] or [ignition] table")
-    for sec in ("targets", "ignition", "constants_override", "targeting"):
-        if sec in traw and not isinstance(traw[sec], dict):
-            raise InputError(f"--targets: {tsrc}: {sec} is not a table")
     _load_scenario(name_or_path, overrides)  # the scenario's own errors first, without the prefix below
     try:
-        return _load_scenario(name_or_path, overrides, traw)
-    except InputError as e:
-        raise InputError(f"--targets {tsrc}: {e}") from None
+        return _load_scenario(name_or_path, overrides, targets)
+    except InputError as e:  # a value of the targets file: say which file
+        msg = str(e)
+        raise InputError(msg if msg.startswith("--targets") else f"--targets {targets}: {msg}") from None
 
 
 def fly(scenario: Scenario | str = "apollo11", overrides=None) -> Result:

@@ -480,7 +480,9 @@ def load_scenario(name_or_path: str = "apollo11", overrides=None, targets: str |
     overrides (``["vehicle.mass=15000 kg", ...]``) and an optional targets file, and validate."""
     raw, source = read_scenario_file(name_or_path)
     if targets is not None:
-        traw, tsrc = read_scenario_file(targets)
+        from ..tomlfiles import read_toml
+
+        traw, tsrc = read_toml(targets, {}, "--targets", "targets file")
         unknown = set(traw) - {"targets", "ignition", "constants_override", "targeting"}
         if unknown:
             raise InputError(f"--targets: {tsrc} has an unknown table {sorted(unknown)[0]!r}; allowed: targets, "
@@ -489,6 +491,8 @@ def load_scenario(name_or_path: str = "apollo11", overrides=None, targets: str |
             raise InputError(f"--targets: {tsrc} has no [targets] or [ignition] table")
         for sec in ("targets", "ignition", "constants_override"):
             if sec in traw:
+                if not isinstance(traw[sec], dict):
+                    raise InputError(f"--targets: {tsrc}: {sec} is not a table")
                 raw.setdefault(sec, {}).update(traw[sec])
     raw = apply_overrides(raw, overrides)
     return build_scenario(raw, source)
