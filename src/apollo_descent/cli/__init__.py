@@ -6,8 +6,12 @@
 ``--out`` directory that holds files) gives one line ``apollo-descent: error: ...`` on stderr and
 exit status 2, without a traceback.
 
-Adding a command: write ``cli/NAME.py`` with those three names and add NAME to ``COMMANDS``
-(optional commands, such as ``dsky``, are registered when their module is present).
+Adding a command: write ``cli/NAME.py`` with ``add_parser`` and ``run`` (``NAMES`` may be left
+out: the command words are those its ``add_parser`` registers) and add NAME to ``COMMANDS``.
+Optional commands (``OPTIONAL_COMMANDS``) are registered when their module is present: the DSKY
+command written as ``apollo_descent/cli_dsky.py`` drops in as ``cli/dsky.py`` with no other edit
+(its ``add_parser(subparsers, parser_class)`` and ``run(args, out, err)``; a module that names its
+entry points ``add_parsers``/``main`` is accepted too).
 """
 
 from __future__ import annotations
@@ -60,8 +64,11 @@ def build_parser() -> argparse.ArgumentParser:
     commands = parser.add_subparsers(dest="command", metavar="COMMAND", title="commands")
     table = {}
     for mod in _modules():
-        mod.add_parser(commands, _Parser)
-        table.update(dict.fromkeys(mod.NAMES, mod))
+        before = set(commands.choices)
+        add = getattr(mod, "add_parser", None) or mod.add_parsers
+        add(commands, _Parser)
+        names = getattr(mod, "NAMES", None) or [n for n in commands.choices if n not in before]
+        table.update(dict.fromkeys(names, mod))
     parser.command_modules = table
     return parser
 
@@ -90,7 +97,8 @@ def main(argv: list[str] | None = None) -> int:
             return stop.code if isinstance(stop.code, int) else 0
         if args.command is None:
             raise UsageError(f"choose a command: {', '.join(table)} (see '{PROG} --help')")
-        return table[args.command].run(args, sys.stdout, sys.stderr)
+        mod = table[args.command]
+        return (getattr(mod, "run", None) or mod.main)(args, sys.stdout, sys.stderr)
     except (UsageError, InputError, ValueError) as exc:
         return _fail(str(exc))
     except BrokenPipeError:  # stdout closed early (| head): stop quietly
