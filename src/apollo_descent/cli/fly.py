@@ -50,6 +50,8 @@ def add_parser(commands, parser_class=None):
             f"  {PROG} fly --json > summary.json     the summary only, as JSON\n"
             f"  {PROG} fly --out runs/a11            also save time histories, summary and plots\n"
             "\n"
+            "A scenario file needs at least one key: an empty one is refused (it would fly the\n"
+            "defaults without a word); 'new-scenario FILE' writes one with every field and default.\n"
             "Bad input gives a one-line error and exit status 2. The first flight compiles the\n"
             "flight software (up to a minute); later runs use the cache. APOLLO_DESCENT_NOJIT=1\n"
             "runs the same code as plain Python, for debugging (much slower)."
