@@ -36,12 +36,6 @@ def arr(v):
 
 
 @kernel
-def tup(v):
-    """The 3-vector ``v`` (array or tuple) as a tuple."""
-    return (v[0], v[1], v[2])
-
-
-@kernel
 def dot(a, b):
     return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
 
@@ -115,15 +109,6 @@ def mxm_into(C, A, B):
     for i in range(3):
         for j in range(3):
             C[i, j] = A[i, 0] * B[0, j] + A[i, 1] * B[1, j] + A[i, 2] * B[2, j]
-
-
-@kernel
-def transpose(A):
-    C = np.empty((3, 3))
-    for i in range(3):
-        for j in range(3):
-            C[i, j] = A[j, i]
-    return C
 
 
 @kernel

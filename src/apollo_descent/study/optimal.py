@@ -96,10 +96,9 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..errors import InputError
+from ..ground.targeting_approach import R_SITE, VEX_DPS  # landing-site radius, DPS exhaust velocity
 from ..units import F_RATED, MU_MOON, OMEGA_MOON  # OMEGA_MOON: sidereal rotation, about +right (+YP)
 
-R_SITE = 1735418.0  # m, R-695 / Apollo 11 landing-site radius (scenario site.radius)
-VEX_DPS = 2955.9  # m/s, DPS exhaust velocity (scenario vehicle.exhaust_velocity)
 FMAX_PCT = 93.0250933863453  # %, maximum-thrust point [L099 FMAXPOS = 3467 pulses], R-695 "about 93 %"
 FMIN_PCT = 11.0  # %, minimum thrust (manual throttle floor), bottom of R-695's permitted region
 FBAND_PCT = 65.0  # %, top of R-695's permitted region; 65-93 % is forbidden
