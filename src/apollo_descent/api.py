@@ -8,11 +8,45 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 from .errors import InputError
 from .sim.result import Result
-from .sim.scenario import Scenario, builtin_names, load_scenario
+from .sim.scenario import Scenario, build_scenario, builtin_names
+from .sim.scenario import load_scenario as _load_scenario
+from .sim.scenario import read_scenario_file as _read_scenario_file
 
-__all__ = ["InputError", "Result", "Scenario", "builtin_names", "fly", "load_scenario"]
+__all__ = ["InputError", "Result", "Scenario", "build_scenario", "builtin_names", "fly", "load_scenario"]
+
+#: the data files of a flight directory written by :func:`save_flight` (plots and result.json besides)
+FLIGHT_DATA_FILES = ("history.parquet", "history.csv", "summary.json")
+#: exit status of ``montecarlo`` when more than half of a campaign's runs are error rows
+CAMPAIGN_MOSTLY_FAILED = 3
+
+
+def read_scenario_file(name_or_path) -> tuple[dict, str]:
+    """The raw table of a built-in scenario or a TOML file; an empty file is refused (it would fly
+    the defaults without a word)."""
+    raw, src = _read_scenario_file(name_or_path)
+    if not raw and not isinstance(name_or_path, dict):
+        raise InputError(f"scenario: {src} is empty; a scenario file needs at least one table or key (start "
+                         "from 'apollo-descent new-scenario FILE', or name a built-in scenario)")
+    return raw, src
+
+
+def load_scenario(name_or_path: str = "apollo11", overrides=None, targets: str | None = None) -> Scenario:
+    """Read a built-in scenario (``apollo11``, ``r695``...) or a TOML file, apply ``--set`` style
+    overrides (``["vehicle.mass=15000 kg", ...]``) and an optional targets file (the output of
+    ``apollo-descent target --out``), and validate. Errors are one line (:class:`InputError`)."""
+    read_scenario_file(name_or_path)  # refuses an empty file
+    if targets is None:
+        return _load_scenario(name_or_path, overrides)
+    _load_scenario(name_or_path, overrides)  # the scenario's own errors first, without the prefix below
+    try:
+        return _load_scenario(name_or_path, overrides, targets)
+    except InputError as e:  # a value of the targets file: say which file
+        msg = str(e)
+        raise InputError(msg if msg.startswith("--targets") else f"--targets {targets}: {msg}") from None
 
 
 def fly(scenario: Scenario | str = "apollo11", overrides=None) -> Result:
@@ -31,58 +65,59 @@ def fly(scenario: Scenario | str = "apollo11", overrides=None) -> Result:
     return fly_scenario(scenario)
 
 
-def agc_computer(rope, padload=None):
-    """An emulated LGC (:class:`apollo_descent.agc.computer.Computer`) cold-started on a flown rope:
-    a ``.binsource`` path, or a name like ``luminary099`` found in ``$APOLLO_DESCENT_ROPE``."""
-    from .agc.computer import Computer
-    from .agc.rope import resolve_rope
+AGC_COMPILE_NOTICE = "compiling the AGC emulator (first run only, cached afterwards)..."
 
-    return Computer(resolve_rope(str(rope)), padload=padload)
+
+def agc_computer(rope, padload=None, notice_stream=None):
+    """An emulated LGC (:class:`apollo_descent.agc.computer.Computer`) cold-started on a flown rope:
+    a ``.binsource`` path, or a name like ``luminary099`` found in ``$APOLLO_DESCENT_ROPE``;
+    ``padload`` a ``LMPAD address word`` file. The rope (bank sums, parity) and the pad load are
+    checked before anything is compiled; with ``notice_stream`` a cold compile cache is announced there."""
+    from . import jit
+    from .agc.computer import Computer
+    from .agc.rope import load_padload, load_rope, resolve_rope
+
+    path = resolve_rope(str(rope))
+    fixed = load_rope(path)                      # a damaged rope is refused before any compile
+    pad = load_padload(padload) if padload else None
+    if notice_stream is not None and not jit.NOJIT:
+        try:
+            warm = any(jit.cache_dir().rglob("cpu.run-*.nbi"))
+        except OSError:
+            warm = False
+        if not warm:
+            print(AGC_COMPILE_NOTICE, file=notice_stream, flush=True)
+    c = Computer(fixed, padload=pad)
+    c.rope_name = str(path)
+    return c
+
+
+def dsky_keys(text: str) -> list[str]:
+    """DSKY key names from a key string such as ``V16N65E`` (see ``apollo-descent dsky --help``)."""
+    from .agc.dsky import parse_keys
+
+    return parse_keys(text)
+
+
+def dsky_render(face: dict) -> str:
+    """The DSKY face of :meth:`Computer.dsky` as text lines."""
+    from .agc.dsky import render
+
+    return render(face)
 
 
 def constraint_set_names() -> list[str]:
     """Built-in targeting constraint sets (``r695``, ``apollo11``)."""
-    from importlib import resources
+    from .ground.constraints import constraint_set_names as names
 
-    d = resources.files("apollo_descent") / "scenarios" / "constraints"
-    return sorted(p.name[:-5] for p in d.iterdir() if p.name.endswith(".toml"))
+    return names()
 
 
 def load_constraints(name_or_path: str | dict = "r695") -> dict:
-    """A targeting constraint set: a built-in name, a TOML path or an already-read table.
+    """A targeting constraint set (see :func:`apollo_descent.ground.constraints.load_constraints`)."""
+    from .ground.constraints import load_constraints as load
 
-    Returns {"scenario", "approach": ApproachConstraints, "braking": BrakingConstraints,
-    "TAPM", "TAPI"} (TAPM/TAPI None: swept).
-    """
-    from importlib import resources
-
-    from .ground.targeting import BrakingConstraints
-    from .ground.targeting_approach import ApproachConstraints
-    from .tomlfiles import read_toml
-
-    d = resources.files("apollo_descent") / "scenarios" / "constraints"
-    builtins = {n: d / f"{n}.toml" for n in constraint_set_names()}
-    raw, src = read_toml(name_or_path, builtins, "constraints", "built-in constraint set", lambda n: n)
-    bad = set(raw) - {"scenario", "approach", "braking", "sweep"}
-    if bad:
-        raise InputError(f"constraints: unknown key {sorted(bad)[0]!r} in {src}; allowed: scenario, approach, "
-                         "braking, sweep")
-    sweep = raw.get("sweep", {})
-    if not isinstance(sweep, dict) or set(sweep) - {"TAPM", "TAPI"}:
-        raise InputError("constraints.sweep: allowed keys are TAPM and TAPI (fixed times, s; omit both to sweep)")
-    from .units import parse_quantity
-
-    def t(key):
-        if key not in sweep:
-            return None
-        try:
-            return parse_quantity(sweep[key], "time")
-        except ValueError as e:
-            raise InputError(f"constraints.sweep.{key}: {e}") from None
-
-    return {"scenario": raw.get("scenario", "r695"), "approach": ApproachConstraints.from_dict(raw.get("approach", {})),
-            "braking": BrakingConstraints.from_dict(raw.get("braking", {})), "TAPM": t("TAPM"), "TAPI": t("TAPI"),
-            "source": src}
+    return load(name_or_path)
 
 
 def target(constraints: str | dict = "r695", scenario: str | None = None, overrides=None, progress=None,
@@ -99,7 +134,7 @@ def target(constraints: str | dict = "r695", scenario: str | None = None, overri
 
     from .ground.targeting import run_targeting
     from .sim.run import fly_scenario
-    from .sim.scenario import apply_overrides, build_scenario, read_scenario_file
+    from .sim.scenario import apply_overrides
 
     c = load_constraints(constraints)
     b = c["braking"]
@@ -118,7 +153,7 @@ def target(constraints: str | dict = "r695", scenario: str | None = None, overri
         r.setdefault("radar", {})["enabled"] = False  # perfect navigation in the targeting loop
         for sec, vals in (extra or {}).items():
             r.setdefault(sec, {}).update(vals)
-        return fly_scenario(build_scenario(r, "<targeting>"))
+        return fly_scenario(build_scenario(r, "<targeting>"))  # the simulator is handed in: ground/ never imports sim/
 
     orbit = {"perilune_altitude": base["orbit.perilune_altitude"], "apolune_altitude": base["orbit.apolune_altitude"],
              "crossrange": base["site.crossrange"], "site_radius": base["site.radius"]}
@@ -141,9 +176,9 @@ def monte_carlo(outdir, scenario: str = "apollo11", spec: str = "apollo11", runs
     the part of it spent compiling or loading the flight software and starting workers, and new
     runs per second of flying after that. The rows are in ``outdir/runs/*.parquet``.
     """
-    from .campaign.dispersions import load_spec
+    from .campaign.dispersions import check_against_scenario, load_spec
     from .campaign.runner import CampaignConfig, run_campaign
-    from .sim.scenario import apply_overrides, build_scenario, read_scenario_file
+    from .sim.scenario import apply_overrides
 
     if isinstance(runs, bool) or not isinstance(runs, int) or not 1 <= runs <= 10_000_000:
         raise InputError(f"--runs: {runs!r} is not a run count; allowed: 1 to 10 000 000")
@@ -154,10 +189,14 @@ def monte_carlo(outdir, scenario: str = "apollo11", spec: str = "apollo11", runs
     if batch_size is not None and (isinstance(batch_size, bool) or not isinstance(batch_size, int)
                                    or not 1 <= batch_size <= 10_000):
         raise InputError(f"--batch: {batch_size!r} is not a batch size; allowed: 1 to 10 000")
+    out = Path(outdir)
+    if out.exists() and not out.is_dir():
+        raise InputError(f"--out: {str(outdir)!r} exists and is not a directory; give a new or empty directory")
     raw, src = read_scenario_file(scenario)
     raw = apply_overrides(raw, overrides)
-    build_scenario(raw, src)  # one-line errors before anything is written
+    base = build_scenario(raw, src)  # one-line errors before anything is written
     sp = load_spec(spec)
+    check_against_scenario(sp, raw, base, build_scenario)  # a spec that would fill the campaign with error rows
     cfg = CampaignConfig(raw, src, sp.raw, sp.source, seed, runs)
     return run_campaign(outdir, cfg, workers=workers, scheduler=scheduler, resume=resume, batch_size=batch_size,
                         progress_stream=progress_stream)
@@ -171,6 +210,34 @@ def campaign_summary(outdir) -> dict:
     return summarize(load_runs(outdir))
 
 
+def campaign_report(outdir, plots_dir=None) -> dict:
+    """The statistics of a campaign directory, their text and their plots: {"summary", "manifest",
+    "text", "plots"} (the plots written into ``plots_dir``, default ``outdir/plots``)."""
+    from .campaign.runner import load_runs, read_manifest
+    from .campaign.summary import plots, render, summarize
+
+    m = read_manifest(outdir)
+    df = load_runs(outdir)
+    s = summarize(df, outdir)
+    pdir = Path(plots_dir) if plots_dir else Path(outdir) / "plots"
+    with _plain_text():
+        files = plots(df, s, pdir)
+    return {"summary": s, "manifest": m, "text": render(s, m), "plots": files}
+
+
+def campaign_errors(outdir) -> dict:
+    """Error rows of a campaign: {"runs", "errors", "reason"} (the most frequent error message)."""
+    from .campaign.runner import load_runs
+
+    df = load_runs(outdir)
+    err = df[df["outcome"] == "error"] if "outcome" in df else df.iloc[:0]
+    reason = ""
+    if len(err) and "error" in err:
+        counts = err["error"].astype(str).value_counts()
+        reason = f"{counts.index[0]} ({int(counts.iloc[0])} runs)"
+    return {"runs": int(len(df)), "errors": int(len(err)), "reason": reason}
+
+
 def campaign_run_scenario(outdir, run_id: int) -> Scenario:
     """The scenario of run ``run_id`` of a campaign, to fly it again alone with its full history."""
     from .campaign.runner import read_manifest, scenario_for_run
@@ -180,6 +247,222 @@ def campaign_run_scenario(outdir, run_id: int) -> Scenario:
         raise InputError(f"--run: {run_id!r} is not a run of this campaign; allowed: 0 to {m['runs'] - 1}")
     sc, _drawn, _noise = scenario_for_run(m["scenario"], m["scenario_source"], m["spec"], m["seed"], run_id)
     return sc
+
+
+def save_flight(result: Result, outdir, meta: dict | None = None, svg: bool = False) -> list[Path]:
+    """Write the time histories (Parquet, CSV), the summary, result.json (what ``report`` and
+    ``replay`` read) and the plots of ``result`` into ``outdir`` (created if needed); returns the
+    files. ``meta``: the scenario's source, description, constant set and raw table."""
+    import json
+
+    from .report.html import save_flight as save_record
+    from .report.plots import flight_plots
+
+    outdir = Path(outdir)
+    outdir.mkdir(parents=True, exist_ok=True)
+    history = result.history()
+    parquet, csv, summary = (outdir / name for name in FLIGHT_DATA_FILES)
+    history.to_parquet(parquet, index=False)
+    history.to_csv(csv, index=False)
+    summary.write_text(json.dumps(result.summary, indent=2) + "\n", encoding="utf-8")
+    saved = save_record(result, outdir, meta or {})
+    with _plain_text():
+        return [parquet, csv, summary, saved, *flight_plots(result, outdir, svg=svg)]
+
+
+def _plain_text():
+    """Matplotlib settings under which a '$' in a scenario name is a dollar sign, not mathtext."""
+    import matplotlib
+
+    return matplotlib.rc_context({"text.parse_math": False})
+
+
+def check_flight_record(directory) -> None:
+    """Refuse (one-line InputError naming the file) a flight directory whose result.json or
+    history.parquet is not what ``fly --out`` writes."""
+    import json
+    import math
+
+    d = Path(directory)
+    f = d / "result.json"
+    if not f.is_file():
+        return  # write_report says what is missing
+    try:
+        data = json.loads(f.read_text(encoding="utf-8"))
+    except (ValueError, OSError) as e:
+        raise InputError(f"report: {f} is not a flight record of 'fly --out' (unreadable JSON: {e})") from None
+
+    def bad(what):
+        raise InputError(f"report: {f}: {what}; it is not a flight record of 'fly --out' (fly it again)")
+
+    if not isinstance(data, dict):
+        bad(f"a JSON object is expected, not {type(data).__name__}")
+    for key, kind in (("scenario", str), ("outcome", str), ("events", list), ("touchdown", dict),
+                      ("alarms", list)):
+        if not isinstance(data.get(key), kind):
+            bad(f"{key} is missing or not a {kind.__name__}")
+    prop = data.get("propellant_used_kg")
+    if prop is not None and (isinstance(prop, bool) or not isinstance(prop, (int, float)) or not math.isfinite(prop)):
+        bad(f"propellant_used_kg {prop!r} is not a number")
+    for i, e in enumerate(data["events"]):
+        t = e.get("t") if isinstance(e, dict) else None
+        if not isinstance(e, dict) or not isinstance(e.get("name"), str) or isinstance(t, bool) \
+                or not isinstance(t, (int, float, type(None))):
+            bad(f"events[{i}] is not an event with a name and a time")
+    for i, a in enumerate(data["alarms"]):
+        if not isinstance(a, dict) or "code" not in a:
+            bad(f"alarms[{i}] is not an alarm with a code")
+    if not isinstance(data.get("info", {}), dict) or not isinstance(data.get("meta", {}), dict):
+        bad("info or meta is not a table")
+    h = d / "history.parquet"
+    try:
+        import pyarrow.parquet as pq
+
+        cols = pq.read_schema(h).names
+    except Exception as e:  # noqa: BLE001 - any unreadable file: one line naming it
+        raise InputError(f"report: {h} is not a readable history (from 'fly --out'): "
+                         f"{' '.join(str(e).split())[:120]}") from None
+    if "t" not in cols:
+        raise InputError(f"report: {h} has no time column 't'; it is not a history of 'fly --out'")
+
+
+def write_report(directory, target=None, result: Result | None = None, meta: dict | None = None) -> Path:
+    """Write the self-contained HTML report of a flight or campaign directory, and the interactive
+    report beside it (:func:`report_interactive_path`); returns the report's path. ``result``/``meta``:
+    the flight just written there by :func:`save_flight` (its figures are then not drawn again)."""
+    from .report.html import write_report as write
+
+    if not (Path(directory) / "manifest.json").is_file():
+        check_flight_record(directory)
+    with _plain_text():
+        return write(directory, target, result=result, meta=meta)
+
+
+def report_interactive_path(report_path) -> Path:
+    """Where :func:`write_report` puts the interactive report beside the report file."""
+    from .report.html import interactive_path
+
+    return interactive_path(report_path)
+
+
+def write_targets(result, path, header: str = "") -> Path:
+    """Write a :class:`~apollo_descent.ground.targeting.TargetingResult` as the TOML file that
+    ``fly --targets`` reads."""
+    from .ground.targeting import targets_toml
+
+    path = Path(path)
+    path.write_text(targets_toml(result, header), encoding="utf-8")
+    return path
+
+
+def pitch_sweep(constraints="r695", pitches=(60.0,), scenario=None, overrides=None, progress=None) -> dict:
+    """Target and fly each terminal pitch (deg): see :func:`apollo_descent.study.pitch.pitch_sweep`."""
+    from .study.pitch import pitch_sweep as sweep
+
+    return sweep(target, load_constraints(constraints), constraints, pitches, scenario, overrides, progress)
+
+
+def pitch_sweep_plot(sweep: dict, path) -> Path:
+    """The propellant-vs-terminal-pitch plot of a :func:`pitch_sweep` (PNG)."""
+    from .report.plots import pitch_sweep_plot as plot
+
+    with _plain_text():
+        plot([(r["pitch_deg"], r["to_tbrf_kg"], r["result"].flight.propellant_used_kg, r["result"].converged)
+              for r in sweep["rows"]], Path(path))
+    return Path(path)
+
+
+def redesignation_study(*args, **kw):
+    """The P64 redesignation study (:func:`apollo_descent.study.redesignation.run_redesignation_study`)."""
+    from .study.redesignation import run_redesignation_study
+
+    return run_redesignation_study(*args, **kw)
+
+
+def gains_study(*args, **kw):
+    """The implicit-guidance gains study (:func:`apollo_descent.study.gains.run_gains_study`)."""
+    from .study.gains import run_gains_study
+
+    return run_gains_study(*args, **kw)
+
+
+def optimal_constraint_sets() -> dict:
+    """The constraint sets of the fuel-optimal comparison: {name: (description, Options fields)}."""
+    from .study.optimal import CONSTRAINT_SETS
+
+    return dict(CONSTRAINT_SETS)
+
+
+def check_optimal_available() -> None:
+    """Raise a one-line :class:`InputError` when the optional solver (cvxpy, Clarabel) is missing."""
+    from .study.optimal import _import_cvxpy
+
+    _import_cvxpy()
+
+
+def optimal_comparison(result: Result, scenario: Scenario, terminal: str = "p64", sets=None, nodes: int = 150,
+                       include_uniform: bool = True, progress=None) -> dict:
+    """The flown propellant of ``result`` against the fuel-optimal descent for each constraint set:
+    {"segment", "rows", "yang_gap_kg"} (see :func:`apollo_descent.study.optimal.compare_with_flight`)."""
+    from .study.optimal import YANG_GAP_KG, Vehicle, compare_with_flight, flight_segment
+
+    veh = Vehicle.from_scenario(scenario)
+    seg = flight_segment(result, terminal, veh, float(scenario.values["site"]["radius"]))
+    rows = compare_with_flight(result, terminal, sets, vehicle=veh, nodes=nodes, scenario=scenario,
+                               include_uniform=include_uniform, progress=progress)
+    return {"segment": seg, "rows": rows, "yang_gap_kg": YANG_GAP_KG}
+
+
+def optimal_plots(rows: list, directory) -> list[Path]:
+    """Trajectory and thrust plots of :func:`optimal_comparison` rows (flown vs optimal)."""
+    from .report.optimal_plots import comparison_plots
+
+    with _plain_text():
+        return comparison_plots(rows, directory)
+
+
+def announce_compile(stream) -> None:
+    """Say on ``stream`` (once, when the first flight really starts) that the flight software is
+    being compiled; None stops it (see :mod:`apollo_descent.jit`)."""
+    from . import jit
+
+    jit.announce_compile_before_first_flight(stream)
+
+
+def scenario_template() -> str:
+    """A scenario file holding every field with its default, commented out (``new-scenario``): it
+    flies the defaults as written, and each line says what the field takes."""
+    import json
+    import math
+
+    from .sim.scenario import SCHEMA
+
+    def toml(v):
+        if isinstance(v, bool):
+            return "true" if v else "false"
+        if isinstance(v, float):
+            return repr(v) if math.isfinite(v) else '"n/a"'
+        if isinstance(v, (list, tuple)):
+            return "[" + ", ".join(toml(x) for x in v) + "]"
+        return json.dumps(v)
+
+    kinds = {"float": "number", "int": "integer", "bool": "true or false", "str": "text",
+             "actions": "list of tables with a trigger", "trigger": "table with a trigger",
+             "profile": "list of [downrange, height]", "windows": "list of [start, end] s"}
+    lines = ["# apollo-descent scenario (written by 'apollo-descent new-scenario').",
+             "# Every field is shown with its default, commented out: remove the '#' and change the value.",
+             "# Numbers are SI; strings may carry units: \"30000 ft\", \"0.3 deg\", \"15100 kg\".",
+             "", 'name = "my-descent"', 'description = "a descent of my own"',
+             '# constants = "r695"          # onboard constant set: r695, luminary099',
+             "# [constants_override]        # single LGC constants, e.g. LEADTIME = 2.2", ""]
+    for sec, fields in SCHEMA.items():
+        lines.append(f"[{sec}]")
+        for key, (kind, default) in fields.items():
+            what = kinds.get(kind, kind.replace("vec3:", "3 x ").replace("pair:", "2 x "))
+            value = "(set by the constant set)" if default is None else toml(default)
+            lines.append(f"# {key} = {value}".ljust(48) + f"  # {what}")
+        lines.append("")
+    return "\n".join(lines)
 
 
 # -- notebooks (apollo_descent/notebook.py) -------------------------------------------------------

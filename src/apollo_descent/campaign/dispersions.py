@@ -29,7 +29,7 @@ import numpy as np
 
 from ..errors import InputError
 from ..sim.scenario import SCHEMA
-from ..tomlfiles import read_toml
+from ..tomlfiles import convert, read_toml
 from ..units import parse_quantity
 
 DISTS = ("normal", "uniform", "truncnormal", "choice")
@@ -178,15 +178,7 @@ def _item(tbl: dict, where: str) -> Dispersion:
         raise InputError(f"{where}: {key} is a {dim}; only dist = 'choice' applies")
 
     def q(name):
-        v = tbl[name]
-        if dim == "float" or (isinstance(v, (int, float)) and not isinstance(v, bool)):
-            if isinstance(v, bool) or not isinstance(v, (int, float)):
-                raise InputError(f"{where}.{name}: {v!r} is not a number")
-            return float(v)
-        try:
-            return parse_quantity(v, dim)
-        except ValueError as e:
-            raise InputError(f"{where}.{name}: {e}") from None
+        return convert(f"{where}.{name}", tbl[name], dim)
 
     p: dict = {}
     if dist == "choice":
@@ -196,8 +188,9 @@ def _item(tbl: dict, where: str) -> Dispersion:
         p["values"] = vals if discrete else [q_val(v, dim, f"{where}.values") for v in vals]
         if "weights" in tbl:
             w = tbl["weights"]
-            if (not isinstance(w, list) or len(w) != len(vals) or any(not isinstance(x, (int, float)) or x < 0
-                                                                        for x in w) or sum(w) <= 0):
+            ok = isinstance(w, list) and len(w) == len(vals) and all(
+                not isinstance(x, bool) and isinstance(x, (int, float)) and math.isfinite(x) and x >= 0 for x in w)
+            if not ok or sum(w) <= 0:
                 raise InputError(f"{where}.weights: {w!r} must be {len(vals)} non-negative numbers, not all zero")
             p["weights"] = [float(x) for x in w]
         return Dispersion(key, dist, p)
@@ -221,12 +214,7 @@ def _item(tbl: dict, where: str) -> Dispersion:
 
 
 def q_val(v, dim, where):
-    if isinstance(v, (int, float)) and not isinstance(v, bool):
-        return float(v)
-    try:
-        return parse_quantity(v, dim)
-    except ValueError as e:
-        raise InputError(f"{where}: {e}") from None
+    return convert(where, v, dim)
 
 
 def builtin_specs() -> list[str]:
@@ -262,7 +250,10 @@ def load_spec(name_or_path: str | dict) -> DispersionSpec:
     if not isinstance(tables, list):
         raise InputError("dispersions.disperse: write each as a [[disperse]] table")
     for i, tbl in enumerate(tables):
-        d = _item(tbl, f"disperse[{i}]")
+        try:
+            d = _item(tbl, f"disperse[{i}]")
+        except InputError as e:  # name the spec file too
+            raise InputError(f"--spec {src}: {e}" if src != "<dict>" else str(e)) from None
         items[d.key] = d  # an explicit entry replaces the group's
     if not items:
         raise InputError("dispersions: the spec disperses nothing; add groups or [[disperse]] tables")
@@ -298,3 +289,48 @@ def apply(raw: dict, drawn: dict, scenario_values: dict) -> dict:
         else:
             tbl[name] = value
     return raw
+
+
+#: the quantiles at which a dispersion is probed against the scenario's ranges
+PROBE_QUANTILES = tuple((k + 0.5) / 10.0 for k in range(10))
+
+
+def probe_values(d: Dispersion, nominal) -> list:
+    """Values standing for what a campaign draws from ``d``: its deciles' midpoints (the 5, 15, ...,
+    95 % quantiles) for normal, truncnormal and uniform; every value for choice."""
+    from statistics import NormalDist
+
+    p = d.params
+    if d.dist == "choice":
+        return list(p["values"])
+    if d.dist == "uniform":
+        lo, hi = ((nominal - p["half_width"], nominal + p["half_width"]) if "half_width" in p else
+                  (p["low"], p["high"]))
+        return [lo + q * (hi - lo) for q in PROBE_QUANTILES]
+    mean = p.get("mean", nominal)
+    lo, hi = p.get("low", -math.inf), p.get("high", math.inf)
+    return [min(max(mean + p["sigma"] * NormalDist().inv_cdf(q), lo), hi) for q in PROBE_QUANTILES]
+
+
+def check_against_scenario(spec: DispersionSpec, raw: dict, scenario, build) -> None:
+    """Refuse (one-line InputError) a spec under which most runs would be error rows: each item's
+    probe values (:func:`probe_values`) are written into the scenario one at a time and validated
+    with ``build(raw, source)`` (the scenario builder, handed in). A continuous dispersion is refused
+    when more than half of its probes leave the scenario's ranges (a wide one that sometimes does is
+    allowed: those runs are error rows, counted in the summary); a choice, when any value does."""
+    nominal = nominal_values(spec, scenario)
+    for i, d in enumerate(spec.items):
+        probes = probe_values(d, nominal[d.key])
+        failed = []
+        for v in probes:
+            if isinstance(v, float) and not math.isfinite(v):
+                raise InputError(f"{spec.source}: dispersion of {d.key}: it draws {v!r}; give finite parameters")
+            try:
+                build(apply(raw, {d.key: v}, scenario.values), "<dispersion check>")
+            except InputError as e:
+                failed.append((v, e))
+        if failed and (d.dist == "choice" or 2 * len(failed) > len(probes)):
+            v, e = failed[0]
+            share = "a value" if d.dist == "choice" else f"{len(failed)} of {len(probes)} deciles"
+            raise InputError(f"{spec.source}: dispersion {i} of {d.key} ({d.dist}): {share} out of the scenario's "
+                             f"range (most runs would be error rows), e.g. {v!r}: {e}")

@@ -31,9 +31,32 @@ def ellipse(cov: np.ndarray, k: float):
     return k * math.sqrt(max(w[0], 0.0)), k * math.sqrt(max(w[1], 0.0)), math.atan2(v[1, 0], v[0, 0])
 
 
+#: result columns the statistics and plots read; a campaign whose runs are all error rows has none
+RESULT_COLUMNS = ("landing_downrange_m", "landing_crossrange_m", "propellant_remaining_kg", "vertical_velocity_mps",
+                  "horizontal_velocity_mps", "tilt_deg", "miss_distance_m")
+
+
+def complete_rows(df):
+    """The rows with every result column present (NaN where no run was flown) and the dispersed
+    inputs numeric: true/false choices as 1/0, other words (a choice of strings) left out of the
+    numeric analysis as NaN."""
+    import pandas as pd
+
+    df = df.copy()
+    for c in RESULT_COLUMNS:
+        if c not in df:
+            df[c] = math.nan
+    for c in [c for c in df.columns if c.startswith("in.")]:
+        if not pd.api.types.is_numeric_dtype(df[c]) or pd.api.types.is_bool_dtype(df[c]):
+            words = df[c].astype(object).map(lambda v: {"True": 1.0, "False": 0.0, True: 1.0, False: 0.0}.get(v, v))
+            df[c] = pd.to_numeric(words, errors="coerce").astype(float)
+    return df
+
+
 def summarize(df, campaign_dir="DIR") -> dict:
     """Statistics of a campaign's rows (a DataFrame of campaign.runner rows). ``campaign_dir``
     goes into the replay commands of the notable runs."""
+    df = complete_rows(df)
     n = len(df)
     outcomes = df["outcome"].value_counts().to_dict()
     k = int(sum(outcomes.get(o, 0) for o in SAFE))
@@ -67,6 +90,12 @@ def summarize(df, campaign_dir="DIR") -> dict:
                 v = np.abs(v)
             out[col] = {"mean": float(np.nanmean(v)), "std": float(np.nanstd(v)), "p99": float(np.nanpercentile(v, 99)),
                         "max": float(np.nanmax(v))}
+    err = df[df["outcome"] == "error"]
+    if len(err):
+        reasons = err["error"].astype(str).value_counts() if "error" in err else None
+        out["error_rows"] = {"runs": int(len(err)),
+                             "most_often": str(reasons.index[0]) if reasons is not None else "",
+                             "most_often_runs": int(reasons.iloc[0]) if reasons is not None else 0}
     # mutual information, not a rank correlation: it sees V-shaped relations and two-sided
     # failures (campaign/sensitivity.py); the old ranking stays available as influence(df)
     from .sensitivity import notable_runs, outcome_breakdown, sensitivity
@@ -121,6 +150,10 @@ def render(s: dict, manifest: dict | None = None) -> str:
     lines.append(f"runs finished: {s['runs']}; landed safely: {100 * s['success_rate']:.1f} % "
                  f"(95 % interval {100 * lo:.1f}-{100 * hi:.1f} %)")
     lines.append("outcomes: " + ", ".join(f"{k} {v}" for k, v in sorted(s["outcomes"].items())))
+    if "error_rows" in s:
+        e = s["error_rows"]
+        lines.append(f"error rows: {e['runs']} of {s['runs']} runs could not be flown; most often "
+                     f"({e['most_often_runs']} runs): {' '.join(e['most_often'].split())[:200]}")
     lines.append("program alarms (runs): " + (", ".join(f"{k} {v}" for k, v in sorted(s["alarms_runs"].items()))
                                               or "none"))
     if "landing" in s:
@@ -192,6 +225,7 @@ FIGURE_CAPTIONS = {"landing": "landing points with the 1- and 3-sigma ellipses o
 
 def figures(df, s: dict) -> list:
     """(name, caption, Figure) of the campaign plots."""
+    df = complete_rows(df)
     from matplotlib.patches import Ellipse
 
     from ..report.style import figure as _figure

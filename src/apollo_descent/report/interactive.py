@@ -118,9 +118,10 @@ def campaign_interactive_html(outdir) -> str:
     """The HTML text of a campaign's interactive report (landing points, sensitivity, histograms)."""
     from ..campaign.runner import load_runs, read_manifest
     from ..campaign.sensitivity import replay_command, sensitivity, with_unit
+    from ..campaign.summary import complete_rows
 
     m = read_manifest(outdir)
-    df = load_runs(outdir)
+    df = complete_rows(load_runs(outdir))
     colors = {"landed": "#2ca02c", "hard_landing": "#ff7f0e", "crashed": "#d62728", "out_of_propellant": "#9467bd",
               "aborted": "#7f7f7f", "error": "#000000"}
     groups = []

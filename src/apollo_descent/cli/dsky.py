@@ -10,8 +10,10 @@ import json
 import math
 import sys
 import time
+from pathlib import Path
 
-PROG = "apollo-descent"
+from .common import PROG, api
+
 DEFAULT_AFTER_KEYS_S = 5.0
 MAX_SECONDS = 24 * 3600.0
 
@@ -63,37 +65,17 @@ def add_parser(subparsers, parser_class=argparse.ArgumentParser):
     return p
 
 
-COMPILE_NOTICE = "compiling the AGC emulator (first run only, cached afterwards)..."
-
-
 def _make_computer(args, err=None):
-    from apollo_descent import jit
-    from apollo_descent.agc.computer import Computer
-    from apollo_descent.agc.rope import load_padload, load_rope, resolve_rope
-
-    rope = resolve_rope(args.rope)
-    fixed = load_rope(rope)                      # a damaged rope is refused before any compile
-    pad = load_padload(args.padload) if args.padload else None
-    if err is not None and not jit.NOJIT:
-        try:
-            warm = any(jit.cache_dir().rglob("cpu.run-*.nbi"))
-        except OSError:
-            warm = False
-        if not warm:
-            print(COMPILE_NOTICE, file=err, flush=True)
-    c = Computer(fixed, padload=pad)
-    c.rope_name = str(rope)
-    return c, rope
+    comp = api().agc_computer(args.rope, padload=args.padload, notice_stream=err)
+    return comp, Path(comp.rope_name)
 
 
-def main(args, out=None, err=None) -> int:
+def run(args, out=None, err=None) -> int:
     """Run the command (``args`` from the parser); returns the exit status. Errors propagate as
     InputError/ValueError for the CLI's one-line handler."""
     out = out or sys.stdout
     err = err or sys.stderr
-    from apollo_descent.agc import cpu, dsky
-
-    keys = dsky.parse_keys(args.keys) if args.keys else []
+    keys = api().dsky_keys(args.keys) if args.keys else []
     if not keys and args.seconds is None:
         if args.json:
             raise ValueError("--json: give --keys and/or --for (the interactive DSKY prints no JSON)")
@@ -114,13 +96,13 @@ def main(args, out=None, err=None) -> int:
         "dsky": face,
         "alarms": comp.alarms(),
         "restarts": comp.restarts(),
-        "instructions": int(comp.S[cpu.NINSTR]),
+        "instructions": comp.status()["instructions"],
         "wall_s": round(wall, 4),
     }
     if args.json:
         print(json.dumps(result), file=out)
     else:
-        print(dsky.render(face), file=out)
+        print(api().dsky_render(face), file=out)
         print(f"AGC time {comp.time:.2f} s (clock TIME2/TIME1 {comp.clock():.2f} s), "
               f"{result['instructions']} instructions in {wall:.2f} s wall", file=out)
         print(f"alarms: {', '.join(result['alarms']) or 'none'}", file=out)
@@ -176,6 +158,4 @@ def _interactive(args, out, err) -> int:
 
 
 def _dsky_lines(face):
-    from apollo_descent.agc import dsky
-
-    return dsky.render(face).splitlines()
+    return api().dsky_render(face).splitlines()
