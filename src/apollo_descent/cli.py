@@ -232,6 +232,9 @@ def build_parser() -> argparse.ArgumentParser:
     from apollo_descent.ground import optimal_commands
 
     optimal_commands.add_parser(commands, _Parser)
+    from apollo_descent import cli_padload, cli_record  # noqa: I001  (issue 18; the lead moves them into cli/)
+
+    cli_padload.add_parser(commands, _Parser), cli_record.add_parser(commands, _Parser)
 
     rp = commands.add_parser("replay", help="fly a recorded flight (a result.json of fly --out) again, exactly",
                              description="Fly again the scenario recorded in a result.json written by "
@@ -309,6 +312,8 @@ def main(argv: list[str] | None = None) -> int:
             from apollo_descent.ground import optimal_commands
 
             return optimal_commands.run(args, sys.stdout, sys.stderr)
+        if args.command in ("padload", "compare-record"):
+            return importlib.import_module(f"apollo_descent.cli_{args.command.split('-')[-1]}").main(args)
         if args.command in radar_commands.COMMANDS:
             return radar_commands.run(args, sys.stdout, sys.stderr)
         return _fly(args, sys.stdout, sys.stderr)

@@ -1,8 +1,11 @@
-"""The two onboard constant sets, selected by name: ``r695`` and ``luminary099``.
+"""The onboard constant sets, selected by name: ``r695``, ``luminary099``, ``luminary116``,
+``luminary178`` and ``luminary210``.
 
 ``r695``        the values R-695 (Klumpp, June 1971) states; where the report is silent, the
                 later flight program it describes (Luminary 1D/1E, Luminary 210 listing).
 ``luminary099`` Apollo 11's flight program (Luminary 099) and its flown erasable load.
+``luminary116`` Apollo 12 (Luminary 116); ``luminary178`` Apollo 14 (Luminary 1D, no listing:
+                reconstructed from Luminary 210); ``luminary210`` Apollo 15-17 (Luminary 1E).
 
 Sources (see ../shared/spec): [R695] report text; [L099] Luminary 099 listing; [L210] Luminary 210;
 [PAD11] flown Apollo 11 erasable load (spec/reference_values.md §2); [NASSP] community pad loads.
@@ -206,7 +209,11 @@ R695 = LGCConstants(
     FMAX66=0.65 * F_RATED,  # N [R695] permitted region upper bound 65 % (spec §3.4 "literal")
     FMIN66=0.11 * F_RATED,  # N [R695] 11 %
     HIGHCRIT=65.0,  # % [R695] 65 %
-    FSAT=99.0,  # % [R695] "about 99 %"
+    # DEVIATION(R-695 Throttle Routine, "about 99 %"): the flown FMAXODD = 3841 pulses = 103.1 % [L099, L116,
+    # L210]. The saturation command must stay beyond the 93 % mechanical stop for any expected DECA scale
+    # error: 3841/3467 = 1.108 tolerates a -9.7 % scale error, 99 % only -6 % (issue 18: at -8 % the engine
+    # sat in the forbidden 65-93 % band while THROT believed it at the stop).
+    FSAT=100.0 * 3841.0 * PULSE_N / F_RATED,
     THROTLAG=0.08,  # s [R695] 0.08 s; [L210 THROTLAG]
     ALT_TEST_DIV=4.0,  # [L210] DELQFIX + HCALC/4
     LRVMAX=762.0,  # m/s [NASSP] Apollo 14-17 (2500 ft/s)
@@ -240,11 +247,68 @@ LUMINARY099 = LGCConstants(
     **_COMMON,
 )
 
-CONSTANT_SETS = {"r695": R695, "luminary099": LUMINARY099}
+#: Apollo 12: Luminary 116 and the flown Apollo 12 erasable load ([L116] virtualagc Luminary116 listing;
+#: [PAD12] ../shared/rope/padloads/apollo12-lgc-padload.txt decoded by ground/padload.py, cross-checked
+#: against spec/missions.md). The program is Luminary 099's with Apollo 12's pad words: P65 still follows
+#: P64, no automatic P66 horizontal channel, no TAUHZ/terrain-model words in the load.
+LUMINARY116 = LUMINARY099._replace(
+    LEADTIME=2.24,  # s [PAD12] LEADTIME word 77743 = -224 cs stored (LGC sign negative)
+    DELTTFAP=-90.0,  # s [PAD12] 75632 = -9000 cs; missions.md -90 s
+    LAGROD=0.41333 * 1.5,  # s [PAD12] LAG/TAU 15164 01420 = 0.41333 times TAUROD 1.5 s (as Apollo 11)
+    TAUVERT=8.0,  # s [PAD12] TAUVERT 01440 = 800 cs (Apollo 11: 10 s)
+    TCGFAPPR=6.0,  # s [PAD12] TCGFAPPR 00113 = 75 x 8 cs (Apollo 11: 30 s)
+    THROTLAG=0.20,  # s [L116 CONTROLLED_CONSTANTS] THROTLAG DEC +20 (cs)
+    FSAT=100.0 * 3841.0 * PULSE_N / F_RATED,  # % = 103.1 [L116] FMAXODD DEC +3841
+    DELQFIX=60.94,  # m [PAD12] DELQFIX 00000 01717 = 975 x 2^-4 m; missions.md 60.9 m
+    LRVMAX=609.4,  # m/s [PAD12] LRVMAX 01414 = 780 x 2^-7 m/cs; missions.md 609.4 m/s
+    LRALPHA=6.0 * DEG, LRBETA1=24.01 * DEG, LRALPHA2=6.0 * DEG, LRBETA2=0.0,  # [PAD12] 01042/04211/01042/0 (LM-6)
+    # RECONSTRUCTED: not read in the L116 listing here, kept as L099 (same program line, 1969):
+    # DAZ/DEL 2/0.5 deg, TREDES gate, ALT_TEST_DIV 8, VELTEST_BASE 7.5 ft/s, HLROFF 0 (L131 added it).
+)
+
+#: Apollo 15-17: Luminary 210 ("Luminary 1E") and the Apollo 15 erasable load ([L210] virtualagc
+#: Luminary210 listing; [PAD15] apollo15-lgc-padload.txt; missions.md). Mission words that differ
+#: (DELTTFAP -70 s for Apollo 16/17, DELQFIX, MASS, terrain model) are pad inputs of the scenarios.
+LUMINARY210 = R695._replace(
+    LEADTIME=2.24,  # s [PAD15] 77743 = -224 cs stored (LGC sign negative); [R695] "about 2.2 s"
+    DAZ=1.0 * DEG, DEL=1.0 * DEG,  # [L210 AZEACH = ELEACH] 1 deg per click
+    TENDBRAK=62.0, TENDAPPR=12.0,  # s [PAD15] 01407 / 00226 in TTF/8 units (x 8 cs)
+    TCGFAPPR=6.0,  # s [PAD15] TCGFAPPR 00113 = 75 x 8 cs
+    DELTTFAP=-90.0,  # s [PAD15] 75632 = -9000 cs ("INCREMENT ADDED TO TTF/8 WHEN SWITCHING FROM P63 TO P64")
+    REDES_UNTIL_P66=1.0,  # [R695] redesignation until P66 (the report describes this program)
+    P66_AUTO_HORIZONTAL=1.0,  # [L210] P66HZ: TAUHZ/QHZ/AHZLIM pad words present
+    P65_AUTO=0.0,  # [L210/R695] P64 ends into P66
+    TAUHZ=5.0,  # s [PAD15] TAUHZ 07640 = 500 cs (B11)
+    QHZ=0.40002,  # [PAD15] QHZ 14632
+    LAGROD=0.23333 * 1.5,  # s [PAD15] LAG/TAU 07356 34075 = 0.23333 times TAUROD 1.5 s = 0.35 s ([R695] 0.35 s)
+    FMAX66=28023.8, FMIN66=4359.3,  # N [PAD15] MAXFORCE 00013 06551, MINFORCE 00001 27631 (B12 kg m/cs^2)
+    HIGHCRIT=100.0 * 2348.0 * PULSE_N / F_RATED,  # % = 63.0 [PAD15] HIGHCRIT 04454 = 2348 pulses
+    LOWCRIT=100.0 * 2124.0 * PULSE_N / F_RATED,  # % = 57.0 [PAD15] LOWCRIT 04114 = 2124 pulses
+    FSAT=100.0 * 3841.0 * PULSE_N / F_RATED,  # % = 103.1 [L210 CONTROLLED_CONSTANTS] FMAXODD DEC +3841
+    THROTLAG=0.08,  # s [L210] THROTLAG DEC +8 (cs), "+0.08 SECONDS"
+    DELQFIX=30.5,  # m [PAD15] 00000 00750 = 488 x 2^-4 m; missions.md 30.5 m
+    LRVMAX=761.7,  # m/s [PAD15] LRVMAX 01717 = 975 x 2^-7 m/cs; missions.md 761.7 m/s
+    VELTEST_BASE=0.7620,  # m/s [PAD15] VELBIAS 00001 36331 (B6 m/cs) = 2.5 ft/s
+    LRALPHA=6.0 * DEG, LRBETA1=24.0 * DEG, LRALPHA2=6.0 * DEG, LRBETA2=0.0,  # [L210] HBEAMNB/V*BEAMNB fixed
+    HLROFF=15.24,  # m [L210] HLROFF: no LR updates below 50 ft
+)
+
+#: Apollo 14: Luminary 178 ("Luminary 1D") and the flown Apollo 14 load. RECONSTRUCTED: no Luminary 178
+#: listing is available (../shared/rope/README.md); its erasable layout is Luminary 210's (the Apollo 14
+#: load decodes word for word with the 1E assignments, checked against missions.md), and the program
+#: constants are taken from Luminary 210, with the Apollo 14 pad words.
+LUMINARY178 = LUMINARY210._replace(
+    DELTTFAP=-90.0,  # s [PAD14] 75632
+    DELQFIX=152.4,  # m [PAD14] 00000 04606 = 2438 x 2^-4 m; missions.md 152.4 m
+    LRVMAX=761.7,  # m/s [PAD14] 01717
+)
+
+CONSTANT_SETS = {"r695": R695, "luminary099": LUMINARY099, "luminary116": LUMINARY116,
+                 "luminary178": LUMINARY178, "luminary210": LUMINARY210}
 
 
 def constant_set(name: str, **overrides: float) -> LGCConstants:
-    """The constant set ``name`` (``r695`` or ``luminary099``), with optional field overrides."""
+    """The constant set ``name`` (a key of :data:`CONSTANT_SETS`), with optional field overrides."""
     try:
         base = CONSTANT_SETS[name]
     except KeyError:

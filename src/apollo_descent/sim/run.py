@@ -83,7 +83,31 @@ def initial_state(sc):
         raise InputError("orbit: the initial orbit could not be propagated (check the orbit table)")
     S = np.array([rs, 0.0, 0.0])
     TLAND = t_ign + o["tland_after_ignition"]
+    if o.get("tland_after_tig") is not None:
+        TLAND = _tland_for_tig(sc, R0, V0, S, TLAND, o["tland_after_tig"])
     return R0, V0, S, TLAND
+
+
+def _tland_for_tig(sc, R0, V0, S, TLAND, dt_land):
+    """TLAND such that the onboard ignition algorithm (true state, the scenario's mass estimate) puts
+    TIG = TLAND - dt_land: the loads' design (orbit.tland_after_tig). TLAND moves the site only through
+    the Moon's rotation (about 4.6 m/s), so the fixed-point iteration contracts by ~1/370 per step."""
+    from ..lgc.ignition import ignition_algorithm
+
+    TGB, _, IGN = target_arrays(sc)
+    WM = np.array([0.0, OMEGA_MOON, 0.0])
+    v = sc.values["vehicle"]
+    mest = v["mass"] + v["mass_estimate_error"]
+    for _ in range(6):
+        out = ignition_algorithm(0.0, R0, V0, TLAND, S, TGB, IGN[0], IGN[1], IGN[2], IGN[3], IGN[4], IGN[5],
+                                 mest, WM, MU_MOON, sc.K)
+        if out[-1] != 0:
+            return TLAND  # the flight itself reports the ignition alarm
+        new = out[0] - sc.K.ZOOMTIME + dt_land
+        if abs(new - TLAND) < 1e-4:
+            return new
+        TLAND = new
+    return TLAND
 
 
 def plant_params(sc) -> L.PlantParams:
@@ -247,6 +271,9 @@ def fly_scenario(sc, dr0=None, dv0=None, guidance_log: bool = False) -> Result:
     red, rod, take, lrcmd = crew_arrays(sc)
     xs, hs = terrain_arrays(sc)
     absc, slope = terrain_pad_load(xs, hs)
+    nav = sc.values["navigation"]
+    if nav.get("terrain_absc") is not None:  # the pad-loaded model ([pad] ABSC/SLOPE), not derived
+        absc, slope = np.array(nav["terrain_absc"], float), np.array(nav["terrain_slope"], float)
     if dr0 is None and dv0 is None:
         dr0, dv0 = initial_nav_errors(sc, R0, V0, S)
     dr0 = np.zeros(3) if dr0 is None else np.asarray(dr0, float)
@@ -338,6 +365,9 @@ def build_result(sc, HIST, EV, AL, INFO) -> Result:
         "lr_altitude_used": INFO[L.I_LR_NUSED_H], "lr_velocity_used": INFO[L.I_LR_NUSED_V],
         "nav_alt_err_at_p64_m": INFO[L.I_NAV_ALT_P64], "nav_alt_err_at_100m_m": INFO[L.I_NAV_ALT_100],
     }
+    pad = sc.values.get("pad", {})
+    if pad.get("inactive"):  # pad words recorded but without effect in this flight model (issue 18)
+        info["inactive_pad_words"] = list(pad["inactive"])
     return Result(scenario=sc.name, outcome=outcome, events=events, touchdown=td,
                   propellant_used_kg=float(INFO[L.I_PROP_USED]), alarms=alarms, history_arrays=hist,
                   info=info)

@@ -28,13 +28,23 @@ SCHEMA: dict[str, dict[str, tuple[str, object]]] = {
         "radius": ("length", 1735418.0),  # [PAD11] Apollo 11 RLS magnitude
         "crossrange": ("length", 0.0),  # site offset from the orbit plane, + = right of track
         "terrain": ("profile", []),  # [[downrange, height], ...], downrange negative before the site
+        # the pad RLS as latitude/longitude (SP-4029 sites in spec/missions.md). Recorded only: the flight
+        # geometry is the site's own plane with the Moon spinning about the orbit normal (see issue 18).
+        "latitude": ("angle", None),
+        "longitude": ("angle", None),
     },
     "orbit": {
         "perilune_altitude": ("length", 15000.0),  # [R695] about 15 km
         "apolune_altitude": ("length", 110000.0),  # spec guidance.md §9.2: 15 x 110 km
         "perilune_before_site": ("angle", 15.0 * math.pi / 180.0),  # spec §9.2
         "keyed_before_ignition": ("time", 600.0),  # [R695] P63 keyed about 10 min before ignition
-        "tland_after_ignition": ("time", 714.1),  # spec §9.4: TIG = TLAND - 714.1 s
+        # TLAND minus the clock time at which the LM passes perilune on the coasting orbit ("nominal
+        # ignition"); the LGC's ignition algorithm then picks its own TIG (about 14 s earlier for Apollo 11)
+        "tland_after_ignition": ("time", 714.1),
+        # TLAND minus the TIG the LGC's ignition algorithm computes, as the loads were designed (spec §9.4:
+        # TIG = TLAND - 714.1 s). Given, it replaces tland_after_ignition: TLAND is placed so that the
+        # onboard ignition algorithm (with the scenario's onboard state) puts TIG this long before it.
+        "tland_after_tig": ("time", None),
     },
     "vehicle": {
         "mass": ("mass", 15100.0),  # spec §9.2: 15 100 kg at ignition
@@ -49,6 +59,8 @@ SCHEMA: dict[str, dict[str, tuple[str, object]]] = {
         "deca_scale_error": ("fraction", 0.0),
         "trim_offset": ("pair:angle", [0.3 * math.pi / 180.0, 0.5 * math.pi / 180.0]),  # spec §9.4
         "mass_estimate_error": ("mass", 0.0),
+        # the onboard mass estimate at P63 keying (pad MASS); given, mass_estimate_error = it - mass
+        "mass_estimate": ("mass", None),
         "ullage_thrust": ("force", 2.0 * 444.8),  # two +X RCS jets [L099 FRCS2]
         "rcs_exhaust_velocity": ("speed", 2844.0),  # Isp 290 s
         "windows_up": ("bool", True),
@@ -112,6 +124,10 @@ SCHEMA: dict[str, dict[str, tuple[str, object]]] = {
         "platform_drift": ("vec3:rate", [0.0, 0.0, 0.0]),  # e.g. "0.05 deg/h"
         "lr_permitted": ("bool", True),  # V57 keyed before the radar acquires (False: V58 throughout)
         "terrain_model": ("bool", False),  # L210 terrain model in the altitude update (pad = site.terrain)
+        # the onboard terrain model as pad-loaded (ABSC0-4 ascending, negative before the site; SLOPE0-4);
+        # absent: derived from site.terrain. Set through [pad] ABSC/SLOPE.
+        "terrain_absc": ("internal", None),
+        "terrain_slope": ("internal", None),
     },
     "radar": {
         "enabled": ("bool", True),
@@ -148,7 +164,34 @@ SCHEMA: dict[str, dict[str, tuple[str, object]]] = {
 #: targets keys that may be absent whatever the target set (the full reference quartic)
 OPTIONAL_TARGETS = ("braking_JTG", "braking_STG", "approach_JTG", "approach_STG")
 
-TOP_KEYS = {"name", "description", "constants", "constants_override", *SCHEMA}
+TOP_KEYS = {"name", "description", "constants", "constants_override", "pad", *SCHEMA}
+
+# [pad]: erasable-load words in the pad's own form (as ground/padload.py writes them). Each is (kind,
+# where it goes): "K.FIELD" an onboard constant, "v.section.key" a scenario value, "info" recorded only
+# (no effect on the flight; Result.info["inactive_pad_words"] lists them). LEADTIME is the stored
+# (negative) word; LOWCRIT/HIGHCRIT are throttle pulses; ABSC/SLOPE the L210 terrain model.
+PAD_KEYS: dict[str, tuple[str, str]] = {
+    "TLAND": ("get", "info"), "MASS": ("mass", "v.vehicle.mass_estimate"),
+    "HIASCENT": ("mass", "info"), "IGNAOSQ": ("angular_accel", "info"), "IGNAOSR": ("angular_accel", "info"),
+    "LEADTIME": ("time", "K.LEADTIME"), "DELTTFAP": ("time", "K.DELTTFAP"),
+    "TENDBRAK": ("time", "K.TENDBRAK"), "TENDAPPR": ("time", "K.TENDAPPR"), "ZOOMTIME": ("time", "K.ZOOMTIME"),
+    "RPCRTIME": ("time", "K.RPCRTIME"), "RPCRTQSW": ("float", "info"),
+    "TCGFBRAK": ("time", "K.TCGFBRAK"), "TCGIBRAK": ("time", "K.TCGIBRAK"),
+    "TCGFAPPR": ("time", "K.TCGFAPPR"), "TCGIAPPR": ("time", "K.TCGIAPPR"),
+    "LOWCRIT": ("pulses", "K.LOWCRIT"), "HIGHCRIT": ("pulses", "K.HIGHCRIT"),
+    "TAUROD": ("time", "K.TAUROD"), "LAG_TAU": ("float", "K.LAGROD"), "LAG/TAU": ("float", "K.LAGROD"),
+    "MINFORCE": ("force", "K.FMIN66"), "MAXFORCE": ("force", "K.FMAX66"), "RODSCALE": ("speed", "K.RODSCALE"),
+    "TAUHZ": ("time", "K.TAUHZ"), "QHZ": ("float", "K.QHZ"), "AHZLIM": ("acceleration", "K.AHZLIM"),
+    "TAUVERT": ("time", "K.TAUVERT"), "V2FG_X": ("speed", "K.V2FG_X"),
+    "DELQFIX": ("length", "K.DELQFIX"), "LRHMAX": ("length", "K.LRHMAX"), "LRWH": ("float", "K.LRWH"),
+    "LRVMAX": ("speed", "K.LRVMAX"), "LRVF": ("speed", "K.LRVF"), "VELBIAS": ("speed", "K.VELTEST_BASE"),
+    "LRWVX": ("float", "K.LRWV"), "LRWVY": ("float", "K.LRWV"), "LRWVZ": ("float", "K.LRWV"),
+    "LRWVFX": ("float", "K.LRWVF"), "LRWVFY": ("float", "K.LRWVF"), "LRWVFZ": ("float", "K.LRWVF"),
+    "LRWVFF": ("float", "K.LRWVFF"),
+    "LRALPHA": ("angle", "K.LRALPHA"), "LRBETA1": ("angle", "K.LRBETA1"),
+    "LRALPHA2": ("angle", "K.LRALPHA2"), "LRBETA2": ("angle", "K.LRBETA2"),
+    "ABSC": ("list5:length", "v.navigation.terrain_absc"), "SLOPE": ("list5:float", "v.navigation.terrain_slope"),
+}
 
 TRIGGER_KEYS = {"time": "time", "after_p64": "time", "after_p66": "time", "altitude": "length"}
 
@@ -353,7 +396,10 @@ def build_scenario(raw: dict, source: str = "<dict>") -> Scenario:
             raise InputError(f"constants_override.{k}: unknown constant; allowed: {', '.join(LGCConstants._fields)}")
         if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
             raise InputError(f"constants_override.{k}: {v!r} is not a finite number (SI, percent for thrusts)")
+    pad_over, pad_values, pad_info = _pad_words(raw.get("pad", {}), over, cname)
+    over = {**over, **pad_over}
     K = constant_set(cname, **over)
+    _check_lgc_forms(K, over)
     values: dict = {}
     for sec, spec in SCHEMA.items():
         tbl = raw.get(sec, {})
@@ -364,14 +410,107 @@ def build_scenario(raw: dict, source: str = "<dict>") -> Scenario:
             raise InputError(f"{sec}.{sorted(bad)[0]}: unknown key; allowed: {', '.join(spec)}")
         values[sec] = {}
         for key, (kind, default) in spec.items():
+            if kind == "internal" and key in tbl:
+                raise InputError(f"{sec}.{key}: set it through [pad] ({'ABSC' if 'absc' in key else 'SLOPE'})")
             if key in tbl:
                 values[sec][key] = _convert(sec, key, tbl[key], kind)
             else:
                 values[sec][key] = copy.deepcopy(default) if isinstance(default, (list, dict)) else default
+    for dotted, v in pad_values.items():
+        sec, key = dotted.split(".")
+        if key == "mass_estimate" and sec in raw and key in raw[sec]:
+            raise InputError("pad.MASS: vehicle.mass_estimate is also given; give one")
+        values[sec][key] = v
+    values["pad"] = pad_info
+    if (values["navigation"]["terrain_absc"] is None) != (values["navigation"]["terrain_slope"] is None):
+        raise InputError("pad.ABSC/pad.SLOPE: the terrain model needs both (ABSC0-4 and SLOPE0-4)")
     _fill_targets(values)
     _check_physics(values, K)
     return Scenario(name=str(name), description=str(raw.get("description", "")), constants_name=cname,
                     K=K, values=values, source=source, raw=raw)
+
+
+def _pad_time(name: str, value) -> float:
+    """GET ``"hhh:mm:ss.ss"`` (or a time quantity) -> seconds."""
+    if isinstance(value, str) and value.count(":") == 2:
+        try:
+            h, m, sec = value.split(":")
+            t = int(h) * 3600.0 + int(m) * 60.0 + float(sec)
+        except ValueError:
+            t = -1.0
+        if t >= 0 and 0 <= int(m) < 60 and 0 <= float(sec) < 60:
+            return t
+        raise InputError(f"{name}: {value!r} is not a GET 'hhh:mm:ss.ss'")
+    return _quantity(name, value, "time")
+
+
+def _pad_words(pad, over: dict, cname: str) -> tuple[dict, dict, dict]:
+    """[pad] words -> (constant overrides, scenario values, recorded words), each checked in its pad form."""
+    from ..lgc.constants import F_RATED, PULSE_N
+
+    if not isinstance(pad, dict):
+        raise InputError(f"pad: {pad!r} is not a table")
+    K0 = constant_set(cname, **over)
+    kover: dict = {}
+    vals: dict = {}
+    info: dict = {"inactive": []}
+    for key, value in pad.items():
+        if key not in PAD_KEYS:
+            raise InputError(f"pad.{key}: unknown pad word; allowed: {', '.join(PAD_KEYS)}")
+        kind, dest = PAD_KEYS[key]
+        name = f"pad.{key}"
+        if kind == "get":
+            x = _pad_time(name, value)
+        elif kind == "pulses":
+            if isinstance(value, bool) or not isinstance(value, int) or not 0 < value < 4096:
+                raise InputError(f"{name}: {value!r} is not a throttle command in pulses (an integer, e.g. 2124)")
+            x = 100.0 * value * PULSE_N / F_RATED
+        elif kind.startswith("list5:"):
+            if not isinstance(value, list) or len(value) != 5:
+                raise InputError(f"{name}: {value!r} is not a list of the 5 pad words {key}0-{key}4")
+            x = [_quantity(f"{name}[{i}]", v, kind[6:]) for i, v in enumerate(value)]
+            if key == "ABSC" and (any(b <= a for a, b in zip(x, x[1:], strict=False)) or x[-1] >= 0):
+                raise InputError(f"{name}: {value!r} must increase and stay negative (distance before the site)")
+        else:
+            x = _quantity(name, value, kind)
+        if key == "LEADTIME":
+            if x > 0:
+                raise InputError(f"pad.LEADTIME: {value!r} is positive; the pad stores LEADTIME negative "
+                                 "(flown: '-2.24 s'); R-695's positive lead goes in constants_override.LEADTIME")
+            x = -x
+        if key in ("LAG_TAU", "LAG/TAU"):
+            if not 0.0 <= x < 1.0:
+                raise InputError(f"{name}: {value!r} is not LAG/TAU as the pad stores it (lag over TAUROD, 0-1, "
+                                 "flown 0.41333 or 0.23333)")
+            tau = pad.get("TAUROD")
+            x = x * (_quantity("pad.TAUROD", tau, "time") if tau is not None else K0.TAUROD)
+        if dest == "info":
+            info[key] = x
+            info["inactive"].append(key)
+            continue
+        kind_dest, target = dest.split(".", 1)
+        if kind_dest == "v":
+            vals[target] = x
+            continue
+        if target in over:
+            raise InputError(f"{name}: constants_override.{target} is also given; give one")
+        if target in kover and kover[target] != x:
+            raise InputError(f"{name}: {value!r} differs from another pad word for {target} ({kover[target]!r}); "
+                             "the flight loop uses one weight for the X, Y and Z beams (see issue 18)")
+        kover[target] = x
+    return kover, vals, info
+
+
+def _check_lgc_forms(K: LGCConstants, over: dict) -> None:
+    """Constants whose sign or form is easy to give in the other convention: a one-line error, never the
+    opposite meaning."""
+    if K.LEADTIME < 0:
+        raise InputError(f"constants_override.LEADTIME: {K.LEADTIME!r} is negative (the pad's stored form); "
+                         "here give R-695's positive lead (2.24), or write pad.LEADTIME = '-2.24 s'")
+    if K.DELTTFAP >= 0 or -K.TENDBRAK + K.DELTTFAP >= -K.TENDAPPR:
+        raise InputError(f"DELTTFAP: {K.DELTTFAP!r} s is not allowed: it is added to the (negative) time-to-go "
+                         f"at the P63->P64 switch as the starting guess of P64's first solution for T, which must "
+                         f"start before the P64 end (-TENDBRAK + DELTTFAP < -TENDAPPR); flown -70 to -110 s")
 
 
 def _fill_targets(values: dict) -> None:
@@ -442,8 +581,18 @@ def _check_physics(v: dict, K: LGCConstants) -> None:
         need(abs(veh[key]) <= 0.5, f"vehicle.{key}", veh[key], "-0.5 to 0.5 (fraction)")
     for i, a in enumerate(veh["trim_offset"]):
         need(abs(a) <= math.radians(6.0), f"vehicle.trim_offset[{i}]", a, "within the 6 deg trim-gimbal travel")
+    if veh["mass_estimate"] is not None:
+        if veh["mass_estimate_error"] != 0.0:
+            raise InputError("vehicle.mass_estimate: vehicle.mass_estimate_error is also given; give one")
+        veh["mass_estimate_error"] = veh["mass_estimate"] - veh["mass"]
     need(abs(veh["mass_estimate_error"]) < 2000, "vehicle.mass_estimate_error", veh["mass_estimate_error"],
-         "|error| < 2000 kg")
+         "|error| < 2000 kg (mass_estimate within 2000 kg of mass)")
+    if s["latitude"] is not None:
+        need(abs(s["latitude"]) <= math.pi / 2, "site.latitude", s["latitude"], "-90 to 90 deg")
+    if s["longitude"] is not None:
+        need(abs(s["longitude"]) <= math.pi, "site.longitude", s["longitude"], "-180 to 180 deg")
+    if o["tland_after_tig"] is not None:
+        need(300 <= o["tland_after_tig"] <= 1200, "orbit.tland_after_tig", o["tland_after_tig"], "300-1200 s")
     need(0.3 <= veh["probe_length"] <= 3.0, "vehicle.probe_length", veh["probe_length"], "0.3-3 m")
     need(veh["attitude_max_rate"] > 0 and veh["attitude_max_accel"] > 0 and veh["dap_accel"] > 0,
          "vehicle.attitude_max_rate/attitude_max_accel/dap_accel", veh["attitude_max_rate"], "positive")
