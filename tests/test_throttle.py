@@ -173,8 +173,9 @@ def test_unwind_pulses_r695():
     K = R695
     _, FCAUG, policy = throttle_policy(50.0, 93.0, 92.0, K)
     assert policy == 3
-    # (92 - 99) % of 46 706 N / 12.532 N = -260.9 -> -261 pulses
-    assert pulses_from_percent(FCAUG, K) == -261.0
+    # issue 18: r695's FSAT is the flown FMAXODD (3841 pulses = 103.06 %), not R-695's "about 99 %":
+    # (92 - 103.06) % of 46 706 N / 12.532 N = -412.2 -> -412 pulses
+    assert pulses_from_percent(FCAUG, K) == -412.0
 
 
 # ---- δFA worked case (18.13-18.15), checklist item 13 -------------------------------------------
