@@ -274,7 +274,7 @@ def test_hysteresis_sequence_from_throttle_up(K):
 def test_policy_three_fa_error_after_recovery():
     """Spec §5.6: LAG ignores FCAUG, so the first pass after recovery overestimates the thrust
     (by ~1 % with FSAT = 99 %) and the following passes correct it."""
-    K = R695
+    K = R695._replace(FSAT=99.0)  # R-695's "about 99 %" (issue 18: the r695 set now has the flown 103.06 %)
     eng = DecaDps(K, 93.0)
     eng.C = eng.cmax  # counter saturated
     out = fly_throt(K, [56.0] * 5, eng, FCOLD=93.0, dFApct=0.0)
