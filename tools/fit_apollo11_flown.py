@@ -26,14 +26,25 @@ REC = load_record()
 
 
 def cost(h0, d0, peri, fmax):
-    sc = load_scenario("apollo11-flown", overrides=[
-        f"navigation.initial_altitude_error='{h0} m'", f"navigation.initial_downrange_error='{d0} m'",
-        f"orbit.perilune_altitude='{peri} m'", f"vehicle.max_thrust_pct={fmax}"])
+    sc = load_scenario(
+        "apollo11-flown",
+        overrides=[
+            f"navigation.initial_altitude_error='{h0} m'",
+            f"navigation.initial_downrange_error='{d0} m'",
+            f"orbit.perilune_altitude='{peri} m'",
+            f"vehicle.max_thrust_pct={fmax}",
+        ],
+    )
     r = api.fly(sc)
     c = compare(r, REC)
     g = {x["quantity"]: x["diff"] for x in c["goals"]}
-    res = [g["throttle_recovery_t"] / 2.0, g["p64_t"] / 1.5, g["p64_altitude_m"] / 30.0,
-           g["p64_altitude_rate_mps"] / 1.0, g["first_radar_delta_h_m"] / 75.0]
+    res = [
+        g["throttle_recovery_t"] / 2.0,
+        g["p64_t"] / 1.5,
+        g["p64_altitude_m"] / 30.0,
+        g["p64_altitude_rate_mps"] / 1.0,
+        g["first_radar_delta_h_m"] / 75.0,
+    ]
     res += [row["altitude_m"][2] / 100.0 for row in c["dsky"] if row["t"] in (0.0, 294.0, 340.0, 386.0)]
     res = [x if math.isfinite(x) else 30.0 for x in res]
     return sum(x * x for x in res), g, r.outcome
@@ -47,13 +58,19 @@ def main(argv) -> int:
         grid = itertools.product([600, 850, 1100], [-6500, -4800, -3000], [14200, 14600, 15000], [93.0, 93.5, 94.0])
     best = None
     for h0, d0, peri, f in grid:
-        J, g, out = cost(h0, d0, peri, f)
-        print(f"h0 {h0:5.0f} d0 {d0:6.0f} peri {peri:6.0f} fmax {f:5.2f}  cost {J:8.1f}  "
-              + "  ".join(f"{k} {v:+.1f}" for k, v in g.items()) + f"  {out}", flush=True)
-        if best is None or J < best[0]:
-            best = (J, h0, d0, peri, f)
-    print(f"best: cost {best[0]:.1f} at altitude error {best[1]} m, downrange error {best[2]} m, "
-          f"perilune {best[3]} m, max thrust {best[4]} %")
+        j, g, out = cost(h0, d0, peri, f)
+        print(
+            f"h0 {h0:5.0f} d0 {d0:6.0f} peri {peri:6.0f} fmax {f:5.2f}  cost {j:8.1f}  "
+            + "  ".join(f"{k} {v:+.1f}" for k, v in g.items())
+            + f"  {out}",
+            flush=True,
+        )
+        if best is None or j < best[0]:
+            best = (j, h0, d0, peri, f)
+    print(
+        f"best: cost {best[0]:.1f} at altitude error {best[1]} m, downrange error {best[2]} m, "
+        f"perilune {best[3]} m, max thrust {best[4]} %"
+    )
     return 0
 
 

@@ -21,25 +21,37 @@ def row(name: str) -> dict:
     r = api.fly(name)
     ign, rec, p64 = r.event("ignition"), r.event("throttle_recovery"), r.event("p64")
     t_ign = ign["t"] if ign else 0.0
-    out = {"mission": name, "outcome": r.outcome, "prop_left_kg": r.touchdown["propellant_remaining_kg"],
-           "p63_s": p64["t"] - t_ign if p64 else float("nan"),
-           "throttling_s": p64["t"] - rec["t"] if (p64 and rec) else float("nan"),
-           "recovery_s": rec["t"] - t_ign if rec else float("nan")}
+    out = {
+        "mission": name,
+        "outcome": r.outcome,
+        "prop_left_kg": r.touchdown["propellant_remaining_kg"],
+        "p63_s": p64["t"] - t_ign if p64 else float("nan"),
+        "throttling_s": p64["t"] - rec["t"] if (p64 and rec) else float("nan"),
+        "recovery_s": rec["t"] - t_ign if rec else float("nan"),
+    }
     if p64:
-        out.update(p64_alt_m=p64["altitude_m"], p64_vz_mps=p64["altitude_rate_mps"], p64_vh_mps=p64["horizontal_velocity_mps"])
+        out.update(
+            p64_alt_m=p64["altitude_m"], p64_vz_mps=p64["altitude_rate_mps"], p64_vh_mps=p64["horizontal_velocity_mps"]
+        )
     return out
 
 
 def main(argv) -> int:
     names = argv[1:] or MISSIONS
-    print("| mission | P63 length (s) | throttle recovery (s) | throttling before P64 (s) | P64 altitude (m) | "
-          "P64 altitude rate (m/s) | P64 horizontal speed (m/s) | outcome | propellant at touchdown (kg) |")
+    print(
+        "| mission | P63 length (s) | throttle recovery (s) | throttling before P64 (s) | P64 altitude (m) | "
+        "P64 altitude rate (m/s) | P64 horizontal speed (m/s) | outcome | propellant at touchdown (kg) |"
+    )
     print("|---|---|---|---|---|---|---|---|---|")
     for n in names:
         o = row(n)
-        print(f"| {n} | {o['p63_s']:.0f} | {o['recovery_s']:.0f} | {o['throttling_s']:.0f} | {o.get('p64_alt_m', float('nan')):.0f} | "
-              f"{o.get('p64_vz_mps', float('nan')):.1f} | {o.get('p64_vh_mps', float('nan')):.1f} | {o['outcome']} | "
-              f"{o['prop_left_kg']:.0f} |", flush=True)
+        print(
+            f"| {n} | {o['p63_s']:.0f} | {o['recovery_s']:.0f} | {o['throttling_s']:.0f} | "
+            f"{o.get('p64_alt_m', float('nan')):.0f} | "
+            f"{o.get('p64_vz_mps', float('nan')):.1f} | {o.get('p64_vh_mps', float('nan')):.1f} | {o['outcome']} | "
+            f"{o['prop_left_kg']:.0f} |",
+            flush=True,
+        )
     return 0
 
 

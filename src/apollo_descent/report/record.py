@@ -110,30 +110,32 @@ def compare(result, rec: dict | None = None) -> dict:
 
 def format_comparison(c: dict) -> str:
     """The printed table of :func:`compare`."""
-    L = ["event                 record s  flight s   diff s"]
+    lines = ["event                 record s  flight s   diff s"]
     for e in c["events"]:
-        L.append(f"{e['event']:<20} {e['record_t']:>9.1f} {e['flight_t']:>9.1f} {e['diff_s']:>+8.1f}")
-    L.append("")
-    L.append("   t  N   onboard altitude m (rec/flt/diff)   altitude rate m/s (rec/flt/diff)   speed m/s (rec/flt/diff)")
+        lines.append(f"{e['event']:<20} {e['record_t']:>9.1f} {e['flight_t']:>9.1f} {e['diff_s']:>+8.1f}")
+    lines.append("")
+    lines.append("   t  N   onboard altitude m (rec/flt/diff)   altitude rate m/s (rec/flt/diff)   "
+                 "speed m/s (rec/flt/diff)")
     for r in c["dsky"]:
         a, v, sp = r["altitude_m"], r["altitude_rate_mps"], r["speed_mps"]
-        L.append(f"{r['t']:>4.0f} {r['noun']:>2}   {a[0]:>7.0f} {a[1]:>7.0f} {a[2]:>+6.0f}"
+        lines.append(f"{r['t']:>4.0f} {r['noun']:>2}   {a[0]:>7.0f} {a[1]:>7.0f} {a[2]:>+6.0f}"
                  f"          {v[0]:>6.1f} {v[1]:>6.1f} {v[2]:>+5.1f}          "
                  + ("   (N64: no speed)" if r["noun"] == 64 else f"{sp[0]:>6.1f} {sp[1]:>6.1f} {sp[2]:>+5.1f}"))
     fr = c["first_radar"]
-    L.append("")
-    L.append(f"first radar altitude difference: flight {fr['flight_m']:+.0f} m at {fr['flight_t']:.0f} s, record "
-             f"{fr['record_m']:+.0f} m at {fr['record_t'][0]:.0f}-{fr['record_t'][1]:.0f} s (diff {fr['diff_m']:+.0f} m)")
+    lines.append("")
+    lines.append(f"first radar altitude difference: flight {fr['flight_m']:+.0f} m at {fr['flight_t']:.0f} s, record "
+             f"{fr['record_m']:+.0f} m at {fr['record_t'][0]:.0f}-{fr['record_t'][1]:.0f} s "
+                 f"(diff {fr['diff_m']:+.0f} m)")
     m = c["masses"]
-    L.append(f"mass expended ignition -> touchdown: flight {m['flight_expended_kg']:.0f} kg, record (DOI cutoff -> "
+    lines.append(f"mass expended ignition -> touchdown: flight {m['flight_expended_kg']:.0f} kg, record (DOI cutoff -> "
              f"landing) {m['record_expended_kg']:.0f} kg; landing mass {m['flight_landing_kg']:.0f} / "
              f"{m['record_landing_kg']:.0f} kg; flight propellant left {m['flight_propellant_left_kg']:.0f} kg")
-    L.append("")
-    L.append("goal (issue 18)             target      flight     diff   met")
+    lines.append("")
+    lines.append("goal (issue 18)             target      flight     diff   met")
     for g in c["goals"]:
-        L.append(f"{g['quantity']:<26} {g['target']:>8.1f} +/-{g['tolerance']:<5g} {g['flight']:>8.1f} "
+        lines.append(f"{g['quantity']:<26} {g['target']:>8.1f} +/-{g['tolerance']:<5g} {g['flight']:>8.1f} "
                  f"{g['diff']:>+7.1f}   {'yes' if g['met'] else 'NO'}")
-    return "\n".join(L)
+    return "\n".join(lines)
 
 
 def plot_comparison(result, path, rec: dict | None = None):
