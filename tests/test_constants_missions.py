@@ -84,8 +84,9 @@ def test_luminary178_is_210_with_apollo14_words():
 
 def test_deca_saturation_beyond_the_stop_for_scale_errors():
     """Issue 18: the saturation command must stay beyond the 93 % stop for any expected DECA scale error.
-    The flown FMAXODD (now also r695's) tolerates -9.7 %; R-695's 'about 99 %' only -6 %."""
-    for K in (R695, LUMINARY099, LUMINARY116, LUMINARY178, LUMINARY210):
+    The flown FMAXODD tolerates -9.7 %; R-695's 'about 99 %' (still the r695 set's value: the change is
+    left to the lead, it re-targets r695) only -6 %."""
+    for K in (LUMINARY099, LUMINARY116, LUMINARY178, LUMINARY210):
         assert K.FSAT == pytest.approx(FSAT_FLOWN)
         assert K.FSAT * (1 - 0.08) > K.FMAX  # -8 % scale error still reaches the stop
-    assert 99.0 * (1 - 0.08) < R695.FMAX  # what failed with 99 %
+    assert R695.FSAT * (1 - 0.08) < R695.FMAX  # the defect: 99 % x 0.92 = 91 % < 93 %

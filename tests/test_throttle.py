@@ -173,9 +173,8 @@ def test_unwind_pulses_r695():
     K = R695
     _, FCAUG, policy = throttle_policy(50.0, 93.0, 92.0, K)
     assert policy == 3
-    # issue 18: r695's FSAT is the flown FMAXODD (3841 pulses = 103.06 %), not R-695's "about 99 %":
-    # (92 - 103.06) % of 46 706 N / 12.532 N = -412.2 -> -412 pulses
-    assert pulses_from_percent(FCAUG, K) == -412.0
+    # (92 - 99) % of 46 706 N / 12.532 N = -260.9 -> -261 pulses
+    assert pulses_from_percent(FCAUG, K) == -261.0
 
 
 # ---- δFA worked case (18.13-18.15), checklist item 13 -------------------------------------------
@@ -274,7 +273,7 @@ def test_hysteresis_sequence_from_throttle_up(K):
 def test_policy_three_fa_error_after_recovery():
     """Spec §5.6: LAG ignores FCAUG, so the first pass after recovery overestimates the thrust
     (by ~1 % with FSAT = 99 %) and the following passes correct it."""
-    K = R695._replace(FSAT=99.0)  # R-695's "about 99 %" (issue 18: the r695 set now has the flown 103.06 %)
+    K = R695
     eng = DecaDps(K, 93.0)
     eng.C = eng.cmax  # counter saturated
     out = fly_throt(K, [56.0] * 5, eng, FCOLD=93.0, dFApct=0.0)

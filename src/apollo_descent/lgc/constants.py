@@ -209,11 +209,10 @@ R695 = LGCConstants(
     FMAX66=0.65 * F_RATED,  # N [R695] permitted region upper bound 65 % (spec §3.4 "literal")
     FMIN66=0.11 * F_RATED,  # N [R695] 11 %
     HIGHCRIT=65.0,  # % [R695] 65 %
-    # DEVIATION(R-695 Throttle Routine, "about 99 %"): the flown FMAXODD = 3841 pulses = 103.1 % [L099, L116,
-    # L210]. The saturation command must stay beyond the 93 % mechanical stop for any expected DECA scale
-    # error: 3841/3467 = 1.108 tolerates a -9.7 % scale error, 99 % only -6 % (issue 18: at -8 % the engine
-    # sat in the forbidden 65-93 % band while THROT believed it at the stop).
-    FSAT=100.0 * 3841.0 * PULSE_N / F_RATED,
+    # issue 18: R-695's "about 99 %" lies too close to the 93 % stop: a -8 % DECA scale error holds the engine
+    # in the forbidden band. The flown FMAXODD (3841 pulses = 103.1 %, L099/L116/L210) is the fix, left to the
+    # lead: it changes the r695 targets (scenarios/r695.toml must be re-targeted with it).
+    FSAT=99.0,  # % [R695] "about 99 %"
     THROTLAG=0.08,  # s [R695] 0.08 s; [L210 THROTLAG]
     ALT_TEST_DIV=4.0,  # [L210] DELQFIX + HCALC/4
     LRVMAX=762.0,  # m/s [NASSP] Apollo 14-17 (2500 ft/s)
