@@ -158,6 +158,52 @@ PINS = {
     },
 }
 
+# The later programs' sets (issue 18) are their parent's set with these words changed; every other
+# field keeps the parent's pin above. Sources: the Luminary 116/210 listings [L116]/[L210] and the
+# flown loads of Apollo 12, 14 and 15 [PAD12]/[PAD14]/[PAD15] (decoded by ground/padload.py).
+DERIVED = {
+    "luminary116": ("luminary099", {
+        "TCGFAPPR": (6.0, "PAD12 TCGFAPPR 00113 x 8 cs"),
+        "DELTTFAP": (-90.0, "PAD12 DELTTFAP; missions.md -90 s"),
+        "TAUVERT": (8.0, "PAD12 TAUVERT 01440 = 800 cs"),
+        "LAGROD": (0.41333 * 1.5, "PAD12 LAG/TAU 0.41333 x TAUROD 1.5 s"),
+        "DELQFIX": (60.94, "PAD12 DELQFIX; missions.md 60.9 m"),
+        "LRVMAX": (609.4, "PAD12 LRVMAX; missions.md 609.4 m/s"),
+        "LRALPHA": (6.0 * DEG, "PAD12 LRALPHA (LM-6)"),
+        "LRBETA1": (24.01 * DEG, "PAD12 LRBETA1 04211 (LM-6)"),
+        "LRALPHA2": (6.0 * DEG, "PAD12 LRALPHA2 (LM-6)"),
+        "LRBETA2": (0.0, "PAD12 LRBETA2 (LM-6)"),
+    }),
+    "luminary210": ("luminary099", {
+        "DAZ": (1.0 * DEG, "L210 AZEACH 1 deg"),
+        "DEL": (1.0 * DEG, "L210 ELEACH 1 deg"),
+        "TCGFAPPR": (6.0, "PAD15 TCGFAPPR"),
+        "DELTTFAP": (-90.0, "PAD15 DELTTFAP -90 s (Apollo 16/17: -70 s as scenario pad words)"),
+        "REDES_UNTIL_P66": (1.0, "L210 redesignation permitted until P66"),
+        "P66_AUTO_HORIZONTAL": (1.0, "L210 P66 automatic horizontal channel"),
+        "P65_AUTO": (0.0, "L210: no P65"),
+        "QHZ": (0.40002, "PAD15 QHZ 14632"),
+        "LAGROD": (0.23333 * 1.5, "PAD15 LAG/TAU 0.23333 x TAUROD 1.5 s"),
+        "LOWCRIT": (pulses_pct(2124), "PAD15 LOWCRIT 2124 bits = 57.0 %"),
+        "THROTLAG": (0.08, "L210 THROTLAG DEC +8 (+0.08 s)"),
+        "DELQFIX": (30.5, "PAD15 DELQFIX; missions.md 30.5 m"),
+        "ALT_TEST_DIV": (4.0, "L210 SERVICER altitude reasonableness: DELQFIX + H/4"),
+        "LRVMAX": (761.7, "PAD15 LRVMAX; missions.md 761.7 m/s"),
+        "VELTEST_BASE": (0.762, "PAD15 VELBIAS 2.5 ft/s"),
+        "LRALPHA": (6.0 * DEG, "L210 radar beam angles in fixed memory: 6 deg"),
+        "LRBETA1": (24.0 * DEG, "L210: 24 deg"),
+        "LRALPHA2": (6.0 * DEG, "L210: 6 deg"),
+        "LRBETA2": (0.0, "L210: 0 deg"),
+        "HLROFF": (15.24, "L210 HLROFF 50 ft"),
+    }),
+    "luminary178": ("luminary210", {
+        "DELQFIX": (152.4, "PAD14 DELQFIX; missions.md 152.4 m (RECONSTRUCTED: no L178 listing, the load "
+                           "decodes with the 1E assignments)"),
+    }),
+}
+for _name, (_parent, _changes) in DERIVED.items():
+    PINS[_name] = {**PINS[_parent], **_changes}
+
 # the LAG/TAU word decodes to 0.41333; the code's 0.62 s is that product rounded to 10 ms
 TOL = {"LAGROD": 1e-4}
 

@@ -486,3 +486,49 @@ def compare(a: Result, b: Result, labels=("a", "b")):
     from .notebook import compare as _compare
 
     return _compare(a, b, labels)
+
+
+# -- flown pad loads and the Apollo 11 record (issue 18) -------------------------------------------
+def decode_padload(path, program: str) -> dict:
+    """The words of a flown LGC erasable load (``LMPAD address word`` lines) decoded with the
+    erasable assignments and scalings of ``program`` (see :mod:`apollo_descent.ground.padload`)."""
+    from .ground import padload as pl
+
+    return pl.decode(pl.read_padload(path), program)
+
+
+def padload_scenario(decoded: dict, program: str, name: str) -> dict:
+    """A scenario table (targets, ignition inputs, site, [pad] words) from :func:`decode_padload`."""
+    from .ground.padload import scenario_table
+
+    return scenario_table(decoded, program, name)
+
+
+def scenario_toml(table: dict, header: str = "") -> str:
+    """A scenario table as TOML text."""
+    from .ground.padload import to_toml
+
+    return to_toml(table, header)
+
+
+def compare_record(result: Result) -> dict:
+    """A flight against the Apollo 11 record (see :mod:`apollo_descent.report.record`)."""
+    from .report.record import compare
+
+    return compare(result)
+
+
+def format_record_comparison(comparison: dict) -> str:
+    """The table of :func:`compare_record` as text."""
+    from .report.record import format_comparison
+
+    return format_comparison(comparison)
+
+
+def plot_record_comparison(result: Result, path) -> Path:
+    """The flight over the Apollo 11 record, written to ``path`` (PNG)."""
+    from .report.record import plot_comparison
+
+    with _plain_text():
+        plot_comparison(result, path)
+    return Path(path)

@@ -28,7 +28,8 @@ from .common import UsageError as _UsageError
 from .fly import constant_set_name as _constant_set_name
 
 #: the command modules, in the order of the help (each: NAMES, add_parser, run)
-COMMANDS = ("fly", "montecarlo", "report", "radar", "study", "optimal", "replay", "target", "new_scenario", "dsky")
+COMMANDS = ("fly", "montecarlo", "report", "radar", "study", "optimal", "replay", "target", "new_scenario", "dsky",
+            "padload", "record")
 #: command modules registered only when present
 OPTIONAL_COMMANDS = ()
 
