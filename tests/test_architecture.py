@@ -1,4 +1,6 @@
-"""Architecture rules of DESIGN.md that a test can enforce."""
+"""Architecture rules of the package (docs/architecture.md, R-695 Fig 3) that a test can enforce:
+which package may import which, the flight computer's boundary, and the size of the functions of
+the closed loop."""
 
 from __future__ import annotations
 
@@ -10,7 +12,9 @@ import apollo_descent
 PKG = pathlib.Path(apollo_descent.__file__).parent
 
 
-def _imports(path: pathlib.Path) -> set[str]:
+def _imports(path: pathlib.Path, root: pathlib.Path = PKG.parent) -> set[str]:
+    """Every module a file imports (relative imports resolved against its place under ``root``), at
+    any depth (also inside functions)."""
     tree = ast.parse(path.read_text(encoding="utf-8"))
     found = set()
     for node in ast.walk(tree):
@@ -19,25 +23,103 @@ def _imports(path: pathlib.Path) -> set[str]:
         elif isinstance(node, ast.ImportFrom):
             mod = node.module or ""
             if node.level:  # relative: resolve against the file's package
-                parts = path.relative_to(PKG.parent).with_suffix("").parts[:-node.level]
+                parts = path.relative_to(root).with_suffix("").parts[:-node.level]
                 mod = ".".join(parts + ((mod,) if mod else ()))
             found.add(mod)
             found.update(f"{mod}.{a.name}" for a in node.names)
     return found
 
 
-def test_onboard_code_never_imports_truth():
-    """lgc/ and ground/ see navigated state and sensor readings only, never the world."""
-    offenders = []
-    for sub in ("lgc", "ground"):
-        for f in (PKG / sub).rglob("*.py"):
-            bad = [m for m in _imports(f) if m.startswith("apollo_descent.world") or m == "world"]
-            if bad:
-                offenders.append((f.name, bad))
-    assert offenders == []
-    # and the test does see relative imports (sanity check on a file that has them)
-    assert "apollo_descent.world.engine" in _imports(PKG / "sim" / "loop.py") or any(
-        m.startswith("apollo_descent.world") for m in _imports(PKG / "sim" / "loop.py"))
+def _files(sub: str):
+    d = PKG / sub
+    return sorted(d.rglob("*.py")) if d.is_dir() else []
+
+
+def _offenders(subs, forbidden, pkg: pathlib.Path = PKG) -> list:
+    bad = []
+    for sub in subs:
+        d = pkg / sub
+        for f in sorted(d.rglob("*.py")) if d.is_dir() else []:
+            hits = sorted(m for m in _imports(f, pkg.parent) if any(m == p or m.startswith(p + ".") for p in forbidden))
+            if hits:
+                bad.append((str(f.relative_to(pkg)), hits))
+    return bad
+
+
+def _pkg(*names):
+    return [f"apollo_descent.{n}" for n in names]
+
+
+def test_import_resolution_sees_relative_imports():
+    """The rule tests below can fail: the resolver finds sim/loop.py's relative imports of lgc and world."""
+    found = _imports(PKG / "sim" / "loop.py")
+    assert "apollo_descent.lgc.servicer" in found
+    assert any(m.startswith("apollo_descent.world.") for m in found)
+
+
+def test_flight_computer_imports_nothing_outside_it():
+    """lgc/ (the R-695 flight computer) sees its inputs only: no world, simulator, crew, campaign,
+    report or command line (agc/, the emulated computer, the same)."""
+    assert _offenders(("lgc", "agc"), _pkg("world", "sim", "cli", "report", "crew", "campaign", "api")) == []
+
+
+def test_ground_never_imports_truth():
+    assert _offenders(("ground",), _pkg("world")) == []
+
+
+def test_world_never_imports_a_flight_computer():
+    """world/ is truth: it never sees what either computer computes (nor the scheduler above it)."""
+    assert _offenders(("world",), _pkg("lgc", "agc", "sim", "crew", "campaign", "cli", "report")) == []
+
+
+def test_simulator_does_not_import_the_command_line():
+    assert _offenders(("sim", "campaign"), _pkg("cli", "report")) == []
+
+
+def test_the_rule_checker_catches_a_violation(tmp_path):
+    """A file importing the world from lgc/ would be reported (the checker is not vacuous): a copy
+    of the package layout with one offending file."""
+    pkg = tmp_path / "apollo_descent"
+    (pkg / "lgc").mkdir(parents=True)
+    (pkg / "lgc" / "probe.py").write_text("def f():\n    from ..world.moon import terrain_height\n",
+                                          encoding="utf-8")
+    (pkg / "lgc" / "clean.py").write_text("from .guidance import P63\n", encoding="utf-8")
+    assert _offenders(("lgc",), _pkg("world"), pkg) == [
+        ("lgc/probe.py", ["apollo_descent.world.moon", "apollo_descent.world.moon.terrain_height"])]
+
+
+MAX_LINES = 150
+
+
+def _function_lengths(path: pathlib.Path):
+    tree = ast.parse(path.read_text(encoding="utf-8"))
+    for node in ast.walk(tree):
+        if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef)):
+            yield node.name, node.end_lineno - node.lineno + 1
+
+
+def test_closed_loop_functions_are_short():
+    """No function of the scheduler (sim/), the flight computer's schedule (lgc/servicer, lgc/navigation)
+    or the truth step (world/dynamics) is longer than about 150 lines."""
+    files = _files("sim") + [PKG / "lgc" / "servicer.py", PKG / "lgc" / "navigation.py",
+                             PKG / "world" / "dynamics.py"]
+    long = [(str(f.relative_to(PKG)), name, n) for f in files for name, n in _function_lengths(f) if n > MAX_LINES]
+    assert long == []
+
+
+def test_the_computer_boundary_is_the_only_contact():
+    """The scheduler hands the computer only its ComputerIO (and its own memory, pad load and
+    constants): sim/loop.py takes nothing from lgc.memory (the R-695 computer's internals)."""
+    assert not any(m.startswith("apollo_descent.lgc.memory") for m in _imports(PKG / "sim" / "loop.py"))
+
+
+def test_computer_event_codes_match_the_recording():
+    from apollo_descent.lgc import interface as ci
+    from apollo_descent.sim import outputs as out
+
+    for name in ("THROTTLE_UP", "THROTTLE_RECOVERY", "P64", "P65", "P66", "REDESIGNATION", "ROD_CLICK",
+                 "HIGH_GATE", "ANT_POS2", "LR_ALT_USED", "LR_VEL_USED"):
+        assert getattr(ci, f"E_{name}") == getattr(out, f"EV_{name}"), name
 
 
 def test_package_init_is_light():

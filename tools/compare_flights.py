@@ -1,7 +1,7 @@
 """Fly reference flights with one checkout and save them; compare two saves bit for bit.
 
     python tools/compare_flights.py save OUT.npz [--runs 30] [--seed 11]
-    python tools/compare_flights.py compare A.npz B.npz
+    python tools/compare_flights.py compare A.npz B.npz [--common]
 
 ``save`` flies the built-in scenarios ``apollo11`` and ``r695`` and the first ``--runs`` runs of
 the ``apollo11`` campaign with the built-in ``apollo11`` dispersion spec (the campaign's own
@@ -61,7 +61,7 @@ def flight_arrays(tag, r) -> dict:
     return out
 
 
-def save(path, runs, seed):
+def save(path, runs, seed, scenarios=("apollo11", "r695")):
     import apollo_descent
     from apollo_descent import api
     from apollo_descent.campaign.dispersions import load_spec
@@ -71,7 +71,7 @@ def save(path, runs, seed):
 
     print(f"flying with {apollo_descent.__file__}", file=sys.stderr)
     out = {"checkout": np.array([apollo_descent.__file__])}
-    for name in ("apollo11", "r695"):
+    for name in scenarios:
         out.update(flight_arrays(name, fly_scenario(api.load_scenario(name))))
     raw, src = read_scenario_file("apollo11")
     sp = load_spec("apollo11")
@@ -79,7 +79,7 @@ def save(path, runs, seed):
         sc, _drawn, _noise = scenario_for_run(raw, src, sp.raw, seed, i)
         out.update(flight_arrays(f"run{i:03d}", fly_scenario(sc)))
     np.savez_compressed(path, **out)
-    print(f"saved {len(out)} arrays ({2 + runs} flights) to {path}", file=sys.stderr)
+    print(f"saved {len(out)} arrays ({len(scenarios) + runs} flights) to {path}", file=sys.stderr)
 
 
 def _same(a, b) -> bool:
@@ -92,9 +92,13 @@ def _same(a, b) -> bool:
     return bool(np.array_equal(a.view(np.uint64), b.view(np.uint64)))
 
 
-def compare(pa, pb) -> int:
+def compare(pa, pb, common=False) -> int:
     A, B = np.load(pa), np.load(pb)
     ka, kb = set(A.files) - {"checkout"}, set(B.files) - {"checkout"}
+    if common:  # only the flights both saves have
+        fa, fb = {k.split("/")[0] for k in ka}, {k.split("/")[0] for k in kb}
+        ka = {k for k in ka if k.split("/")[0] in fb}
+        kb = {k for k in kb if k.split("/")[0] in fa}
     bad = 0
     for k in sorted(ka ^ kb):
         print(f"only in {'A' if k in ka else 'B'}: {k}")
@@ -121,14 +125,16 @@ def main(argv=None) -> int:
     s.add_argument("out")
     s.add_argument("--runs", type=int, default=30)
     s.add_argument("--seed", type=int, default=11)
+    s.add_argument("--scenarios", default="apollo11,r695", help="comma-separated built-in scenarios")
     c = sub.add_parser("compare")
     c.add_argument("a")
     c.add_argument("b")
+    c.add_argument("--common", action="store_true", help="compare only the flights both saves hold")
     args = ap.parse_args(argv)
     if args.cmd == "save":
-        save(args.out, args.runs, args.seed)
+        save(args.out, args.runs, args.seed, tuple(x for x in args.scenarios.split(",") if x))
         return 0
-    return compare(args.a, args.b)
+    return compare(args.a, args.b, args.common)
 
 
 if __name__ == "__main__":

@@ -19,6 +19,8 @@ KM = 1000.0
 
 #: F_RATED of the descent engine, R-695 "rated thrust of 46 706 newtons" (= 10 500 lbf).
 F_RATED = 46706.0
+#: Lunar gravitational parameter, m^3/s^2 [L099 CONTROLLED_CONSTANTS MUM].
+MU_MOON = 4.902778e12
 
 # unit word -> (factor to SI, dimension)
 _UNITS = {

@@ -23,12 +23,11 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import InputError
+from ..sim.outputs import CAMPAIGN_EVENT_COLUMNS, result_row
 
 MANIFEST = "manifest.json"
 RUNS = "runs"
-EVENT_COLUMNS = ("ignition", "throttle_up", "throttle_recovery", "p64", "high_gate", "antenna_position_2",
-                 "p65", "p66", "lr_altitude_update", "lr_velocity_update", "low_level", "contact_light",
-                 "touchdown", "impact", "propellant_depleted")
+EVENT_COLUMNS = CAMPAIGN_EVENT_COLUMNS  # the row format is defined once, in sim/outputs.py
 #: the history is not stored in campaigns: sample it coarsely (the kernel runs faster)
 CAMPAIGN_HISTORY_INTERVAL = 10.0
 
@@ -114,39 +113,6 @@ def fly_run(scenario_raw, scenario_source, spec_raw, seed, run_id) -> dict:
         row["outcome"] = "error"
         row["error"] = f"{type(exc).__name__}: {exc}"
     return row
-
-
-def result_row(r) -> dict:
-    td = r.touchdown
-    st = r.info.get("state_at_touchdown", {})
-    pos = st.get("position_m", [math.nan] * 3)
-    row = {
-        "outcome": r.outcome, "error": "",
-        "vertical_velocity_mps": _f(td["vertical_velocity_mps"]),
-        "horizontal_velocity_mps": _f(td["horizontal_velocity_mps"]),
-        "tilt_deg": _f(td["tilt_deg"]), "miss_distance_m": _f(td["miss_distance_m"]),
-        "landing_downrange_m": _f(pos[1]), "landing_crossrange_m": _f(pos[2]),
-        "propellant_remaining_kg": _f(td["propellant_remaining_kg"]), "propellant_used_kg": _f(r.propellant_used_kg),
-        "alarms": ",".join(sorted({a["code"] for a in r.alarms})),
-        "n_alarms": len(r.alarms),
-        "nav_alt_err_p64_m": _f(r.info.get("nav_alt_err_at_p64_m")),
-        "throttle_duration_s": _f(_event_t(r, "p64") - _event_t(r, "throttle_recovery")),
-    }
-    for name in EVENT_COLUMNS:
-        row[f"t.{name}"] = _event_t(r, name)
-    return row
-
-
-def _f(x) -> float:
-    try:
-        return float(x) if x is not None else math.nan
-    except (TypeError, ValueError):
-        return math.nan
-
-
-def _event_t(r, name) -> float:
-    e = r.event(name)
-    return float(e["t"]) if e is not None else math.nan
 
 
 def run_batch(job) -> list[dict]:

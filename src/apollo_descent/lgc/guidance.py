@@ -528,14 +528,3 @@ def guidance_pass(t, RP, VP, GP, CBP, MASS, dAZ, dEL, phase, TG, LP, tOLD, T, CG
     if abs(T) > TCGF and abs(T) < TCGI:
         CGP = erect_guidance_frame(LP, RP, VP, WMOONP, KGAIN, T)
     return AFCP, UNFCP, UNWCP, LP, tOLD, T, CGP, RG, VG, thetaLPD, alarm
-
-
-@kernel
-def p65_command(RP, VP, GP, LP, CGP, WMOONP, MASS, K):
-    """Luminary 099 P65 (automatic velocity nulling): ACG = (V2FG - VG)/TAUVERT in guidance
-    coordinates, then the same thrust-acceleration and unit-thrust computation as P63/P64.
-    No window command (rotation about XB is left to the crew)."""
-    RG, VG = guidance_state(RP, VP, LP, CGP, WMOONP)
-    ACG = ((K.V2FG_X - VG[0]) / K.TAUVERT, (0.0 - VG[1]) / K.TAUVERT, (0.0 - VG[2]) / K.TAUVERT)
-    AFCP, UNFCP = thrust_acceleration_command(ACG, CGP, GP, MASS, K)
-    return AFCP, UNFCP, RG, VG

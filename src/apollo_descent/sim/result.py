@@ -12,45 +12,10 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+# the output format (history columns, event and touchdown fields) is defined once, in sim/outputs.py
+from .outputs import EVENT_FIELDS, HISTORY_COLUMNS, TOUCHDOWN_FIELDS  # noqa: F401  (re-exported)
+
 OUTCOMES = ("landed", "hard_landing", "out_of_propellant", "crashed", "aborted")
-
-EVENT_FIELDS = (
-    "name", "t", "altitude_m", "altitude_rate_mps", "horizontal_velocity_mps", "range_to_site_m",
-    "mass_kg", "thrust_pct",
-)
-TOUCHDOWN_FIELDS = (
-    "vertical_velocity_mps", "horizontal_velocity_mps", "tilt_deg", "miss_distance_m",
-    "propellant_remaining_kg",
-)
-
-#: History columns (all float arrays of one length), with units, for plots and the DataFrame.
-HISTORY_COLUMNS = {
-    "t": "s from DPS ignition",
-    "phase": "program: 63, 64, 65, 66 (0 before throttle-up)",
-    "altitude_m": "m above the landing-site radius (truth)",
-    "altitude_rate_mps": "m/s (truth)",
-    "downrange_m": "m, along-track surface distance to the current site, negative before it (truth)",
-    "crossrange_m": "m, + = LM to the right of the site (along YG) (truth)",
-    "range_to_site_m": "m, ground range to the current site (truth)",
-    "horizontal_velocity_mps": "m/s over the surface (truth)",
-    "forward_velocity_mps": "m/s over the surface toward the site (truth)",
-    "thrust_pct": "% of rated thrust, actual",
-    "thrust_cmd_pct": "% of rated thrust, guidance thrust command FC of THROT",
-    "pitch_deg": "deg, thrust axis XB from the local vertical (truth)",
-    "lpd_deg": "deg, LPD angle (onboard, P64)",
-    "T_s": "s, target-referenced time of the current phase (onboard)",
-    "mass_kg": "kg (truth)",
-    "mass_est_kg": "kg (onboard estimate)",
-    "propellant_kg": "kg remaining (truth)",
-    "nav_alt_err_m": "m, navigated minus true altitude above the site radius (at PIPA times)",
-    "throttle_policy": "THROT policy 1-4 of the last pass",
-    "lr_delta_h_m": "m, displayed Delta-H: landing-radar minus computed altitude (last reading)",
-    "lr_altitude_m": "m, altitude measured by the landing radar along the vertical (last reading)",
-    "nav_alt_rate_err_mps": "m/s, navigated minus true altitude rate",
-    "nav_hvel_err_mps": "m/s, magnitude of the navigated minus true horizontal velocity",
-    "nav_altitude_m": "m, navigated altitude above the landing-site radius (HCALC)",
-    "altitude_above_site_radius_m": "m, true altitude above the landing-site radius",
-}
 
 
 @dataclass

@@ -10,37 +10,14 @@ import numpy as np
 from .. import jit
 from ..crew.script import TRIGGER_KINDS
 from ..errors import InputError
-from ..lgc.constants import F_RATED
-from ..units import DEG
-from ..world.moon import MU_MOON, OMEGA_MOON
-from . import loop as L  # noqa: N812  (short alias for the loop's slot constants)
+from ..lgc.interface import new_io
+from ..lgc.memory import new_state
+from ..units import DEG, F_RATED, MU_MOON
+from ..world.moon import OMEGA_MOON
+from . import loop as L  # noqa: N812
+from . import outputs as O  # noqa: N812  (the output format: slots, columns, names)
+from .outputs import EVENT_NAMES, GUIDANCE_LOG_NAMES, HISTORY_INT, HISTORY_NAMES
 from .result import Result
-
-EVENT_NAMES = {
-    L.EV_P63_KEYED: "p63_keyed", L.EV_ULLAGE: "ullage", L.EV_IGNITION: "ignition",
-    L.EV_THROTTLE_UP: "throttle_up", L.EV_THROTTLE_RECOVERY: "throttle_recovery", L.EV_P64: "p64",
-    L.EV_P65: "p65", L.EV_P66: "p66", L.EV_LOW_LEVEL: "low_level", L.EV_CONTACT: "contact_light",
-    L.EV_ENGINE_OFF: "engine_off", L.EV_TOUCHDOWN: "touchdown", L.EV_PROP_OUT: "propellant_depleted",
-    L.EV_REDESIGNATION: "redesignation", L.EV_ROD_CLICK: "rod_click", L.EV_ABORT: "aborted",
-    L.EV_IMPACT: "impact", L.EV_HIGH_GATE: "high_gate", L.EV_ANT_POS2: "antenna_position_2",
-    L.EV_LR_ALT_USED: "lr_altitude_update", L.EV_LR_VEL_USED: "lr_velocity_update",
-    L.EV_LR_ALT_GOOD: "lr_altitude_data_good", L.EV_LR_VEL_GOOD: "lr_velocity_data_good",
-    L.EV_V57: "v57_lr_permit", L.EV_V58: "v58_lr_inhibit",
-}
-HISTORY_NAMES = [
-    "t", "phase", "altitude_m", "altitude_rate_mps", "downrange_m", "crossrange_m", "range_to_site_m",
-    "horizontal_velocity_mps", "forward_velocity_mps", "thrust_pct", "thrust_cmd_pct", "pitch_deg",
-    "lpd_deg", "T_s", "mass_kg", "mass_est_kg", "propellant_kg", "nav_alt_err_m", "throttle_policy",
-    "lr_delta_h_m", "lr_altitude_m", "nav_alt_rate_err_mps", "nav_hvel_err_mps", "nav_altitude_m",
-    "altitude_above_site_radius_m",
-]
-assert len(HISTORY_NAMES) == L.H_NCOL
-#: Columns of the optional guidance-pass log (fly_scenario(..., guidance_log=True)); loop.G_* order.
-GUIDANCE_LOG_NAMES = [
-    "t", "phase", "T_s", "RG_X_m", "RG_Y_m", "RG_Z_m", "VG_X_mps", "VG_Y_mps", "VG_Z_mps",
-    "dR_X_m", "dR_Y_m", "dR_Z_m", "dV_X_mps", "dV_Y_mps", "dV_Z_mps", "redesignated",
-]
-assert len(GUIDANCE_LOG_NAMES) == L.G_NCOL
 
 #: Landing-gear limits (issue 3): beyond them a touchdown is a hard landing.
 GEAR_VERTICAL = 3.05  # m/s (10 ft/s)
@@ -254,15 +231,16 @@ def fly_scenario(sc, dr0=None, dv0=None, guidance_log: bool = False) -> Result:
     RDR = radar_params(sc)
     drop = np.array(sc.values["radar"]["dropouts"], dtype=float).reshape(-1, 2)
     nh_max = int((P.T_MAX + 120.0) / P.DT_HIST) + 16
-    HIST = np.full((nh_max, L.H_NCOL), np.nan)
-    EV = np.full((256, 10), np.nan)
+    HIST = np.full((nh_max, O.H_NCOL), np.nan)
+    EV = np.full((256, O.EV_NCOL), np.nan)
     AL = np.full((64, 2), np.nan)
-    INFO = np.full(L.I_N, np.nan)
-    GL = np.full((int(P.T_MAX / 2.0) + 64 if guidance_log else 0, L.G_NCOL), np.nan)
+    INFO = np.full(O.I_N, np.nan)
+    GL = np.full((int(P.T_MAX / 2.0) + 64 if guidance_log else 0, O.G_NCOL), np.nan)
     jit.before_flight()
-    nh, nev, nal, ngl = L.fly_kernel(sc.K, P, RDR, TGB, TGA, IGN, float(TLAND), S, R0, V0, dr0, dv0, xs, hs,
-                                     red, rod, take, lrcmd, imu_errors(sc), drop, absc, slope, HIST, EV, AL, INFO,
-                                     GL)
+    nh, nev, nal, ngl = L.fly_kernel(
+        sc.K, P, RDR, L.PadLoad(TGB, TGA, IGN, absc, slope),
+        L.Start(float(TLAND), S, R0, V0, dr0, dv0, imu_errors(sc), drop), L.Crew(red, rod, take, lrcmd),
+        L.Terrain(xs, hs), L.Recording(HIST, EV, AL, INFO, GL), new_io(), new_state())
     result = build_result(sc, HIST[:nh], EV[:nev], AL[:nal], INFO)
     if guidance_log:
         result.info["guidance_passes"] = {name: [float(x) for x in GL[:ngl, i]]
@@ -280,15 +258,15 @@ def _snap(INFO, i0) -> dict:
 
 def build_result(sc, HIST, EV, AL, INFO) -> Result:
     hist = {name: HIST[:, i].copy() for i, name in enumerate(HISTORY_NAMES)}
-    for nm in ("phase", "throttle_policy"):
+    for nm in HISTORY_INT:
         hist[nm] = np.nan_to_num(hist[nm], nan=0.0).astype(np.int64)
-    out = INFO[L.I_OUTCOME]
+    out = INFO[O.I_OUTCOME]
     td = {
-        "vertical_velocity_mps": INFO[L.I_VV], "horizontal_velocity_mps": INFO[L.I_VH],
-        "tilt_deg": INFO[L.I_TILT], "miss_distance_m": INFO[L.I_MISS],
-        "propellant_remaining_kg": INFO[L.I_PROP_LEFT],
+        "vertical_velocity_mps": INFO[O.I_VV], "horizontal_velocity_mps": INFO[O.I_VH],
+        "tilt_deg": INFO[O.I_TILT], "miss_distance_m": INFO[O.I_MISS],
+        "propellant_remaining_kg": INFO[O.I_PROP_LEFT],
     }
-    if out == L.OUT_LANDED:
+    if out == O.OUT_LANDED:
         vv, vh, tilt = abs(td["vertical_velocity_mps"]), td["horizontal_velocity_mps"], td["tilt_deg"]
         if vv > CRASH_VERTICAL or vh > CRASH_HORIZONTAL or tilt > CRASH_TILT:
             outcome = "crashed"
@@ -296,7 +274,7 @@ def build_result(sc, HIST, EV, AL, INFO) -> Result:
             outcome = "hard_landing"
         else:
             outcome = "landed"
-    elif out == L.OUT_PROP:
+    elif out == O.OUT_PROP:
         outcome = "out_of_propellant"
     else:
         outcome = "aborted"
@@ -314,32 +292,32 @@ def build_result(sc, HIST, EV, AL, INFO) -> Result:
     alarms = [{"code": f"{int(c):05o}" if int(c) == 401 else f"{int(c)}", "t": float(tt)} for c, tt in AL]
     info = {
         "constants": sc.constants_name,
-        "GUIDTIME": INFO[L.I_GUIDTIME], "TIG": INFO[L.I_TIG], "TLAND": INFO[L.I_TLAND],
-        "ignition_iterations": int(INFO[L.I_IGN_ITERS]) if np.isfinite(INFO[L.I_IGN_ITERS]) else None,
-        "slant_range_at_ignition_m": INFO[L.I_SLANT_TIG],
-        "first_pass_attitude_change_rad": INFO[L.I_FIRST_PASS_DTH],
-        "time_in_forbidden_band_s": INFO[L.I_MAX_FORBIDDEN],
-        "ignition_RG_X": INFO[L.I_RBRIG_X], "ignition_RG_Z": INFO[L.I_RBRIG_Z], "ignition_VG": INFO[L.I_VBRIG],
-        "last_p63_pass": {"t": INFO[L.I_T_LAST_P63], "T": INFO[L.I_P63_T],
-                          "RG": [INFO[L.I_P63_RG_X], INFO[L.I_P63_RG_Y], INFO[L.I_P63_RG_Z]],
-                          "VG": [INFO[L.I_P63_VG_X], INFO[L.I_P63_VG_Y], INFO[L.I_P63_VG_Z]],
-                          "mass_est": INFO[L.I_P63_MASS]},
-        "ignition_pass": {"RG": [INFO[L.I_RBRIG_X], INFO[L.I_IGN_RG_Y], INFO[L.I_RBRIG_Z]],
-                          "VG": [INFO[L.I_IGN_VG_X], INFO[L.I_IGN_VG_Y], INFO[L.I_IGN_VG_Z]]},
-        "state_at_throttle_up": _snap(INFO, L.I_SNAP_UP),
-        "state_at_p64": _snap(INFO, L.I_SNAP_P64),
-        "state_at_touchdown": _snap(INFO, L.I_SNAP_TD),
-        "T_at_throttle_recovery": INFO[L.I_TTHROTA],
-        "T_at_throttle_recovery_interpolated": INFO[L.I_TTHROTA_INTERP],
-        "mass_estimate_final_kg": INFO[L.I_MEST], "mass_final_kg": INFO[L.I_MASS],
-        "flight_time_s": INFO[L.I_T_END],
-        "site_shift_downrange_m": INFO[L.I_SITE_DOWN], "site_shift_crossrange_m": INFO[L.I_SITE_CROSS],
-        "lr_altitude_rejected": INFO[L.I_LR_NREJ_H], "lr_velocity_rejected": INFO[L.I_LR_NREJ_V],
-        "lr_altitude_used": INFO[L.I_LR_NUSED_H], "lr_velocity_used": INFO[L.I_LR_NUSED_V],
-        "nav_alt_err_at_p64_m": INFO[L.I_NAV_ALT_P64], "nav_alt_err_at_100m_m": INFO[L.I_NAV_ALT_100],
+        "GUIDTIME": INFO[O.I_GUIDTIME], "TIG": INFO[O.I_TIG], "TLAND": INFO[O.I_TLAND],
+        "ignition_iterations": int(INFO[O.I_IGN_ITERS]) if np.isfinite(INFO[O.I_IGN_ITERS]) else None,
+        "slant_range_at_ignition_m": INFO[O.I_SLANT_TIG],
+        "first_pass_attitude_change_rad": INFO[O.I_FIRST_PASS_DTH],
+        "time_in_forbidden_band_s": INFO[O.I_MAX_FORBIDDEN],
+        "ignition_RG_X": INFO[O.I_RBRIG_X], "ignition_RG_Z": INFO[O.I_RBRIG_Z], "ignition_VG": INFO[O.I_VBRIG],
+        "last_p63_pass": {"t": INFO[O.I_T_LAST_P63], "T": INFO[O.I_P63_T],
+                          "RG": [INFO[O.I_P63_RG_X], INFO[O.I_P63_RG_Y], INFO[O.I_P63_RG_Z]],
+                          "VG": [INFO[O.I_P63_VG_X], INFO[O.I_P63_VG_Y], INFO[O.I_P63_VG_Z]],
+                          "mass_est": INFO[O.I_P63_MASS]},
+        "ignition_pass": {"RG": [INFO[O.I_RBRIG_X], INFO[O.I_IGN_RG_Y], INFO[O.I_RBRIG_Z]],
+                          "VG": [INFO[O.I_IGN_VG_X], INFO[O.I_IGN_VG_Y], INFO[O.I_IGN_VG_Z]]},
+        "state_at_throttle_up": _snap(INFO, O.I_SNAP_UP),
+        "state_at_p64": _snap(INFO, O.I_SNAP_P64),
+        "state_at_touchdown": _snap(INFO, O.I_SNAP_TD),
+        "T_at_throttle_recovery": INFO[O.I_TTHROTA],
+        "T_at_throttle_recovery_interpolated": INFO[O.I_TTHROTA_INTERP],
+        "mass_estimate_final_kg": INFO[O.I_MEST], "mass_final_kg": INFO[O.I_MASS],
+        "flight_time_s": INFO[O.I_T_END],
+        "site_shift_downrange_m": INFO[O.I_SITE_DOWN], "site_shift_crossrange_m": INFO[O.I_SITE_CROSS],
+        "lr_altitude_rejected": INFO[O.I_LR_NREJ_H], "lr_velocity_rejected": INFO[O.I_LR_NREJ_V],
+        "lr_altitude_used": INFO[O.I_LR_NUSED_H], "lr_velocity_used": INFO[O.I_LR_NUSED_V],
+        "nav_alt_err_at_p64_m": INFO[O.I_NAV_ALT_P64], "nav_alt_err_at_100m_m": INFO[O.I_NAV_ALT_100],
     }
     return Result(scenario=sc.name, outcome=outcome, events=events, touchdown=td,
-                  propellant_used_kg=float(INFO[L.I_PROP_USED]), alarms=alarms, history_arrays=hist,
+                  propellant_used_kg=float(INFO[O.I_PROP_USED]), alarms=alarms, history_arrays=hist,
                   info=info)
 
 

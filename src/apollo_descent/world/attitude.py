@@ -9,6 +9,7 @@ from __future__ import annotations
 import math
 
 from ..jit import kernel
+from ..vec import axpy, cross, dot, rows, scale, unit
 
 
 @kernel
@@ -24,12 +25,13 @@ def wrap(a):
 
 
 @kernel
-def follow_reference(thB, rateB, thRB, rateRB, dt, P):
-    """One DAP cycle: body gimbal angles thB (3) and rates rateB (3) toward the reference thRB
-    moving at rateRB, both modified in place (nothing returned: no array references to count)."""
+def follow_reference(thB, rateB, REF, dt, P):
+    """One DAP cycle: body gimbal angles thB (3) and rates rateB (3) toward the reference angles
+    REF[0] moving at the rates REF[1] (the computer's attitude command), both modified in place
+    (nothing returned: no array references to count)."""
     for i in range(3):
-        err = wrap(thRB[i] - thB[i])
-        want = rateRB[i] + P.ATT_GAIN * err
+        err = wrap(REF[0, i] - thB[i])
+        want = REF[1, i] + P.ATT_GAIN * err
         if want > P.ATT_MAXRATE:
             want = P.ATT_MAXRATE
         elif want < -P.ATT_MAXRATE:
@@ -42,3 +44,20 @@ def follow_reference(thB, rateB, thRB, rateRB, dt, P):
             dr = -lim
         rateB[i] += dr
         thB[i] = wrap(thB[i] + rateB[i] * dt)
+
+
+@kernel
+def attitude_from_thrust(XB, up, windows_up):
+    """Body matrix with XB along the given thrust direction and ZB windows up (toward ``up``) or
+    down (the attitude the crew sets up for ignition)."""
+    z = axpy(-dot(up, XB), XB, up)
+    z = unit(z)
+    if windows_up < 0.5:
+        z = scale(-1.0, z)
+    return rows(XB, cross(z, XB), z)
+
+
+@kernel
+def thrust_dir_body(TRIM_Y, TRIM_Z):
+    """Unit thrust vector in body axes: XB tilted by the trim offsets (rad, toward YB and ZB)."""
+    return unit((1.0, math.tan(TRIM_Y), math.tan(TRIM_Z)))

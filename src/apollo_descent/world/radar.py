@@ -102,15 +102,6 @@ def slant_range(R, u, R_SITE, S, NORB, XS, HS):
 
 
 @kernel
-def beam_footprint_x(R, u, s, R_SITE, S, NORB):
-    """Along-track coordinate (negative before the site) of the point at distance s along u."""
-    up_s = unit(S)
-    ALONG = unit(cross(NORB, up_s))
-    uP = unit(axpy(s, u, R))
-    return R_SITE * math.atan2(dot(uP, ALONG), dot(uP, up_s))
-
-
-@kernel
 def in_velocity_capability(V_A):
     """The article's velocity capability: Vxa -2000..+500 ft/s, Vya +/-500, Vza -500..+3000 ft/s."""
     ft = 0.3048
@@ -173,3 +164,81 @@ def sample_altimeter(R, CBPI, M_NB_A, B, S, NORB, XS, HS, R_SITE, usable, RDR):
     ok = usable and 10.0 * 0.3048 <= sm <= 40000.0 * 0.3048
     low = sm < HISCALIM_COUNTS * HI_SCALE_FACTOR * H_LSB_LOW
     return altitude_counts(sm, low), low, ok, s
+
+
+# ---------------------------------------------------------------------------------------------
+# the antenna drive and the trackers' acquisition (state: float array ANT with named slots)
+# ---------------------------------------------------------------------------------------------
+ANT_BETA = 0  # rad, true antenna angle about the pedestal axis
+ANT_ALPHA = 1  # rad
+ANT_GOAL = 2  # rad, the angle being slewed to
+ANT_SLEWING = 3  # 1.0 while slewing
+ANT_POS2 = 4  # 1.0: the position-2 discrete (set when the slew ends)
+ANT_T_SLEW_END = 5  # s, when the last slew ended
+ANT_T_ALT_IN = 6  # s, when the altimeter signal came into its window (-1: outside it)
+ANT_T_VEL_IN = 7  # s, the same for the velocity sensor
+N_ANT = 8
+
+
+@kernel
+def antenna_init(ANT, RDR):
+    """The antenna in position 1, no slew, no signal acquired."""
+    ANT[ANT_BETA] = RDR.BETA1
+    ANT[ANT_ALPHA] = RDR.ALPHA1
+    ANT[ANT_GOAL] = RDR.BETA1
+    ANT[ANT_SLEWING] = 0.0
+    ANT[ANT_POS2] = 0.0
+    ANT[ANT_T_SLEW_END] = -1e9
+    ANT[ANT_T_ALT_IN] = -1.0
+    ANT[ANT_T_VEL_IN] = -1.0
+
+
+@kernel
+def antenna_command_position2(ANT, RDR):
+    """The computer's position-2 command: the slew starts (unless the antenna is scripted to fail)."""
+    if RDR.ANT_FAIL < 0.5:
+        ANT[ANT_GOAL] = RDR.BETA2
+        ANT[ANT_SLEWING] = 1.0
+        ANT[ANT_POS2] = 0.0
+
+
+@kernel
+def antenna_drive(ANT, M_NB_A, RDR, h, t):
+    """Advance a slew by h at the slew rate; at its end the antenna takes position 2's angles and
+    sets the position-2 discrete. M_NB_A (antenna to body) is updated in place while slewing."""
+    if ANT[ANT_SLEWING] < 0.5:
+        return
+    step = RDR.SLEW * h
+    beta_goal = ANT[ANT_GOAL]
+    beta_t = ANT[ANT_BETA]
+    if abs(beta_goal - beta_t) <= step:
+        ANT[ANT_BETA] = beta_goal
+        ANT[ANT_ALPHA] = RDR.ALPHA2
+        ANT[ANT_SLEWING] = 0.0
+        ANT[ANT_POS2] = 1.0
+        ANT[ANT_T_SLEW_END] = t
+    else:
+        ANT[ANT_BETA] = beta_t + (step if beta_goal > beta_t else -step)
+    M_NB_A[:] = antenna_to_body(ANT[ANT_ALPHA], ANT[ANT_BETA])
+
+
+@kernel
+def antenna_usable(ANT, RDR, t, t_ign, DROP):
+    """Radar data possible now: not slewing, settled after the last slew, outside the scripted
+    dropout windows (DROP rows: from, to, s after ignition)."""
+    usable = ANT[ANT_SLEWING] < 0.5 and t - ANT[ANT_T_SLEW_END] >= RDR.SETTLE
+    for j in range(DROP.shape[0]):
+        if DROP[j, 0] <= t_ign <= DROP[j, 1]:
+            usable = False
+    return usable
+
+
+@kernel
+def acquired(inwin, t_in, t, ACQ):
+    """A tracker's acquisition: (time the signal came into the window, -1 outside it; data good,
+    i.e. in the window for at least ACQ s)."""
+    if not inwin:
+        return -1.0, False
+    if t_in < 0.0:
+        t_in = t
+    return t_in, t - t_in >= ACQ

@@ -1,0 +1,67 @@
+"""Cold compile of the closed loop: the first flight with an empty compile cache.
+
+Usage: python benchmarks/cold.py [--against CHECKOUT] [--repeat R] [--scenario NAME]
+
+Each measurement is a fresh process with ``APOLLO_DESCENT_CACHE`` set to a new empty directory:
+it times the package import, the first ``fly_scenario`` (numba compiles every kernel of the
+loop and writes the cache) and a second one (warm), and prints the compile time (first minus
+warm). With ``--against`` the other checkout (its ``src/`` first on PYTHONPATH, this interpreter)
+is measured alternately with this one, so both see the same machine load.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import subprocess
+import sys
+import tempfile
+from pathlib import Path
+
+import numpy as np
+
+HERE = Path(__file__).resolve().parents[1]
+
+_CHILD = r"""
+import json, sys, time
+t0 = time.perf_counter()
+from apollo_descent import api
+from apollo_descent.sim import run
+sc = api.load_scenario(sys.argv[1])
+t1 = time.perf_counter(); run.fly_scenario(sc); t2 = time.perf_counter(); run.fly_scenario(sc); t3 = time.perf_counter()
+print(json.dumps({"import": t1 - t0, "first": t2 - t1, "warm": t3 - t2}))
+"""
+
+
+def measure(checkout: Path, scenario: str) -> dict:
+    with tempfile.TemporaryDirectory(prefix="apollo-cold-") as d:
+        env = dict(os.environ, PYTHONPATH=str(checkout / "src"), APOLLO_DESCENT_CACHE=d)
+        env.pop("NUMBA_CACHE_DIR", None)
+        out = subprocess.run([sys.executable, "-c", _CHILD, scenario], env=env, cwd=str(checkout),
+                             capture_output=True, text=True, check=True)
+    return json.loads(out.stdout.strip().splitlines()[-1])
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--against", type=Path)
+    ap.add_argument("--repeat", type=int, default=1)
+    ap.add_argument("--scenario", default="apollo11")
+    args = ap.parse_args()
+    which = [("this", HERE)] + ([("other", args.against.resolve())] if args.against else [])
+    res: dict[str, list[float]] = {label: [] for label, _ in which}
+    for r in range(args.repeat):
+        for label, path in (which if r % 2 == 0 else which[::-1]):
+            m = measure(path, args.scenario)
+            res[label].append(m["first"] - m["warm"])
+            print(f"{label:5s} ({path}): import {m['import']:.2f} s, first flight {m['first']:.2f} s, "
+                  f"warm {m['warm'] * 1e3:.1f} ms -> compile {m['first'] - m['warm']:.1f} s", flush=True)
+    for label, v in res.items():
+        print(f"{label}: cold compile median {np.median(v):.1f} s over {len(v)}")
+    if args.against:
+        print(f"ratio this/other: {np.median(res['this']) / np.median(res['other']):.2f}")
+
+
+if __name__ == "__main__":
+    main()
