@@ -1,6 +1,7 @@
 """The flight computer's schedule and sequencing (lgc/servicer.py, lgc/navigation.py R12), each
-function called directly with hand-made memory and inputs through the Fig 3 boundary
-(lgc/interface.py), checked against what the docstrings and the report state."""
+function called directly with hand-made memory (lgc/memory.py) and inputs through the Fig 3
+boundary (lgc/interface.py; the functions take its arrays), checked against what the docstrings
+and the report state."""
 
 from __future__ import annotations
 
@@ -58,7 +59,7 @@ def _events(io):
 
 def test_throttle_command_is_the_one_hand_over():
     st, io = _computer()
-    throttle_command(st, io, -123.0, 41.5)
+    throttle_command(st.S, io.OUT, -123.0, 41.5)
     assert io.OUT[ci.OUT_THR_PULSES] == -123.0 and io.OUT[ci.OUT_THR_NEW] == 1.0
     assert st.S[mm.S_T_LAST_CMD] == 41.5  # the command time THROT's (18.3) looks at
 
@@ -68,7 +69,7 @@ def test_throttle_up_sends_fext_pulses_and_resets_throt():
     st, io = _computer(phase=0.0)
     st.S[mm.S_FCOLD] = 57.0
     st.S[mm.S_DFAPCT] = 3.0
-    throttle_up(st, io, K, 30.0)
+    throttle_up(st.S, io.OUT, io.EVQ, K, 30.0)
     assert io.OUT[ci.OUT_THR_PULSES] == 4096.0
     assert st.S[mm.S_PHASE] == 63 and st.S[mm.S_FCOLD] == 0.0 and st.S[mm.S_DFAPCT] == 0.0
     assert _events(io) == [ci.E_THROTTLE_UP]
@@ -77,9 +78,9 @@ def test_throttle_up_sends_fext_pulses_and_resets_throt():
 def test_engine_sequencing_ullage_then_ignition():
     st, io = _computer(phase=0.0)
     st.S[mm.S_K_ULLAGE], st.S[mm.S_K_IGN] = 10, 160  # 7.5 s apart at 0.05 s ticks
-    assert lgc_sequence(st, io, 9) == 0
-    assert lgc_sequence(st, io, 10) == 1 and io.OUT[ci.OUT_ULLAGE] == 1.0
-    assert lgc_sequence(st, io, 160) == 2
+    assert lgc_sequence(st.S, io.OUT, 9) == 0
+    assert lgc_sequence(st.S, io.OUT, 10) == 1 and io.OUT[ci.OUT_ULLAGE] == 1.0
+    assert lgc_sequence(st.S, io.OUT, 160) == 2
     assert io.OUT[ci.OUT_ULLAGE] == 0.0 and io.OUT[ci.OUT_ENGINE_ON] == 1.0
 
 
@@ -87,21 +88,21 @@ def test_engine_sequencing_ullage_then_ignition():
                                                         (63.0, 0, 0.0)])
 def test_rod_switch_counts_in_p66_and_takes_over_in_p64_p65(phase, counted, to_p66):
     st, io = _computer(phase=phase)
-    key_rod(st, io, 2.0)
+    key_rod(st.S, io.OUT, io.EVQ, 2.0)
     assert st.S[mm.S_NROD] == counted and st.S[mm.S_TO_P66] == to_p66
     assert _events(io) == ([ci.E_ROD_CLICK] if phase == 66.0 else [])
 
 
 def test_attitude_hold_switch_and_v57_v58():
     st, io = _computer(phase=63.0)
-    switch_attitude_hold(st)
+    switch_attitude_hold(st.S)
     assert st.S[mm.S_TO_P66] == 0.0  # ignored in P63
     st.S[mm.S_PHASE] = 64.0
-    switch_attitude_hold(st)
+    switch_attitude_hold(st.S)
     assert st.S[mm.S_TO_P66] == 1.0
-    key_lr_permit(st, 0.0)
+    key_lr_permit(st.LRS, 0.0)
     assert st.LRS[1] == 0.0
-    key_lr_permit(st, 1.0)
+    key_lr_permit(st.LRS, 1.0)
     assert st.LRS[1] == 1.0
 
 
@@ -116,7 +117,7 @@ def test_takeover_enters_p66_with_its_entry_values():
     st.S[mm.S_FCOLD] = 40.0
     io.PIPA[ci.PIPA_ROD] = (0.1, 0.2, 0.3)
     io.IN[ci.IN_T] = 500.0
-    servicer_sequence(st, io, K, 9999)
+    servicer_sequence(st.S, st.V, io.IN, io.PIPA, io.OUT, io.DLV, io.EVQ, K, 9999)
     assert io.OUT[ci.OUT_PROGRAM] == 66 and _events(io) == [ci.E_P66]
     assert st.S[mm.S_VDG_X] == pytest.approx(Vv @ R / np.linalg.norm(R), abs=1e-12)
     assert st.S[mm.S_FCOLD] == 0.0 and st.S[mm.S_T_ROD_PREV] == 500.0
@@ -126,9 +127,9 @@ def test_takeover_enters_p66_with_its_entry_values():
 
 def test_p64_to_p65_without_takeover_and_no_event_on_the_same_program():
     st, io = _computer(phase=65.0, program=64.0)
-    servicer_sequence(st, io, K, 1)
+    servicer_sequence(st.S, st.V, io.IN, io.PIPA, io.OUT, io.DLV, io.EVQ, K, 1)
     assert _events(io) == [ci.E_P65] and io.OUT[ci.OUT_PROGRAM] == 65
-    servicer_sequence(st, io, K, 2)
+    servicer_sequence(st.S, st.V, io.IN, io.PIPA, io.OUT, io.DLV, io.EVQ, K, 2)
     assert _events(io) == [ci.E_P65]  # nothing new on the second pass of P65
 
 
@@ -139,10 +140,10 @@ def test_dap_applies_a_twentieth_of_the_att_increment_per_cycle():
     st.V[mm.V_DGRAMP] = (0.002, -0.004, 0.001)
     st.S[mm.S_RAMP_LEFT] = 20
     for _ in range(20):
-        dap_cycle(st, io)
+        dap_cycle(st.S, st.V, io.DAPREF)
         assert io.DAPREF[ci.REF_RATES] == pytest.approx((0.02, -0.04, 0.01), rel=1e-12)
     assert io.DAPREF[ci.REF_ANGLES] == pytest.approx((0.14, 0.12, 0.32), abs=1e-12)
-    dap_cycle(st, io)
+    dap_cycle(st.S, st.V, io.DAPREF)
     assert np.all(io.DAPREF[ci.REF_RATES] == 0.0)
     assert io.DAPREF[ci.REF_ANGLES] == pytest.approx((0.14, 0.12, 0.32), abs=1e-12)
 
@@ -151,7 +152,7 @@ def test_dap_holds_the_attitude_before_throttle_up():
     st, io = _computer(phase=0.0)
     st.V[mm.V_DGRAMP] = (0.01, 0.01, 0.01)
     st.S[mm.S_RAMP_LEFT] = 5
-    dap_cycle(st, io)
+    dap_cycle(st.S, st.V, io.DAPREF)
     assert np.all(io.DAPREF[ci.REF_RATES] == 0.0)
 
 
@@ -159,7 +160,7 @@ def test_radar_read_schedule_five_velocity_reads_one_altimeter_read():
     """Velocity read every 80 ms, five per pass, the last at the PIPA read; the altimeter 40 ms before it."""
     st, _ = _computer()
     n = int(st.S[mm.S_N_SERV])
-    reads = [(ks, *lr_read_schedule(st, ks)) for ks in range(n)]
+    reads = [(ks, *lr_read_schedule(st.S, ks)) for ks in range(n)]
     vel = [ks for ks, a, v, f, m in reads if v]
     assert sorted(vel) == [0, n - 8, n - 6, n - 4, n - 2]  # 0.4, 0.3, 0.2, 0.1 s before and at the read
     assert [ks for ks, a, v, f, m in reads if a] == [n - 1]
@@ -172,7 +173,8 @@ def test_velocity_reads_sum_counts_and_keep_the_mid_sample():
     io.CBP[:] = np.diag([1.0, -1.0, -1.0])
     io.PIPA[ci.PIPA_ACC] = (0.5, 0.0, -0.5)
     for i, (first, mid) in enumerate([(True, False), (False, False), (False, True), (False, False), (False, False)]):
-        lr_read_velocity(st, io, (12288.0 + i, 12288.0 - 1.0, 12300.0), i != 3, first, mid, 10.0 + 0.1 * i)
+        counts = (12288.0 + i, 12288.0 - 1.0, 12300.0)
+        lr_read_velocity(st.LRR, st.LRRV, io.PIPA, io.CBP, counts, i != 3, first, mid, 10.0 + 0.1 * i)
     assert st.LRRV[mm.LRRV_VSUM] == pytest.approx((10.0, -5.0, 60.0))
     assert st.LRR[mm.LRR_VN] == 5 and st.LRR[mm.LRR_ALLGOOD] == 0.0  # one read without data good
     assert st.LRR[mm.LRR_T_U] == pytest.approx(10.2)
@@ -187,21 +189,21 @@ def test_high_gate_repositions_the_antenna_then_position_2_or_alarm_523():
         st.V[mm.V_LP] = (1738e3, 0.0, 0.0)
         st.LRS[LR_READLR] = 1.0
         io.DL[ci.DL_TT] = -K.RPCRTIME + 1.0  # the braking T of the previous pass just past RPCRTIME
-        r12(st, io, K, np.zeros(0), np.zeros(0), 100.0)
+        r12(*st, io.IN, io.OUT, io.DL, io.EVQ, io.ALQ, K, np.zeros(0), np.zeros(0), 100.0)
         return st, io
 
     st, io = at_high_gate()
     assert _events(io) == [ci.E_HIGH_GATE] and io.OUT[ci.OUT_ANT_POS2] == 1.0
     assert st.LRS[LR_POSTHG] == 1.0 and st.LRS[LR_NOREAD] == 1.0
     io.IN[ci.IN_LR_POS2] = 1.0  # the antenna reached position 2
-    r12(st, io, K, np.zeros(0), np.zeros(0), 110.0)
+    r12(*st, io.IN, io.OUT, io.DL, io.EVQ, io.ALQ, K, np.zeros(0), np.zeros(0), 110.0)
     assert _events(io) == [ci.E_HIGH_GATE, ci.E_ANT_POS2] and st.LRS[LR_POS2] == 1.0
     assert np.array_equal(st.LRB, lr_beams_nb(True, K))
     st, io = at_high_gate()  # again, the discrete never comes
-    r12(st, io, K, np.zeros(0), np.zeros(0), 100.0 + K.POS2_TIMEOUT - 0.5)
+    r12(*st, io.IN, io.OUT, io.DL, io.EVQ, io.ALQ, K, np.zeros(0), np.zeros(0), 100.0 + K.POS2_TIMEOUT - 0.5)
     assert int(io.OUT[ci.OUT_NAL]) == 0
     for t in (100.0 + K.POS2_TIMEOUT + 0.5, 100.0 + K.POS2_TIMEOUT + 2.5):
-        r12(st, io, K, np.zeros(0), np.zeros(0), t)
+        r12(*st, io.IN, io.OUT, io.DL, io.EVQ, io.ALQ, K, np.zeros(0), np.zeros(0), t)
     assert int(io.OUT[ci.OUT_NAL]) == 1 and io.ALQ[0] == 523 and st.LRS[LR_ALARM523] == 1.0
 
 
@@ -218,12 +220,12 @@ def test_navigation_pass_average_g_and_mass_update():
     io.DL[ci.DL_MEST] = 15000.0
     st.S[mm.S_T_PIP_LAST] = 0.0
     io.IN[ci.IN_T] = 2.0
-    servicer_navigate(st, io, K, np.zeros(0), np.zeros(0))
+    servicer_navigate(*st, io.IN, io.PIPA, io.CBP, io.OUT, io.DL, io.DLV, io.EVQ, io.ALQ, K, np.zeros(0), np.zeros(0))
     R2, V2, _ = kepler(R0, V0, 2.0, mu)
     assert np.linalg.norm(st.V[mm.V_RN] - R2) < 0.01 and np.linalg.norm(st.V[mm.V_VN] - V2) < 0.01
     assert np.all(io.DLV[ci.DV_RN] == st.V[mm.V_RN])  # downlinked at the PIPA time
     io.PIPA[ci.PIPA_READ] = (1.0, 0.0, 0.0)
     io.IN[ci.IN_T] = 4.0
-    servicer_navigate(st, io, K, np.zeros(0), np.zeros(0))
+    servicer_navigate(*st, io.IN, io.PIPA, io.CBP, io.OUT, io.DL, io.DLV, io.EVQ, io.ALQ, K, np.zeros(0), np.zeros(0))
     assert io.DL[ci.DL_MEST] == pytest.approx(15000.0 * (1.0 - 1.0 / K.DPSVEX), rel=1e-15)
     assert st.V[mm.V_AFP] == pytest.approx((0.5, 0.0, 0.0))

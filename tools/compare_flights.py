@@ -93,8 +93,8 @@ def _same(a, b) -> bool:
 
 
 def compare(pa, pb, common=False) -> int:
-    A, B = np.load(pa), np.load(pb)
-    ka, kb = set(A.files) - {"checkout"}, set(B.files) - {"checkout"}
+    a_npz, b_npz = np.load(pa), np.load(pb)
+    ka, kb = set(a_npz.files) - {"checkout"}, set(b_npz.files) - {"checkout"}
     if common:  # only the flights both saves have
         fa, fb = {k.split("/")[0] for k in ka}, {k.split("/")[0] for k in kb}
         ka = {k for k in ka if k.split("/")[0] in fb}
@@ -105,7 +105,7 @@ def compare(pa, pb, common=False) -> int:
         bad += 1
     flights = sorted({k.split("/")[0] for k in ka & kb})
     for k in sorted(ka & kb):
-        a, b = A[k], B[k]
+        a, b = a_npz[k], b_npz[k]
         if not _same(a, b):
             bad += 1
             if a.shape == b.shape and a.dtype.kind == "f":

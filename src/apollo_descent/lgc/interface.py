@@ -35,6 +35,11 @@ outputs (written by the computer, read by the scheduler and applied to the world
 
 Nothing else crosses: the computer never sees truth, and world/ and the recording never see the
 computer's internal state.
+
+The compiled functions take the members of a ComputerIO (and of the computer's memory) as separate
+arrays, never the NamedTuple itself: numba counts references to every array of a tuple each time
+one is bound (about 15-25 ns per array and call, measured), which in a 14 000-tick loop costs more
+than the flight itself.
 """
 
 from __future__ import annotations
@@ -127,20 +132,20 @@ def new_io() -> ComputerIO:
 
 
 @kernel
-def post_event(io, code, extra, extra2):
+def post_event(OUT, EVQ, code, extra, extra2):
     """Queue one of the computer's events for the scheduler (which adds the truth of the moment)."""
-    n = int(io.OUT[OUT_NEV])
-    if n < io.EVQ.shape[0]:
-        io.EVQ[n, 0] = code
-        io.EVQ[n, 1] = extra
-        io.EVQ[n, 2] = extra2
-        io.OUT[OUT_NEV] = n + 1
+    n = int(OUT[OUT_NEV])
+    if n < EVQ.shape[0]:
+        EVQ[n, 0] = code
+        EVQ[n, 1] = extra
+        EVQ[n, 2] = extra2
+        OUT[OUT_NEV] = n + 1
 
 
 @kernel
-def post_alarm(io, code):
+def post_alarm(OUT, ALQ, code):
     """Queue a program alarm."""
-    n = int(io.OUT[OUT_NAL])
-    if n < io.ALQ.shape[0]:
-        io.ALQ[n] = code
-        io.OUT[OUT_NAL] = n + 1
+    n = int(OUT[OUT_NAL])
+    if n < ALQ.shape[0]:
+        ALQ[n] = code
+        OUT[OUT_NAL] = n + 1

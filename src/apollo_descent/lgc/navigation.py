@@ -231,57 +231,55 @@ def terrain_model_dh(x, ABSC, SLOPE):
 # ---------------------------------------------------------------------------------------------
 # R12: the radar reads between passes and the incorporation in the SERVICER pass
 # ---------------------------------------------------------------------------------------------
-@kernel
-def lr_read_schedule(st, ks):
+@kernel(inline="always")
+def lr_read_schedule(S, ks):
     """The radar reads the computer makes before the PIPA read at tick ``ks`` of the 2 s pass
     (0: the PIPA read itself): the altimeter once, SALT ticks before the PIPA read, the velocity
     sensor five times, every 80 ms up to and including the PIPA read. Returns (altimeter read,
     velocity read, first velocity read of the pass, mid-sampling read)."""
-    n_serv = int(st.S[S_N_SERV])
-    s80 = int(st.S[S_S80])
+    n_serv = int(S[S_N_SERV])
+    s80 = int(S[S_S80])
     dk = n_serv - ks if ks > 0 else 0  # ticks to the next PIPA read
     vel = dk <= 4 * s80 and dk % s80 == 0
-    return dk == int(st.S[S_SALT]), vel, vel and dk == 4 * s80, vel and dk == 2 * s80
+    return dk == int(S[S_SALT]), vel, vel and dk == 4 * s80, vel and dk == 2 * s80
 
 
-@kernel
-def lr_read_velocity(st, io, counts, good, first, mid, t):
+@kernel(inline="always")
+def lr_read_velocity(LRR, LRRV, PIPA, CBP, counts, good, first, mid, t):
     """One velocity read: sum (count - 12288) per antenna axis; at the mid-sampling read keep the
     time, the CDU attitude and the PIPA counts for the comparison (VELUPDAT)."""
-    R, RV = st.LRR, st.LRRV
     if first:
         for i in range(3):
-            RV[LRRV_VSUM, i] = 0.0
-        R[LRR_VN] = 0.0
-        R[LRR_ALLGOOD] = 1.0
+            LRRV[LRRV_VSUM, i] = 0.0
+        LRR[LRR_VN] = 0.0
+        LRR[LRR_ALLGOOD] = 1.0
     for i in range(3):
-        RV[LRRV_VSUM, i] += counts[i] - 12288.0
-    R[LRR_VN] += 1.0
-    R[LRR_ALLGOOD] = 1.0 if (R[LRR_ALLGOOD] > 0.5 and good) else 0.0
+        LRRV[LRRV_VSUM, i] += counts[i] - 12288.0
+    LRR[LRR_VN] += 1.0
+    LRR[LRR_ALLGOOD] = 1.0 if (LRR[LRR_ALLGOOD] > 0.5 and good) else 0.0
     if mid:
-        R[LRR_T_U] = t
+        LRR[LRR_T_U] = t
         for i in range(3):
-            RV[LRRV_DVU, i] = io.PIPA[PIPA_ACC, i]
+            LRRV[LRRV_DVU, i] = PIPA[PIPA_ACC, i]
             for j in range(3):
-                RV[LRRV_CBP_U + i, j] = io.CBP[i, j]
+                LRRV[LRRV_CBP_U + i, j] = CBP[i, j]
 
 
-@kernel
-def lr_read_reset(st, t):
+@kernel(inline="always")
+def lr_read_reset(V, LRR, LRRV, t):
     """End of a pass's reads: the velocity reads start again; the state at this PIPA time is kept
     for the next pass's velocity comparison."""
-    st.LRR[LRR_VN] = 0.0
+    LRR[LRR_VN] = 0.0
     for i in range(3):
-        st.LRRV[LRRV_VPREV, i] = st.V[V_VN, i]
-        st.LRRV[LRRV_GPREV, i] = st.V[V_GPN, i]
-    st.LRR[LRR_T_PREV] = t
+        LRRV[LRRV_VPREV, i] = V[V_VN, i]
+        LRRV[LRRV_GPREV, i] = V[V_GPN, i]
+    LRR[LRR_T_PREV] = t
 
 
-@kernel
-def r12_altitude(st, io, K, ABSC, SLOPE, use):
+@kernel(inline="always")
+def r12_altitude(S, V, M, LRS, LRB, IN, OUT, DL, EVQ, K, ABSC, SLOPE, use):
     """POSUPDAT of R12 with the altimeter read of this pass (data good, low scale, counts)."""
-    LRS, V, M = st.LRS, st.V, st.M
-    lowf = 1.0 if io.IN[IN_LR_ALT_LOW] > 0.5 else 0.0
+    lowf = 1.0 if IN[IN_LR_ALT_LOW] > 0.5 else 0.0
     if LRS[LR_LASTLOW] >= 0.0 and lowf != LRS[LR_LASTLOW]:
         LRS[LR_LASTLOW] = lowf  # scale change: this reading is discarded
         return
@@ -290,54 +288,53 @@ def r12_altitude(st, io, K, ABSC, SLOPE, use):
         LRS[LR_LASTLOW] = lowf
         return
     LRS[LR_LASTLOW] = lowf
-    a_counts = io.IN[IN_LR_ALT_COUNTS]
+    a_counts = IN[IN_LR_ALT_COUNTS]
     cl = a_counts if lowf > 0.5 else a_counts * 5.0
     Rn = V[V_RN]
     LP = V[V_LP]
     tdh = 0.0
-    if st.S[S_TERRAIN] > 0.5 and st.S[S_PHASE] != 66 and ABSC.shape[0] > 0:
-        HBp = mtxv(M[M_CBP_PIP], st.LRB[0])
+    if S[S_TERRAIN] > 0.5 and S[S_PHASE] != 66 and ABSC.shape[0] > 0:
+        HBp = mtxv(M[M_CBP_PIP], LRB[0])
         fp = axpy(K.HSCAL * cl, HBp, Rn)
         tdh = terrain_model_dh(dot(sub(fp, LP), M[M_CGP, 2]), ABSC, SLOPE)
-    Rn1, dH, acc, WH, hm = lr_altitude_update(Rn, cl, st.LRB[0], M[M_CBP_PIP], norm(LP), LRS[LR_POSTHG] > 0.5, use,
+    Rn1, dH, acc, WH, hm = lr_altitude_update(Rn, cl, LRB[0], M[M_CBP_PIP], norm(LP), LRS[LR_POSTHG] > 0.5, use,
                                              tdh, K)
     LRS[LR_DH] = dH
     LRS[LR_HMEAS] = hm
     LRS[LR_WH] = WH
-    io.DL[DL_DH] = dH
-    io.DL[DL_HMEAS] = hm
+    DL[DL_DH] = dH
+    DL[DL_HMEAS] = hm
     if acc:
         LRS[LR_NUSED_H] += 1.0
         if LRS[LR_HGOOD] < 0.5:
             LRS[LR_HGOOD] = 1.0
-            post_event(io, E_LR_ALT_USED, dH, np.nan)
+            post_event(OUT, EVQ, E_LR_ALT_USED, dH, np.nan)
     else:
         LRS[LR_NREJ_H] += 1.0
     V[V_RN, :] = Rn1
-    V[V_GPN, :] = gravity(V[V_RN], st.S[S_MU])
+    V[V_GPN, :] = gravity(V[V_RN], S[S_MU])
 
 
-@kernel
-def r12_velocity(st, io, K, use):
+@kernel(inline="always")
+def r12_velocity(S, V, LRS, LRB, LRR, LRRV, OUT, EVQ, K, use):
     """VELUPDAT of R12: one antenna axis per pass (X -> Y -> Z) from this pass's five reads."""
-    LRS, V, R, RV = st.LRS, st.V, st.LRR, st.LRRV
     WM = V[V_WM]
-    if R[LRR_ALLGOOD] < 0.5:
+    if LRR[LRR_ALLGOOD] < 0.5:
         LRS[LR_STIL_V] = K.STILBAD
         return
     if LRS[LR_STIL_V] > 0.5:
         LRS[LR_STIL_V] -= 1.0
         return
     axis = int(LRS[LR_VSELECT])
-    CBP_U = RV[LRRV_CBP_U:LRRV_CBP_U + 3]
-    VBp = mtxv(CBP_U, st.LRB[1 + axis])
+    CBP_U = LRRV[LRRV_CBP_U:LRRV_CBP_U + 3]
+    VBp = mtxv(CBP_U, LRB[1 + axis])
     VU = np.empty(3)
-    dtu = R[LRR_T_U] - R[LRR_T_PREV]
+    dtu = LRR[LRR_T_U] - LRR[LRR_T_PREV]
     for i in range(3):
-        VU[i] = RV[LRRV_VPREV, i] + RV[LRRV_DVU, i] + RV[LRRV_GPREV, i] * dtu
+        VU[i] = LRRV[LRRV_VPREV, i] + LRRV[LRRV_DVU, i] + LRRV[LRRV_GPREV, i] * dtu
     VREL_U = sub(VU, cross(WM, V[V_RN]))
-    phase = st.S[S_PHASE]
-    Vn1, dVv, accv, WV = lr_velocity_update(V[V_VN], VREL_U, RV[LRRV_VSUM, axis], axis, VBp,
+    phase = S[S_PHASE]
+    Vn1, dVv, accv, WV = lr_velocity_update(V[V_VN], VREL_U, LRRV[LRRV_VSUM, axis], axis, VBp,
                                            phase == 65 or phase == 66, use, K)
     V[V_VN, :] = Vn1
     LRS[LR_DV] = dVv
@@ -346,44 +343,43 @@ def r12_velocity(st, io, K, use):
         LRS[LR_NUSED_V] += 1.0
         if LRS[LR_VGOOD] < 0.5:
             LRS[LR_VGOOD] = 1.0
-            post_event(io, E_LR_VEL_USED, dVv, np.nan)
+            post_event(OUT, EVQ, E_LR_VEL_USED, dVv, np.nan)
     else:
         LRS[LR_NREJ_V] += 1.0
     LRS[LR_VSELECT] = float((axis + 1) % 3)
 
 
 @kernel
-def r12(st, io, K, ABSC, SLOPE, t):
+def r12(S, V, M, LRS, LRB, LRR, LRRV, IN, OUT, DL, EVQ, ALQ, K, ABSC, SLOPE, t):
     """R12 in the SERVICER pass at PIPA time t: read enable below LR_READ_ALT, the high-gate
     antenna repositioning (HIGATCHK, before guidance: it sees T of the previous pass) with its
     position-2 discrete or alarm 523, then the altitude and velocity updates (when V57 is in effect
-    and above HLROFF). The radar reads of the pass are in st.LRR/LRRV, the altimeter's in io.IN."""
-    LRS, V = st.LRS, st.V
+    and above HLROFF). The radar reads of the pass are in LRR/LRRV, the altimeter's in IN."""
     HCALC = norm(V[V_RN]) - norm(V[V_LP])
     if HCALC < K.LR_READ_ALT:
         LRS[LR_READLR] = 1.0
-    if (io.OUT[OUT_PROGRAM] == 63 and LRS[LR_POSTHG] < 0.5 and io.DL[DL_TT] > -K.RPCRTIME
+    if (OUT[OUT_PROGRAM] == 63 and LRS[LR_POSTHG] < 0.5 and DL[DL_TT] > -K.RPCRTIME
             and LRS[LR_READLR] > 0.5):
         LRS[LR_POSTHG] = 1.0
         LRS[LR_NOREAD] = 1.0
         LRS[LR_TREPOS] = t
-        post_event(io, E_HIGH_GATE, 0.0, np.nan)
-        io.OUT[OUT_ANT_POS2] = 1.0  # command the antenna to position 2 (its discrete is still off)
+        post_event(OUT, EVQ, E_HIGH_GATE, 0.0, np.nan)
+        OUT[OUT_ANT_POS2] = 1.0  # command the antenna to position 2 (its discrete is still off)
     if LRS[LR_NOREAD] > 0.5:
-        if io.IN[IN_LR_POS2] > 0.5:
-            st.LRB[:] = lr_beams_nb(True, K)
+        if IN[IN_LR_POS2] > 0.5:
+            LRB[:] = lr_beams_nb(True, K)
             LRS[LR_NOREAD] = 0.0
             LRS[LR_POS2] = 1.0
-            post_event(io, E_ANT_POS2, 0.0, np.nan)
+            post_event(OUT, EVQ, E_ANT_POS2, 0.0, np.nan)
         elif t - LRS[LR_TREPOS] > K.POS2_TIMEOUT and LRS[LR_ALARM523] < 0.5:
             LRS[LR_ALARM523] = 1.0
-            post_alarm(io, 523)
+            post_alarm(OUT, ALQ, 523)
     elif LRS[LR_READLR] > 0.5:
         use = LRS[LR_PERMIT] > 0.5 and HCALC > K.HLROFF
-        if io.IN[IN_LR_ALT_GOOD] > 0.5:
-            r12_altitude(st, io, K, ABSC, SLOPE, use)
+        if IN[IN_LR_ALT_GOOD] > 0.5:
+            r12_altitude(S, V, M, LRS, LRB, IN, OUT, DL, EVQ, K, ABSC, SLOPE, use)
         else:
             LRS[LR_STIL_H] = K.STILBAD
         vrel_n = sub(V[V_VN], cross(V[V_WM], V[V_RN]))
-        if norm(vrel_n) < K.LR_VEL_SPEED and st.LRR[LRR_VN] == 5 and st.LRR[LRR_T_PREV] > 0.0:
-            r12_velocity(st, io, K, use)
+        if norm(vrel_n) < K.LR_VEL_SPEED and LRR[LRR_VN] == 5 and LRR[LRR_T_PREV] > 0.0:
+            r12_velocity(S, V, LRS, LRB, LRR, LRRV, OUT, EVQ, K, use)

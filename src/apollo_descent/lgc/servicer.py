@@ -178,13 +178,13 @@ from .terminal import p65_velocity_nulling, p66_horizontal, rod_pass
 from .throttle import throt, throttle_up_init
 
 
-@kernel
-def throttle_command(st, io, npulses, t):
+@kernel(inline="always")
+def throttle_command(S, OUT, npulses, t):
     """The hand-over of a throttle command to the DECA (the one place it is written): the signed
     pulse count replaces what the DECA has not yet issued; the command time feeds THROT (18.3)."""
-    io.OUT[OUT_THR_PULSES] = npulses
-    io.OUT[OUT_THR_NEW] = 1.0
-    st.S[S_T_LAST_CMD] = t
+    OUT[OUT_THR_PULSES] = npulses
+    OUT[OUT_THR_NEW] = 1.0
+    S[S_T_LAST_CMD] = t
 
 
 @kernel
@@ -286,16 +286,16 @@ def lgc_coast(st, io, Rn, Vn, t_start, thB):
             st.LRRV[LRRV_CBP_U + i, j] = io.CBP[i, j]
 
 
-@kernel
-def lgc_sequence(st, io, k):
+@kernel(inline="always")
+def lgc_sequence(S, OUT, k):
     """Engine sequencing at clock tick k: ullage on at k_ullage, DPS ignition at k_ign. Returns 1 on
     the ullage tick, 2 on the ignition tick, 0 otherwise (the OUT discretes say the same)."""
-    if k == st.S[S_K_ULLAGE]:
-        io.OUT[OUT_ULLAGE] = 1.0
+    if k == S[S_K_ULLAGE]:
+        OUT[OUT_ULLAGE] = 1.0
         return 1
-    if k == st.S[S_K_IGN]:
-        io.OUT[OUT_ULLAGE] = 0.0
-        io.OUT[OUT_ENGINE_ON] = 1.0
+    if k == S[S_K_IGN]:
+        OUT[OUT_ULLAGE] = 0.0
+        OUT[OUT_ENGINE_ON] = 1.0
         return 2
     return 0
 
@@ -303,104 +303,102 @@ def lgc_sequence(st, io, k):
 # ---------------------------------------------------------------------------------------------
 # crew keys and switches
 # ---------------------------------------------------------------------------------------------
-@kernel
-def key_rod(st, io, clicks):
+@kernel(inline="always")
+def key_rod(S, OUT, EVQ, clicks):
     """ROD switch: in P66 the clicks change the desired altitude rate (and are reported); in P64 or
     P65 the switch starts P66 (the crew's takeover)."""
-    phase = st.S[S_PHASE]
+    phase = S[S_PHASE]
     if phase == 66:
-        st.S[S_NROD] += int(clicks)
-        post_event(io, E_ROD_CLICK, clicks, np.nan)
+        S[S_NROD] += int(clicks)
+        post_event(OUT, EVQ, E_ROD_CLICK, clicks, np.nan)
     elif phase == 64 or phase == 65:
-        st.S[S_TO_P66] = 1.0
+        S[S_TO_P66] = 1.0
 
 
-@kernel
-def key_lr_permit(st, permit):
+@kernel(inline="always")
+def key_lr_permit(LRS, permit):
     """V57 (permit = 1) / V58 (0): landing-radar updates permitted or inhibited."""
-    st.LRS[LR_PERMIT] = permit
+    LRS[LR_PERMIT] = permit
 
 
-@kernel
-def switch_attitude_hold(st):
+@kernel(inline="always")
+def switch_attitude_hold(S):
     """The attitude-hold / PGNS mode switch with the ROD switch: in P64 or P65 the computer goes to P66."""
-    phase = st.S[S_PHASE]
+    phase = S[S_PHASE]
     if phase == 64 or phase == 65:
-        st.S[S_TO_P66] = 1.0
+        S[S_TO_P66] = 1.0
 
 
 # ---------------------------------------------------------------------------------------------
 # SERVICER
 # ---------------------------------------------------------------------------------------------
 @kernel
-def servicer_navigate(st, io, K, ABSC, SLOPE):
+def servicer_navigate(S, V, M, LRS, LRB, LRR, LRRV, IN, PIPA, CBP, OUT, DL, DLV, EVQ, ALQ, K, ABSC, SLOPE):
     """The SERVICER's navigation at a PIPA read (clock IN_T, PIPA row PIPA_READ): average-G and
     mass update, R12 landing-radar incorporation; the state goes to the downlink (DV_RN, DV_VN,
     DV_LP) with the program in force (DL_NAV_PHASE, DL_NAV_PROGRAM)."""
-    S, V, M = st.S, st.V, st.M
-    t = io.IN[IN_T]
-    dv = (io.PIPA[PIPA_READ, 0], io.PIPA[PIPA_READ, 1], io.PIPA[PIPA_READ, 2])
+    t = IN[IN_T]
+    dv = (PIPA[PIPA_READ, 0], PIPA[PIPA_READ, 1], PIPA[PIPA_READ, 2])
     dts = t - S[S_T_PIP_LAST]
     Rn1, Vn1, GPn1 = average_g(V[V_RN], V[V_VN], V[V_GPN], dv, dts, S[S_MU])
     V[V_RN, :] = Rn1
     V[V_VN, :] = Vn1
     V[V_GPN, :] = GPn1
-    io.DL[DL_MEST] = mass_update(io.DL[DL_MEST], dv, K.DPSVEX)
+    DL[DL_MEST] = mass_update(DL[DL_MEST], dv, K.DPSVEX)
     V[V_AFP, :] = scale(1.0 / dts, dv)
     S[S_T_PIP_LAST] = t
-    M[M_CBP_PIP, :, :] = io.CBP
+    M[M_CBP_PIP, :, :] = CBP
     if S[S_LR_ON] > 0.5 and S[S_PHASE] > 0:
-        r12(st, io, K, ABSC, SLOPE, t)
-    lr_read_reset(st, t)
+        r12(S, V, M, LRS, LRB, LRR, LRRV, IN, OUT, DL, EVQ, ALQ, K, ABSC, SLOPE, t)
+    lr_read_reset(V, LRR, LRRV, t)
     for i in range(3):
-        io.DLV[DV_RN, i] = V[V_RN, i]
-        io.DLV[DV_VN, i] = V[V_VN, i]
-        io.DLV[DV_LP, i] = V[V_LP, i]
-    io.DL[DL_NAV_PHASE] = S[S_PHASE]
-    io.DL[DL_NAV_PROGRAM] = io.OUT[OUT_PROGRAM]
+        DLV[DV_RN, i] = V[V_RN, i]
+        DLV[DV_VN, i] = V[V_VN, i]
+        DLV[DV_LP, i] = V[V_LP, i]
+    DL[DL_NAV_PHASE] = S[S_PHASE]
+    DL[DL_NAV_PROGRAM] = OUT[OUT_PROGRAM]
 
 
 @kernel
-def throttle_up(st, io, K, t):
+def throttle_up(S, OUT, EVQ, K, t):
     """GUIDTIME: P63 guidance starts; throttle-up with FEXT pulses, FCOLD = 0, dFA = 0 ([L099 FLATOUT])."""
     npulses, FCOLD, dFApct = throttle_up_init(K)
-    st.S[S_PHASE] = P63
-    st.S[S_FCOLD] = FCOLD
-    st.S[S_DFAPCT] = dFApct
-    throttle_command(st, io, npulses, t)
-    post_event(io, E_THROTTLE_UP, 0.0, np.nan)
+    S[S_PHASE] = P63
+    S[S_FCOLD] = FCOLD
+    S[S_DFAPCT] = dFApct
+    throttle_command(S, OUT, npulses, t)
+    post_event(OUT, EVQ, E_THROTTLE_UP, 0.0, np.nan)
 
 
 @kernel
-def servicer_sequence(st, io, K, k):
+def servicer_sequence(S, V, IN, PIPA, OUT, DLV, EVQ, K, k):
     """Program sequencing at the start of a pass: throttle-up at k_zoom, the crew's P66, and the
     first pass of a new program (its event; P66 entry resets THROT and takes VDG_X, VMOONP)."""
-    S, V = st.S, st.V
-    t = io.IN[IN_T]
+    t = IN[IN_T]
     if k == S[S_K_ZOOM]:
-        throttle_up(st, io, K, t)
+        throttle_up(S, OUT, EVQ, K, t)
     phase = S[S_PHASE]
     if S[S_TO_P66] > 0.5 and (phase == 64 or phase == 65):
         phase = 66
         S[S_PHASE] = 66
-    if phase != io.OUT[OUT_PROGRAM]:
-        io.OUT[OUT_PROGRAM] = phase
+    if phase != OUT[OUT_PROGRAM]:
+        OUT[OUT_PROGRAM] = phase
         if phase == 64:
-            post_event(io, E_P64, 0.0, np.nan)
+            post_event(OUT, EVQ, E_P64, 0.0, np.nan)
         elif phase == 65:
-            post_event(io, E_P65, 0.0, np.nan)
+            post_event(OUT, EVQ, E_P65, 0.0, np.nan)
         elif phase == 66:
-            post_event(io, E_P66, 0.0, np.nan)
+            post_event(OUT, EVQ, E_P66, 0.0, np.nan)
             # P66 entry (L099 STARTP66): VDG_X <- altitude rate, THROT memory reset, surface
             # velocity computed once
             V[V_VMOONP, :] = cross(V[V_WM], V[V_RN])
-            io.DLV[DV_VMOONP, :] = V[V_VMOONP]
+            DLV[DV_VMOONP, :] = V[V_VMOONP]
             S[S_VDG_X] = dot(V[V_VN], unit(V[V_RN]))
             S[S_FCOLD] = 0.0
             S[S_DFAPCT] = 0.0
             S[S_DFA_N] = 0.0
             S[S_T_ROD_PREV] = t
-            io.PIPA[PIPA_ROD, :] = 0.0
+            PIPA[PIPA_ROD, :] = 0.0
 
 
 @kernel
@@ -412,10 +410,9 @@ def p65(RP, VP, GP, LP, CGP, WMOONP, MASS, K):
     return AFCP, UNFCP, RG, VG
 
 
-@kernel
-def _steer(st, AF, UNF, UNW, flag):
+@kernel(inline="always")
+def _steer(S, V, AF, UNF, UNW, flag):
     """Keep a pass's thrust command and its attitude command for the output after the delay."""
-    V, S = st.V, st.S
     V[V_AFCP, :] = AF
     V[V_OUT_UNFCP, :] = UNF
     V[V_OUT_UNWCP, :] = UNW
@@ -424,15 +421,14 @@ def _steer(st, AF, UNF, UNW, flag):
 
 
 @kernel
-def guide_p63_p64(st, io, K, TGB, TGA, t):
+def guide_p63_p64(S, V, M, IN, OUT, DL, DLV, EVQ, ALQ, K, TGB, TGA, t):
     """One P63/P64 pass: redesignation (P64), Fig 6 guidance, downlink, program switching."""
-    S, V, M, DL = st.S, st.V, st.M, io.DL
     phase = int(S[S_PHASE])
     TG = TGB if phase == P63 else TGA
     WM = V[V_WM]
     TIG = DL[DL_TIG]
-    NCAZ = io.IN[IN_LPD_AZ]
-    NCEL = io.IN[IN_LPD_EL]
+    NCAZ = IN[IN_LPD_AZ]
+    NCEL = IN[IN_LPD_EL]
     dAZ = 0.0
     dEL = 0.0
     if phase == P64 and (NCAZ != 0 or NCEL != 0):
@@ -440,10 +436,10 @@ def guide_p63_p64(st, io, K, TGB, TGA, t):
         if permitted:
             dAZ = NCAZ * K.DAZ
             dEL = NCEL * K.DEL
-            post_event(io, E_REDESIGNATION, NCAZ, NCEL)
+            post_event(OUT, EVQ, E_REDESIGNATION, NCAZ, NCEL)
     # (6.2) fetch and reset the accumulators (counts outside the window are lost)
-    io.IN[IN_LPD_AZ] = 0.0
-    io.IN[IN_LPD_EL] = 0.0
+    IN[IN_LPD_AZ] = 0.0
+    IN[IN_LPD_EL] = 0.0
     LP_in = landing_site_update(V[V_LP], t - S[S_TOLD], WM)
     AF, UNF, UNW, LPn, tOLD, TT, CGPn, RG, VG, thetaLPD, galarm = guidance_pass(
         t, V[V_RN], V[V_VN], V[V_GPN], M[M_CBP_PIP], DL[DL_MEST], dAZ, dEL, phase, TG, V[V_LP], S[S_TOLD],
@@ -455,15 +451,15 @@ def guide_p63_p64(st, io, K, TGB, TGA, t):
     DL[DL_LPD] = thetaLPD
     redes = dAZ != 0.0 or dEL != 0.0
     if redes:
-        io.DLV[DV_SITE_SHIFT, :] = sub(V[V_LP], LP_in)
+        DLV[DV_SITE_SHIFT, :] = sub(V[V_LP], LP_in)
     DL[DL_PASS_NEW] = 1.0
     DL[DL_PASS_PHASE] = phase
     DL[DL_PASS_TT] = TT
     DL[DL_PASS_REDES] = 1.0 if redes else 0.0
-    io.DLV[DV_RG, :] = RG
-    io.DLV[DV_VG, :] = VG
+    DLV[DV_RG, :] = RG
+    DLV[DV_VG, :] = VG
     if galarm != 0:
-        post_alarm(io, galarm)
+        post_alarm(OUT, ALQ, galarm)
         S[S_OUT_ATT] = 0.0
         S[S_OUT_THR] = 0.0
     else:
@@ -472,9 +468,9 @@ def guide_p63_p64(st, io, K, TGB, TGA, t):
             DL[DL_FIRST_PASS_DTH] = math.acos(min(1.0, max(-1.0, dot(UNF, M[M_CBP_PIP, 0]))))
         # window pointing only below 30 000 ft in P63 (X-axis override inhibited)
         if phase == P63 and norm(V[V_RN]) - norm(V[V_LP]) > K.XOVERRIDE_ALT:
-            _steer(st, AF, UNF, M[M_CBP_PIP, 2], 0)
+            _steer(S, V, AF, UNF, M[M_CBP_PIP, 2], 0)
         else:
-            _steer(st, AF, UNF, UNW, 1)
+            _steer(S, V, AF, UNF, UNW, 1)
         S[S_OUT_THR] = 1.0
     DL[DL_TT] = TT
     if phase == P63:
@@ -496,9 +492,8 @@ def guide_p63_p64(st, io, K, TGB, TGA, t):
 
 
 @kernel
-def servicer_throttle(st, io, K, t):
+def servicer_throttle(S, V, OUT, DL, EVQ, K, t):
     """THROT for the 2 s programs (Fig 18), and the throttle-recovery event (policy 3)."""
-    S, V, DL = st.S, st.V, io.DL
     mest = DL[DL_MEST]
     AFCmag = norm(V[V_AFCP])
     GTC = 100.0 * mest * AFCmag / K.FRATED
@@ -513,7 +508,7 @@ def servicer_throttle(st, io, K, t):
     T_last = DL[DL_TT]
     if policy == 3 and S[S_RECOVERED] < 0.5:
         S[S_RECOVERED] = 1.0
-        post_event(io, E_THROTTLE_RECOVERY, GTC, np.nan)
+        post_event(OUT, EVQ, E_THROTTLE_RECOVERY, GTC, np.nan)
         DL[DL_TTHROTA] = T_last
         # where the guidance thrust command crossed LOWCRIT, linear between the last maximum-thrust
         # pass and this one (removes the 2-s pass quantisation)
@@ -521,89 +516,86 @@ def servicer_throttle(st, io, K, t):
         if gtc_prev == gtc_prev and GTC != gtc_prev:
             DL[DL_TTHROTA_INTERP] = S[S_T_PREV_PASS] + (K.LOWCRIT - gtc_prev) / (GTC - gtc_prev) * (
                 T_last - S[S_T_PREV_PASS])
-    if io.OUT[OUT_PROGRAM] == P63:
+    if OUT[OUT_PROGRAM] == P63:
         S[S_GTC_PREV] = GTC
         S[S_T_PREV_PASS] = T_last
 
 
 @kernel
-def servicer_guide(st, io, K, TGB, TGA, k):
+def servicer_guide(S, V, M, IN, ACA, OUT, DL, DLV, EVQ, ALQ, K, TGB, TGA, k):
     """Guidance of the program in force (P63/P64 Fig 6, P65, P66 horizontal Fig 12 or the
     commander's hand controller), THROT, and the output time after the computation delay."""
-    S, V, M = st.S, st.V, st.M
-    t = io.IN[IN_T]
+    t = IN[IN_T]
     phase = S[S_PHASE]
     if phase == P63 or phase == P64:
-        guide_p63_p64(st, io, K, TGB, TGA, t)
+        guide_p63_p64(S, V, M, IN, OUT, DL, DLV, EVQ, ALQ, K, TGB, TGA, t)
     elif phase == 65:
-        AF, UNF, RG, VG = p65(V[V_RN], V[V_VN], V[V_GPN], V[V_LP], M[M_CGP], V[V_WM], io.DL[DL_MEST], K)
-        _steer(st, AF, UNF, M[M_CBP_PIP, 2], 0)
+        AF, UNF, RG, VG = p65(V[V_RN], V[V_VN], V[V_GPN], V[V_LP], M[M_CGP], V[V_WM], DL[DL_MEST], K)
+        _steer(S, V, AF, UNF, M[M_CBP_PIP, 2], 0)
         S[S_OUT_THR] = 1.0
-        io.DL[DL_LPD] = np.nan
+        DL[DL_LPD] = np.nan
     elif phase == 66:
         # horizontal channel (Fig 12, or the commander's manual nulling in Luminary 099)
         if K.P66_AUTO_HORIZONTAL > 0.5:
             AF, UNF = p66_horizontal(V[V_VN], V[V_VMOONP], V[V_AFCP], K)
         else:
-            AF = (io.ACA[0], io.ACA[1], io.ACA[2])
+            AF = (ACA[0], ACA[1], ACA[2])
             UNF = unit(AF)
-        _steer(st, AF, UNF, M[M_CBP_PIP, 2], 0)
+        _steer(S, V, AF, UNF, M[M_CBP_PIP, 2], 0)
         S[S_OUT_THR] = 0.0  # THROT is driven by the ROD passes in P66
-        io.DL[DL_LPD] = np.nan
+        DL[DL_LPD] = np.nan
         # ROD passes: right after this pass, then every 1 s
         S[S_K_ROD] = k + S[S_N_DELAY]
     if S[S_OUT_THR] > 0.5:
-        servicer_throttle(st, io, K, t)
+        servicer_throttle(S, V, OUT, DL, EVQ, K, t)
     if S[S_OUT_ATT] > 0.5 or S[S_OUT_THR] > 0.5:
         S[S_OUT_PENDING] = 1.0
         S[S_K_OUT] = k + S[S_N_DELAY]
 
 
 @kernel
-def servicer_output(st, io, K, t):
+def servicer_output(S, V, M, OUT, ALQ, K, t):
     """The SERVICER pass's outputs after the computation delay: the throttle command, and ATT
     (Fig 15) whose gimbal increment the DAP applies in twenty steps."""
-    S, V = st.S, st.V
     S[S_OUT_PENDING] = 0.0
     if S[S_OUT_THR] > 0.5:
-        throttle_command(st, io, S[S_OUT_PULSES], t)
+        throttle_command(S, OUT, S[S_OUT_PULSES], t)
         S[S_OUT_THR] = 0.0
     if S[S_OUT_ATT] > 0.5:
         a = S[S_DAP_ALPHA]
         alpha = np.array([a, a, a])
         dG, omega, lagang, thCG, a401, FLAGo, UNFRB_Y, UNFRB_Z = att(
-            V[V_OUT_UNFCP], V[V_OUT_UNWCP], int(S[S_OUT_FLAG]), st.M[M_CBP_PIP], V[V_THRB], S[S_UNFRB_Y],
+            V[V_OUT_UNFCP], V[V_OUT_UNWCP], int(S[S_OUT_FLAG]), M[M_CBP_PIP], V[V_THRB], S[S_UNFRB_Y],
             S[S_UNFRB_Z], V[V_AFP], alpha, K)
         S[S_UNFRB_Y] = UNFRB_Y
         S[S_UNFRB_Z] = UNFRB_Z
         if a401:
-            post_alarm(io, 401)
+            post_alarm(OUT, ALQ, 401)
         V[V_DGRAMP, :] = dap_increments(dG)
         S[S_RAMP_LEFT] = 20
         S[S_OUT_ATT] = 0.0
 
 
 @kernel
-def rod_step(st, io, K, k, t):
+def rod_step(S, V, PIPA, CBP, DL, K, k, t):
     """One P66 ROD pass (Fig 13 then THROT with dt = 1 s), at the sample instant t."""
-    S, V, DL = st.S, st.V, io.DL
     S[S_K_ROD] = k + S[S_N_ROD]
     # sample-instant velocity: last SERVICER state + PIPA since then + gravity
     dts = t - S[S_T_PIP_LAST]
     VS = np.empty(3)
     for i in range(3):
-        VS[i] = V[V_VN, i] + io.PIPA[PIPA_ACC, i] + V[V_GPN, i] * dts
+        VS[i] = V[V_VN, i] + PIPA[PIPA_ACC, i] + V[V_GPN, i] * dts
     up = unit(V[V_RN])
     dtr = t - S[S_T_ROD_PREV]
     if dtr <= 0.0:
         dtr = 1.0
-    AFv = scale(1.0 / dtr, io.PIPA[PIPA_ROD])
-    io.PIPA[PIPA_ROD, :] = 0.0
+    AFv = scale(1.0 / dtr, PIPA[PIPA_ROD])
+    PIPA[PIPA_ROD, :] = 0.0
     S[S_T_ROD_PREV] = t
     # NOTE: PIPA_ROD accumulates PIPA increments unquantised (ROD reads the counters asynchronously;
     # the quantum is 1 cm/s, immaterial at 1 s)
     mest = DL[DL_MEST]
-    CBXX = dot(io.CBP[0], up)
+    CBXX = dot(CBP[0], up)
     AFC, VDG_X = rod_pass(dot(AFv, up), dot(V[V_GPN], up), S[S_DFA_N], mest, CBXX, dot(VS, up), S[S_VDG_X],
                           S[S_NROD], K)
     S[S_VDG_X] = VDG_X
@@ -619,48 +611,45 @@ def rod_step(st, io, K, k, t):
     S[S_K_ROD_OUT] = k + S[S_N_ROD_DELAY]
 
 
-@kernel
-def dap_cycle(st, io):
+@kernel(inline="always")
+def dap_cycle(S, V, DAPREF):
     """DAP (every 0.1 s): the reference gimbal angles take one twentieth of the ATT increment
     (15.29); the attitude command goes to DAPREF (angles, rates). Before throttle-up the attitude
     is held."""
-    S, V = st.S, st.V
-    ref = io.DAPREF
     for i in range(3):
-        ref[REF_RATES, i] = 0.0
+        DAPREF[REF_RATES, i] = 0.0
     if S[S_RAMP_LEFT] > 0:
         for i in range(3):
             V[V_THRB, i] += V[V_DGRAMP, i]
-            ref[REF_RATES, i] = V[V_DGRAMP, i] / 0.1
+            DAPREF[REF_RATES, i] = V[V_DGRAMP, i] / 0.1
         S[S_RAMP_LEFT] -= 1
     if S[S_PHASE] == 0:
         for i in range(3):
-            ref[REF_RATES, i] = 0.0
+            DAPREF[REF_RATES, i] = 0.0
     for i in range(3):
-        ref[REF_ANGLES, i] = V[V_THRB, i]
+        DAPREF[REF_ANGLES, i] = V[V_THRB, i]
 
 
-@kernel
-def lgc_tick(st, io, K, k):
+@kernel(inline="always")
+def lgc_tick(S, V, M, IN, PIPA, CBP, OUT, DAPREF, DL, ALQ, K, k):
     """Everything of clock tick k after the SERVICER: its delayed outputs, the P66 ROD pass and its
     output, and (every 0.1 s) the DAP."""
-    S = st.S
-    t = io.IN[IN_T]
+    t = IN[IN_T]
     if S[S_OUT_PENDING] > 0.5 and k == S[S_K_OUT]:
-        servicer_output(st, io, K, t)
+        servicer_output(S, V, M, OUT, ALQ, K, t)
     if S[S_PHASE] == 66 and k == S[S_K_ROD]:
-        rod_step(st, io, K, k, t)
+        rod_step(S, V, PIPA, CBP, DL, K, k, t)
     if k == S[S_K_ROD_OUT]:
-        throttle_command(st, io, S[S_ROD_PULSES], t)
+        throttle_command(S, OUT, S[S_ROD_PULSES], t)
         S[S_K_ROD_OUT] = -1
     if k % int(S[S_N_DAP]) == 0:
-        dap_cycle(st, io)
+        dap_cycle(S, V, DAPREF)
 
 
 @kernel
-def downlink_final(st, io):
+def downlink_final(LRS, DL):
     """The landing-radar counters into the downlink (read at the end of a flight)."""
-    io.DL[DL_LR_NREJ_H] = st.LRS[LR_NREJ_H]
-    io.DL[DL_LR_NREJ_V] = st.LRS[LR_NREJ_V]
-    io.DL[DL_LR_NUSED_H] = st.LRS[LR_NUSED_H]
-    io.DL[DL_LR_NUSED_V] = st.LRS[LR_NUSED_V]
+    DL[DL_LR_NREJ_H] = LRS[LR_NREJ_H]
+    DL[DL_LR_NREJ_V] = LRS[LR_NREJ_V]
+    DL[DL_LR_NUSED_H] = LRS[LR_NUSED_H]
+    DL[DL_LR_NUSED_V] = LRS[LR_NUSED_V]

@@ -423,13 +423,13 @@ assert (E_THROTTLE_UP, E_THROTTLE_RECOVERY, E_P64, E_P65, E_P66, E_REDESIGNATION
 SEEN_THROTTLE_UP, SEEN_P64, SEEN_TERMINAL, SEEN_REDES = 1, 2, 4, 8
 
 
-@kernel
-def drain_events(io, EV, nev, t_rel, obs, mass, F, FRATED):
+@kernel(inline="always")
+def drain_events(OUT, EVQ, EV, nev, t_rel, obs, mass, F, FRATED):
     """Record the computer's queued events with the truth of this moment; returns (nev, SEEN_* bits)."""
     seen = 0
-    for j in range(int(io.OUT[OUT_NEV])):
-        code = int(io.EVQ[j, 0])
-        nev = record_event(EV, nev, code, t_rel, obs, mass, F, io.EVQ[j, 1], FRATED, io.EVQ[j, 2])
+    for j in range(int(OUT[OUT_NEV])):
+        code = int(EVQ[j, 0])
+        nev = record_event(EV, nev, code, t_rel, obs, mass, F, EVQ[j, 1], FRATED, EVQ[j, 2])
         if code == EV_THROTTLE_UP:
             seen |= SEEN_THROTTLE_UP
         elif code == EV_P64:
@@ -438,83 +438,79 @@ def drain_events(io, EV, nev, t_rel, obs, mass, F, FRATED):
             seen |= SEEN_TERMINAL
         elif code == EV_REDESIGNATION:
             seen |= SEEN_REDES
-    io.OUT[OUT_NEV] = 0.0
+    OUT[OUT_NEV] = 0.0
     return nev, seen
 
 
-@kernel
-def drain_alarms(io, AL, nal, t_rel):
+@kernel(inline="always")
+def drain_alarms(OUT, ALQ, AL, nal, t_rel):
     """Record the computer's queued program alarms."""
-    for j in range(int(io.OUT[OUT_NAL])):
-        nal = record_alarm(AL, nal, io.ALQ[j], t_rel)
-    io.OUT[OUT_NAL] = 0.0
+    for j in range(int(OUT[OUT_NAL])):
+        nal = record_alarm(AL, nal, ALQ[j], t_rel)
+    OUT[OUT_NAL] = 0.0
     return nal
 
 
-@kernel
-def crew_step(CREW, DONE, st, io, EV, nev, tt, obs, mass, F, FRATED):
-    """The crew's scripted inputs, checked every DAP cycle. tt = (t from ignition, since P64 (-1
-    before), since the terminal phase started (-1 before), altitude); DONE (4, n) flags."""
+@kernel(inline="always")
+def crew_step(REDES, RODC, TAKEOVER, LRCMD, DONE, LS, LRS, IN, OUT, EVQ, EV, nev, tt, obs, mass, F, FRATED):
+    """The crew's scripted inputs (sim.loop.Crew), checked every DAP cycle, into the computer's
+    counters, keys and switches. tt = (t from ignition, since P64 (-1 before), since the terminal
+    phase started (-1 before), altitude); DONE (4, n) flags."""
     t_ign, tp64, tterm, alt = tt
-    for j in range(CREW.REDES.shape[0]):
-        if not DONE[0, j] and triggered(int(CREW.REDES[j, 0]), CREW.REDES[j, 1], t_ign, tp64, tterm, alt):
+    for j in range(REDES.shape[0]):
+        if not DONE[0, j] and triggered(int(REDES[j, 0]), REDES[j, 1], t_ign, tp64, tterm, alt):
             DONE[0, j] = True
-            io.IN[IN_LPD_AZ] += int(CREW.REDES[j, 2])
-            io.IN[IN_LPD_EL] += int(CREW.REDES[j, 3])
-    for j in range(CREW.RODC.shape[0]):
-        if not DONE[1, j] and triggered(int(CREW.RODC[j, 0]), CREW.RODC[j, 1], t_ign, tp64, tterm, alt):
+            IN[IN_LPD_AZ] += int(REDES[j, 2])
+            IN[IN_LPD_EL] += int(REDES[j, 3])
+    for j in range(RODC.shape[0]):
+        if not DONE[1, j] and triggered(int(RODC[j, 0]), RODC[j, 1], t_ign, tp64, tterm, alt):
             DONE[1, j] = True
-            key_rod(st, io, CREW.RODC[j, 2])
-    nev, _ = drain_events(io, EV, nev, t_ign, obs, mass, F, FRATED)
-    for j in range(CREW.LRCMD.shape[0]):
-        if not DONE[2, j] and triggered(int(CREW.LRCMD[j, 0]), CREW.LRCMD[j, 1], t_ign, tp64, tterm, alt):
+            key_rod(LS, OUT, EVQ, RODC[j, 2])
+    if OUT[OUT_NEV] > 0.0:
+        nev, _ = drain_events(OUT, EVQ, EV, nev, t_ign, obs, mass, F, FRATED)
+    for j in range(LRCMD.shape[0]):
+        if not DONE[2, j] and triggered(int(LRCMD[j, 0]), LRCMD[j, 1], t_ign, tp64, tterm, alt):
             DONE[2, j] = True
-            key_lr_permit(st, CREW.LRCMD[j, 2])
-            nev = record_event(EV, nev, EV_V57 if CREW.LRCMD[j, 2] > 0.5 else EV_V58, t_ign, obs, mass, F, 0.0,
-                               FRATED)
-    if not DONE[3, 0] and triggered(int(CREW.TAKEOVER[0]), CREW.TAKEOVER[1], t_ign, tp64, tterm, alt):
+            key_lr_permit(LRS, LRCMD[j, 2])
+            nev = record_event(EV, nev, EV_V57 if LRCMD[j, 2] > 0.5 else EV_V58, t_ign, obs, mass, F, 0.0, FRATED)
+    if not DONE[3, 0] and triggered(int(TAKEOVER[0]), TAKEOVER[1], t_ign, tp64, tterm, alt):
         DONE[3, 0] = True
-        switch_attitude_hold(st)
+        switch_attitude_hold(LS)
     return nev
 
 
 @kernel
-def radar_step(RDR, TR, B_ANT, st, io, ks, tk, alt, NORB, geo, DROP, EV, nev, obs, FRATED):
-    """The landing radar at one tick: the antenna drive, then the reads the computer makes before
-    its PIPA read (the altimeter's counts and discretes into io.IN, the velocity reads into the
-    computer's read routine) with the data-good events. tk = (t, h, TIG); geo = (TLAND, OMEGA,
-    R_SITE, XS, HS)."""
-    t, h, TIG = tk
+def radar_reads(RDR, W, R, V, S, S_TLAND, CBPI, ANT, M_NB_A, FLAGS, B_ANT, LRR, LRRV, IN, PIPA, CBP, reads, tk, alt,
+                NORB, geo, DROP, EV, nev, obs, FRATED):
+    """The reads the computer makes before its PIPA read (reads = (altimeter, velocity, first
+    velocity read, mid-sampling read)): the altimeter's counts and discretes into IN, the velocity
+    counts into the computer's read routine, with the data-good events. tk = (t, TIG); geo =
+    (TLAND, OMEGA, R_SITE, XS, HS)."""
+    t, TIG = tk
     TLAND, OMEGA, R_SITE, XS, HS = geo
-    ANT = TR.ANT
-    antenna_drive(ANT, TR.M_NB_A, RDR, h, t)
-    io.IN[IN_LR_POS2] = ANT[ANT_POS2]
-    alt_read, vel_read, vel_first, vel_mid = lr_read_schedule(st, ks)
-    if not (alt_read or vel_read):
-        return nev
+    alt_read, vel_read, vel_first, vel_mid = reads
     usable = antenna_usable(ANT, RDR, t, t - TIG, DROP)
-    mass = TR.W[W_MASS]
-    F = TR.W[W_F]
+    mass = W[W_MASS]
+    F = W[W_F]
     if alt_read:
-        TR.S[:] = site_now(TR.S_TLAND, t, TLAND, OMEGA)
-        cnt, low, inwin, a_slant = sample_altimeter(TR.R, TR.CBPI, TR.M_NB_A, B_ANT, TR.S, NORB, XS, HS, R_SITE,
-                                                    usable, RDR)
+        S[:] = site_now(S_TLAND, t, TLAND, OMEGA)
+        cnt, low, inwin, a_slant = sample_altimeter(R, CBPI, M_NB_A, B_ANT, S, NORB, XS, HS, R_SITE, usable, RDR)
         t_in, a_valid = acquired(inwin, ANT[ANT_T_ALT_IN], t, RDR.ACQ)
         ANT[ANT_T_ALT_IN] = t_in
-        if a_valid and TR.FLAGS[0] < 0.5:
-            TR.FLAGS[0] = 1.0
+        if a_valid and FLAGS[0] < 0.5:
+            FLAGS[0] = 1.0
             nev = record_event(EV, nev, EV_LR_ALT_GOOD, t - TIG, obs, mass, F, a_slant, FRATED)
-        io.IN[IN_LR_ALT_COUNTS] = cnt
-        io.IN[IN_LR_ALT_LOW] = 1.0 if low else 0.0
-        io.IN[IN_LR_ALT_GOOD] = 1.0 if a_valid else 0.0
+        IN[IN_LR_ALT_COUNTS] = cnt
+        IN[IN_LR_ALT_LOW] = 1.0 if low else 0.0
+        IN[IN_LR_ALT_GOOD] = 1.0 if a_valid else 0.0
     if vel_read:
-        vrel_t = sub(TR.V, cross((0.0, OMEGA, 0.0), TR.R))
-        cnts, inwin = sample_velocity(vrel_t, TR.CBPI, TR.M_NB_A, B_ANT, alt, usable, RDR)
+        vrel_t = sub(V, cross((0.0, OMEGA, 0.0), R))
+        cnts, inwin = sample_velocity(vrel_t, CBPI, M_NB_A, B_ANT, alt, usable, RDR)
         t_in, good = acquired(inwin, ANT[ANT_T_VEL_IN], t, RDR.ACQ)
         ANT[ANT_T_VEL_IN] = t_in
-        lr_read_velocity(st, io, cnts, good, vel_first, vel_mid, t)
-        if good and TR.FLAGS[1] < 0.5:
-            TR.FLAGS[1] = 1.0
+        lr_read_velocity(LRR, LRRV, PIPA, CBP, cnts, good, vel_first, vel_mid, t)
+        if good and FLAGS[1] < 0.5:
+            FLAGS[1] = 1.0
             nev = record_event(EV, nev, EV_LR_VEL_GOOD, t - TIG, obs, mass, F, 0.0, FRATED)
     return nev
 
@@ -525,10 +521,9 @@ N_SIM = 8
 
 
 @kernel
-def nav_errors(io, TR, SIM, INFO, P):
+def nav_errors(DL, DLV, R, V, SIM, INFO, P):
     """Navigated minus true state at the PIPA time (the computer's downlinked state against truth)."""
-    R, V = TR.R, TR.V
-    Rn, Vn, LP = io.DLV[DV_RN], io.DLV[DV_VN], io.DLV[DV_LP]
+    Rn, Vn, LP = DLV[DV_RN], DLV[DV_VN], DLV[DV_LP]
     WM = (0.0, P.OMEGA, 0.0)
     upt = unit(R)
     alt_site = norm(R) - P.R_SITE
@@ -541,21 +536,21 @@ def nav_errors(io, TR, SIM, INFO, P):
     SIM[N_NAVVH] = norm(axpy(-dot(dvh, upt), upt, dvh))
     SIM[N_NAVERR] = nav_alt_err
     SIM[N_NAVALT] = nav_alt
-    if io.DL[DL_NAV_PHASE] == 64 and io.DL[DL_NAV_PROGRAM] == 63:
+    if DL[DL_NAV_PHASE] == 64 and DL[DL_NAV_PROGRAM] == 63:
         INFO[I_NAV_ALT_P64] = nav_alt_err
-    if alt_site < 100.0 and np.isnan(INFO[I_NAV_ALT_100]) and io.DL[DL_NAV_PHASE] > 0:
+    if alt_site < 100.0 and np.isnan(INFO[I_NAV_ALT_100]) and DL[DL_NAV_PHASE] > 0:
         INFO[I_NAV_ALT_100] = nav_alt_err
 
 
 @kernel
-def log_pass(GL, ngl, io, PAD, t_rel):
+def log_pass(GL, ngl, DL, DLV, TGB, TGA, t_rel):
     """One row of the guidance-pass log from the computer's downlink of its last P63/P64 pass."""
-    io.DL[DL_PASS_NEW] = 0.0
+    DL[DL_PASS_NEW] = 0.0
     if ngl >= GL.shape[0]:
         return ngl
-    phase = io.DL[DL_PASS_PHASE]
-    TT = io.DL[DL_PASS_TT]
-    TG = PAD.TGB if phase == 63 else PAD.TGA
+    phase = DL[DL_PASS_PHASE]
+    TT = DL[DL_PASS_TT]
+    TG = TGB if phase == 63 else TGA
     # deviation from the reference quartic at the onboard T (Eq 1 with the full targets)
     JTGr, STGr = target_jerk_snap(TG)
     RRG, VRG, _ARG = reference_trajectory(TT, TG[0], TG[1], TG[2], JTGr, STGr)
@@ -563,46 +558,55 @@ def log_pass(GL, ngl, io, PAD, t_rel):
     GL[ngl, G_PHASE] = phase
     GL[ngl, G_TT] = TT
     for i in range(3):
-        GL[ngl, G_RG + i] = io.DLV[DV_RG, i]
-        GL[ngl, G_VG + i] = io.DLV[DV_VG, i]
-        GL[ngl, G_DR + i] = io.DLV[DV_RG, i] - RRG[i]
-        GL[ngl, G_DV + i] = io.DLV[DV_VG, i] - VRG[i]
-    GL[ngl, G_REDES] = io.DL[DL_PASS_REDES]
+        GL[ngl, G_RG + i] = DLV[DV_RG, i]
+        GL[ngl, G_VG + i] = DLV[DV_VG, i]
+        GL[ngl, G_DR + i] = DLV[DV_RG, i] - RRG[i]
+        GL[ngl, G_DV + i] = DLV[DV_VG, i] - VRG[i]
+    GL[ngl, G_REDES] = DL[DL_PASS_REDES]
     return ngl + 1
 
 
 @kernel
-def move_site(TR, shift, t, TLAND, P):
+def move_site(S_TLAND, shift, t, TLAND, P):
     """The crew designated a new point: the truth site moves by the displacement the computer
     applied to its site vector (a navigation error stays an error)."""
-    S_now = axpy(1.0, shift, site_now(TR.S_TLAND, t, TLAND, P.OMEGA))
+    S_now = axpy(1.0, shift, site_now(S_TLAND, t, TLAND, P.OMEGA))
     S_now = scale(P.R_SITE / norm(S_now), S_now)
-    TR.S_TLAND[:] = rotate_about(S_now, (0.0, 1.0, 0.0), -P.OMEGA * (t - TLAND))
+    S_TLAND[:] = rotate_about(S_now, (0.0, 1.0, 0.0), -P.OMEGA * (t - TLAND))
 
 
 @kernel
-def servicer_step(K, P, RDR, PAD, st, io, TR, REC, SIM, k, tk, NORB, obs, counts):
-    """A SERVICER tick: the IMU's PIPA read, the computer's pass (navigation, sequencing,
-    guidance) with the crew's hand controller between sequencing and guidance in P66, then its
-    events, alarms, downlink and antenna command taken into the world and the recording.
-    tk = (t, TIG, TLAND); counts = (nev, nal, ngl)."""
+def servicer_pass(K, P, PAD, LGC, IO, CARRY, R, V, SIM, INFO, k):
+    """The computer's SERVICER pass at a PIPA read: the IMU's whole pulses into PIPA_READ,
+    navigation (with the truth comparison of its downlinked state), sequencing, the commander's
+    hand controller in P66, guidance. LGC and IO are the computer's memory and boundary arrays
+    (lgc.memory.LGCState, lgc.interface.ComputerIO order)."""
+    LS, LV, LM, LRS, LRB, LRR, LRRV = LGC
+    IN, PIPA, CBP, ACA, OUT, DAPREF, DL, DLV, EVQ, ALQ = IO
+    dv = pipa_read(PIPA[PIPA_ACC], CARRY, P.PIPA_QUANT)
+    for i in range(3):
+        PIPA[PIPA_READ, i] = dv[i]
+        PIPA[PIPA_ACC, i] = 0.0
+    servicer_navigate(LS, LV, LM, LRS, LRB, LRR, LRRV, IN, PIPA, CBP, OUT, DL, DLV, EVQ, ALQ, K, PAD.ABSC, PAD.SLOPE)
+    nav_errors(DL, DLV, R, V, SIM, INFO, P)
+    servicer_sequence(LS, LV, IN, PIPA, OUT, DLV, EVQ, K, k)
+    if OUT[OUT_PROGRAM] == 66:
+        AF, _UNF = manual_horizontal(DLV[DV_VN], DLV[DV_VMOONP], P.PILOT_TAU, K)
+        for i in range(3):
+            ACA[i] = AF[i]
+    servicer_guide(LS, LV, LM, IN, ACA, OUT, DL, DLV, EVQ, ALQ, K, PAD.TGB, PAD.TGA, k)
+
+
+@kernel
+def servicer_after(P, RDR, PAD, OUT, EVQ, ALQ, DL, DLV, TR, REC, SIM, tk, NORB, obs, counts):
+    """After a SERVICER pass: the computer's events, alarms, downlink and antenna command taken
+    into the recording and the world (snapshots, the crew's view of P64 and the terminal phase, a
+    redesignation moving the truth site). tk = (t, TIG, TLAND); counts = (nev, nal, ngl)."""
     t, TIG, TLAND = tk
     nev, nal, ngl = counts
-    dv = pipa_read(io.PIPA[PIPA_ACC], TR.CARRY, P.PIPA_QUANT)
-    for i in range(3):
-        io.PIPA[PIPA_READ, i] = dv[i]
-        io.PIPA[PIPA_ACC, i] = 0.0
-    servicer_navigate(st, io, K, PAD.ABSC, PAD.SLOPE)
-    nav_errors(io, TR, SIM, REC.INFO, P)
-    servicer_sequence(st, io, K, k)
-    if io.OUT[OUT_PROGRAM] == 66:
-        AF, _UNF = manual_horizontal(io.DLV[DV_VN], io.DLV[DV_VMOONP], P.PILOT_TAU, K)
-        for i in range(3):
-            io.ACA[i] = AF[i]
-    servicer_guide(st, io, K, PAD.TGB, PAD.TGA, k)
     mass = TR.W[W_MASS]
-    nev, seen = drain_events(io, REC.EV, nev, t - TIG, obs, mass, TR.W[W_F], K.FRATED)
-    nal = drain_alarms(io, REC.AL, nal, t - TIG)
+    nev, seen = drain_events(OUT, EVQ, REC.EV, nev, t - TIG, obs, mass, TR.W[W_F], F_RATED)
+    nal = drain_alarms(OUT, ALQ, REC.AL, nal, t - TIG)
     if seen & SEEN_THROTTLE_UP:
         snapshot(REC.INFO, I_SNAP_UP, TR.R, TR.V, site_now(TR.S_TLAND, t, TLAND, P.OMEGA), NORB, P.OMEGA, mass,
                  t - TIG)
@@ -613,48 +617,39 @@ def servicer_step(K, P, RDR, PAD, st, io, TR, REC, SIM, k, tk, NORB, obs, counts
     if seen & SEEN_TERMINAL and SIM[N_T_TERM0] < 0.0:
         SIM[N_T_TERM0] = t
     if seen & SEEN_REDES:
-        move_site(TR, io.DLV[DV_SITE_SHIFT], t, TLAND, P)
-    if io.DL[DL_PASS_NEW] > 0.5:
-        ngl = log_pass(REC.GL, ngl, io, PAD, t - TIG)
-    if io.OUT[OUT_ANT_POS2] > 0.5:
-        io.OUT[OUT_ANT_POS2] = 0.0
+        move_site(TR.S_TLAND, DLV[DV_SITE_SHIFT], t, TLAND, P)
+    if DL[DL_PASS_NEW] > 0.5:
+        ngl = log_pass(REC.GL, ngl, DL, DLV, PAD.TGB, PAD.TGA, t - TIG)
+    if OUT[OUT_ANT_POS2] > 0.5:
+        OUT[OUT_ANT_POS2] = 0.0
         antenna_command_position2(TR.ANT, RDR)
     return nev, nal, ngl
 
 
-@kernel
-def attitude_step(P, io, TR, drift, phi0, aligned, u_thr_B, dt_drift, drift_due):
+@kernel(inline="always")
+def attitude_step(P, DAPREF, CBP, thB, rateB, Mpl, CBPI, uT, drift, phi0, aligned, u_thr_B, dt_drift, drift_due):
     """The world after a DAP cycle: the body follows the computer's attitude command, the CDUs
-    read it (io.CBP), the platform drifts (every 2 s), the inertial body axes and thrust axis."""
-    follow_reference(TR.thB, TR.rateB, io.DAPREF, 0.1, P)
-    gimbal_matrix_into(io.CBP, TR.thB[0], TR.thB[1], TR.thB[2])
+    read it (CBP), the platform drifts (every 2 s), the inertial body axes and thrust axis."""
+    follow_reference(thB, rateB, DAPREF, 0.1, P)
+    gimbal_matrix_into(CBP, thB[0], thB[1], thB[2])
     if drift_due and (drift[0] != 0.0 or drift[1] != 0.0 or drift[2] != 0.0):
         # the platform drifts by micro-radians per pass: updated every 2 s
-        TR.Mpl[:] = small_rotation(axpy(dt_drift, drift, phi0))
+        Mpl[:] = small_rotation(axpy(dt_drift, drift, phi0))
     if aligned:
-        TR.CBPI[:] = io.CBP
+        CBPI[:] = CBP
     else:
-        mxm_into(TR.CBPI, io.CBP, TR.Mpl)
-    TR.uT[:] = mtxv(TR.CBPI, u_thr_B)
+        mxm_into(CBPI, CBP, Mpl)
+    uT[:] = mtxv(CBPI, u_thr_B)
 
 
-@kernel
-def world_outputs(io, TR):
-    """The world takes the computer's discrete outputs of this tick: a new throttle command
-    replaces the DECA's pending pulses."""
-    if io.OUT[OUT_THR_NEW] > 0.5:
-        io.OUT[OUT_THR_NEW] = 0.0
-        TR.W[W_PENDING] = io.OUT[OUT_THR_PULSES]
-
-
-@kernel
-def onboard_display(io):
+@kernel(inline="always")
+def onboard_display(OUT, DL):
     """What the history shows of the computer: (GTC %, LPD deg in P64, T in P63/P64, mass
     estimate, THROT policy, Delta-H, LR altitude)."""
-    prog = io.OUT[OUT_PROGRAM]
-    lpd = math.degrees(io.DL[DL_LPD]) if prog == 64 else np.nan
-    T_now = io.DL[DL_TT] if (prog == 63 or prog == 64) else np.nan
-    return (io.DL[DL_GTC], lpd, T_now, io.DL[DL_MEST], io.DL[DL_POLICY], io.DL[DL_DH], io.DL[DL_HMEAS])
+    prog = OUT[OUT_PROGRAM]
+    lpd = math.degrees(DL[DL_LPD]) if prog == 64 else np.nan
+    T_now = DL[DL_TT] if (prog == 63 or prog == 64) else np.nan
+    return (DL[DL_GTC], lpd, T_now, DL[DL_MEST], DL[DL_POLICY], DL[DL_DH], DL[DL_HMEAS])
 
 
 @kernel
@@ -754,7 +749,7 @@ def finish(P, TR, REC, io, st, SIM, geo, tk, landed, counts):
     INFO[I_MASS] = W[W_MASS]
     INFO[I_T_END] = t - TIG
     INFO[I_MAX_FORBIDDEN] = W[W_FORBIDDEN]
-    downlink_final(st, io)
+    downlink_final(st.LRS, io.DL)
     for j in range(len(_DL_INFO)):
         INFO[_DL_INFO[j][1]] = io.DL[_DL_INFO[j][0]]
     return nh, nev
@@ -766,7 +761,10 @@ def fly_kernel(K, P, RDR, PAD, FL, CREW, TERR, REC, io, st):
     computer's pad load; FL: the flight at P63 keying (Start); CREW, TERR: the crew script and the
     terrain; REC: the output arrays (filled); io, st: the flight computer's boundary and memory
     (lgc.interface.ComputerIO, lgc.memory.LGCState, fresh). Returns (history rows, events,
-    alarms, guidance passes logged)."""
+    alarms, guidance passes logged).
+
+    Inside the loop the structures are taken apart into their arrays (binding a NamedTuple of
+    arrays counts references to each of them, every time)."""
     np.random.seed(int(RDR.SEED))
     HIST, EV, AL, INFO = REC.HIST, REC.EV, REC.AL, REC.INFO
     FR = K.FRATED
@@ -789,7 +787,6 @@ def fly_kernel(K, P, RDR, PAD, FL, CREW, TERR, REC, io, st):
         for j in range(len(_DL_INFO)):
             INFO[_DL_INFO[j][1]] = io.DL[_DL_INFO[j][0]]
         INFO[I_MEST] = np.nan
-        INFO[I_LR_NREJ_H] = np.nan
         INFO[I_OUTCOME] = OUT_IGN_FAIL
         return nh, nev, nal, 0
     TIG = io.DL[DL_TIG]
@@ -800,7 +797,11 @@ def fly_kernel(K, P, RDR, PAD, FL, CREW, TERR, REC, io, st):
     TR, CBP0, aligned, u_thr_B = start_truth(P, RDR, FL, t_start, io.DLV[DV_UNFCP_IGN])
     io.CBP[:] = CBP0
     lgc_coast(st, io, Rn0, Vn0, t_start, TR.thB)
-    W = TR.W
+    LS, LV, LM, LRS, LRB, LRR, LRRV = st
+    IN, PIPA, CBP, ACA, OUT, DAPREF, DL, DLV, EVQ, ALQ = io
+    W, R, V, thB, rateB, CBPI, Mpl, uT, aI, S, S_TLAND, CARRY, ANT, M_NB_A, FLAGS = TR
+    REDES, RODC, TAKEOVER, LRCMD = CREW
+    XS, HS = TERR
     phi0 = FL.IMUERR[4:7].copy()
     drift = FL.IMUERR[7:10].copy()
     pipa_bias = FL.IMUERR[0:3].copy()
@@ -811,18 +812,18 @@ def fly_kernel(K, P, RDR, PAD, FL, CREW, TERR, REC, io, st):
     SIM[N_T_TERM0] = -1.0
     SIM[N_T_CONTACT] = -1.0
     SIM[N_K_OFF] = -1.0
-    DONE = np.zeros((4, max(1, CREW.REDES.shape[0], CREW.RODC.shape[0], CREW.LRCMD.shape[0])), dtype=np.bool_)
-    DONE[3, 0] = CREW.TAKEOVER[0] < 0.0
-    geo = (TLAND, P.OMEGA, P.R_SITE, TERR.XS, TERR.HS)
+    DONE = np.zeros((4, max(1, REDES.shape[0], RODC.shape[0], LRCMD.shape[0])), dtype=np.bool_)
+    DONE[3, 0] = TAKEOVER[0] < 0.0
+    geo = (TLAND, P.OMEGA, P.R_SITE, XS, HS)
     # the clock: ticks of DT_SUB; DAP every 0.1 s; SERVICER every 2 s; history every DT_HIST
     h = P.DT_SUB
     n_dap = int(round(0.1 / h))
     n_serv = int(round(2.0 / h))
     n_hist = max(1, int(round(P.DT_HIST / h)))
     eng_decay = math.exp(-h / P.ENG_TAU)
-    k_zoom = int(round((io.DL[DL_GUIDTIME] - t_start) / h))
+    k_zoom = int(round((DL[DL_GUIDTIME] - t_start) / h))
     k_end = int(round((TIG + P.T_MAX - t_start) / h))
-    TR.S[:] = site_now(TR.S_TLAND, t_start, TLAND, P.OMEGA)
+    S[:] = site_now(S_TLAND, t_start, TLAND, P.OMEGA)
     t = t_start
     near_surface = False
     h_terr = 0.0
@@ -833,15 +834,15 @@ def fly_kernel(K, P, RDR, PAD, FL, CREW, TERR, REC, io, st):
         t = t_start + k * h
         ks = k % n_serv  # ticks since the last SERVICER time (integer divisions are not free)
         kd = k % n_dap
-        io.IN[IN_T] = t
-        io.IN[IN_TICK] = k
+        IN[IN_T] = t
+        IN[IN_TICK] = k
         hist_due = nh < HIST.shape[0] and k % n_hist == 0
-        seq = lgc_sequence(st, io, k)
+        seq = lgc_sequence(LS, OUT, k)
         if hist_due or ks == 0 or near_surface or seq != 0:
             # truth observables for the history, the SERVICER events and close to the surface
-            TR.S[:] = site_now(TR.S_TLAND, t, TLAND, P.OMEGA)
-            alt, vr, down, crossr, rng, vh, fwd = truth_obs(TR.R, TR.V, TR.S, NORB, P, TERR.XS, TERR.HS)
-            h_terr = terrain_height(down, TERR.XS, TERR.HS)
+            S[:] = site_now(S_TLAND, t, TLAND, P.OMEGA)
+            alt, vr, down, crossr, rng, vh, fwd = truth_obs(R, V, S, NORB, P, XS, HS)
+            h_terr = terrain_height(down, XS, HS)
             near_surface = alt < P.PROBE + 5.0
         if seq == 1:
             W[W_ULLAGE_ON] = 1.0
@@ -850,32 +851,42 @@ def fly_kernel(K, P, RDR, PAD, FL, CREW, TERR, REC, io, st):
             W[W_ULLAGE_ON] = 0.0
             W[W_ENGINE_ON] = 1.0
             nev = record_event(EV, nev, EV_IGNITION, t - TIG, (alt, vr, vh, rng), W[W_MASS], W[W_F], 0.0, FR)
-            INFO[I_SLANT_TIG] = norm(sub(TR.R, TR.S))
+            INFO[I_SLANT_TIG] = norm(sub(R, S))
         if kd == 0:
             # between full observations, the altitude from the radius and the last terrain height
             alt = W[W_R_NOW] - P.R_SITE - h_terr
             tt = (t - TIG, t - SIM[N_T_P64] if SIM[N_T_P64] >= 0.0 else -1.0,
                   t - SIM[N_T_TERM0] if SIM[N_T_TERM0] >= 0.0 else -1.0, alt)
-            nev = crew_step(CREW, DONE, st, io, EV, nev, tt, (alt, vr, vh, rng), W[W_MASS], W[W_F], FR)
+            nev = crew_step(REDES, RODC, TAKEOVER, LRCMD, DONE, LS, LRS, IN, OUT, EVQ, EV, nev, tt,
+                            (alt, vr, vh, rng), W[W_MASS], W[W_F], FR)
         if RDR.ENABLED > 0.5:
-            nev = radar_step(RDR, TR, B_ANT, st, io, ks, (t, h, TIG), alt, NORB, geo, FL.DROP, EV, nev,
-                             (alt, vr, vh, rng), FR)
+            antenna_drive(ANT, M_NB_A, RDR, h, t)
+            IN[IN_LR_POS2] = ANT[ANT_POS2]
+            reads = lr_read_schedule(LS, ks)
+            if reads[0] or reads[1]:
+                nev = radar_reads(RDR, W, R, V, S, S_TLAND, CBPI, ANT, M_NB_A, FLAGS, B_ANT, LRR, LRRV, IN, PIPA, CBP,
+                                  reads, (t, TIG), alt, NORB, geo, FL.DROP, EV, nev, (alt, vr, vh, rng), FR)
         if ks == 0:
-            nev, nal, ngl = servicer_step(K, P, RDR, PAD, st, io, TR, REC, SIM, k, (t, TIG, TLAND), NORB,
-                                          (alt, vr, vh, rng), (nev, nal, ngl))
-        lgc_tick(st, io, K, k)
-        if io.OUT[OUT_NAL] > 0.0:
-            nal = drain_alarms(io, AL, nal, t - TIG)
-        world_outputs(io, TR)
+            servicer_pass(K, P, PAD, st, io, CARRY, R, V, SIM, INFO, k)
+            nev, nal, ngl = servicer_after(P, RDR, PAD, OUT, EVQ, ALQ, DL, DLV, TR, REC, SIM, (t, TIG, TLAND), NORB,
+                                           (alt, vr, vh, rng), (nev, nal, ngl))
+        lgc_tick(LS, LV, LM, IN, PIPA, CBP, OUT, DAPREF, DL, ALQ, K, k)
+        if OUT[OUT_NAL] > 0.0:
+            nal = drain_alarms(OUT, ALQ, AL, nal, t - TIG)
+        if OUT[OUT_THR_NEW] > 0.5:
+            # the world takes the computer's throttle command: it replaces the DECA's pending pulses
+            OUT[OUT_THR_NEW] = 0.0
+            W[W_PENDING] = OUT[OUT_THR_PULSES]
         if kd == 0:
-            attitude_step(P, io, TR, drift, phi0, aligned, u_thr_B, t - t_start, ks == 0)
+            attitude_step(P, DAPREF, CBP, thB, rateB, Mpl, CBPI, uT, drift, phi0, aligned, u_thr_B, t - t_start,
+                          ks == 0)
         if hist_due:
-            record_history(HIST, nh, t - TIG, io.OUT[OUT_PROGRAM], (alt, vr, down, crossr, rng, vh, fwd), W[W_F] / FR,
-                           TR.R, TR.CBPI, onboard_display(io), (W[W_MASS], W[W_PROP]),
+            record_history(HIST, nh, t - TIG, OUT[OUT_PROGRAM], (alt, vr, down, crossr, rng, vh, fwd), W[W_F] / FR,
+                           R, CBPI, onboard_display(OUT, DL), (W[W_MASS], W[W_PROP]),
                            (SIM[N_NAVERR], SIM[N_NAVRATE], SIM[N_NAVVH], SIM[N_NAVALT]), P.R_SITE)
             nh += 1
-        evt = truth_substep(W, TR.R, TR.V, TR.aI, TR.uT, TR.CBPI, TR.Mpl, aligned, io.PIPA, PIPA_ACC, PIPA_ROD,
-                            pipa_bias, pipa_sf, P, h, eng_decay)
+        evt = truth_substep(W, R, V, aI, uT, CBPI, Mpl, aligned, PIPA, PIPA_ACC, PIPA_ROD, pipa_bias, pipa_sf, P, h,
+                            eng_decay)
         if evt != 0:
             nev = truth_events(evt, EV, nev, t - TIG, (alt, vr, vh, rng), W, FR)
         altc = W[W_R_NOW] - P.R_SITE - h_terr
@@ -884,6 +895,6 @@ def fly_kernel(K, P, RDR, PAD, FL, CREW, TERR, REC, io, st):
             if landed:
                 break
         k += 1
-    nh, nev = finish(P, TR, REC, io, st, SIM, (NORB, ALONG, FL.S_TLAND, TERR.XS, TERR.HS), (t, h, TIG), landed,
+    nh, nev = finish(P, TR, REC, io, st, SIM, (NORB, ALONG, FL.S_TLAND, XS, HS), (t, h, TIG), landed,
                      (nh, nev, (alt, vr, vh, rng)))
     return nh, nev, nal, ngl

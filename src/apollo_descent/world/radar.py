@@ -202,7 +202,7 @@ def antenna_command_position2(ANT, RDR):
         ANT[ANT_POS2] = 0.0
 
 
-@kernel
+@kernel(inline="always")
 def antenna_drive(ANT, M_NB_A, RDR, h, t):
     """Advance a slew by h at the slew rate; at its end the antenna takes position 2's angles and
     sets the position-2 discrete. M_NB_A (antenna to body) is updated in place while slewing."""
