@@ -29,6 +29,8 @@ from apollo_descent.lgc.servicer import (
     key_lr_permit,
     key_rod,
     lgc_sequence,
+    lgc_timers,
+    next_wake,
     servicer_navigate,
     servicer_sequence,
     switch_attitude_hold,
@@ -50,6 +52,7 @@ def _computer(phase=63.0, program=None):
     st.S[mm.S_SALT] = round(0.04 / H)
     st.S[mm.S_MU] = 4.902778e12
     st.V[mm.V_WM] = (0.0, 2.66169947e-6, 0.0)
+    st.S[mm.S_K_OUT] = st.S[mm.S_K_ROD] = st.S[mm.S_K_ROD_OUT] = -1.0  # no timed task (as lgc_start)
     return st, io
 
 
@@ -229,3 +232,33 @@ def test_navigation_pass_average_g_and_mass_update():
     servicer_navigate(*st, io.IN, io.PIPA, io.CBP, io.OUT, io.DL, io.DLV, io.EVQ, io.ALQ, K, np.zeros(0), np.zeros(0))
     assert io.DL[ci.DL_MEST] == pytest.approx(15000.0 * (1.0 - 1.0 / K.DPSVEX), rel=1e-15)
     assert st.V[mm.V_AFP] == pytest.approx((0.5, 0.0, 0.0))
+
+
+def test_next_wake_is_the_earliest_pending_timed_task():
+    """OUT_WAKE: the SERVICER's delayed output, the next P66 ROD pass, the ROD output, whichever
+    comes first; none pending -> -1 (the scheduler then calls no timer)."""
+    st, io = _computer(phase=64.0)
+    next_wake(st.S, io.OUT)
+    assert io.OUT[ci.OUT_WAKE] == -1.0
+    st.S[mm.S_OUT_PENDING], st.S[mm.S_K_OUT] = 1.0, 406.0
+    st.S[mm.S_K_ROD] = 402.0  # ignored outside P66
+    next_wake(st.S, io.OUT)
+    assert io.OUT[ci.OUT_WAKE] == 406.0
+    st.S[mm.S_PHASE] = 66.0
+    next_wake(st.S, io.OUT)
+    assert io.OUT[ci.OUT_WAKE] == 402.0
+    st.S[mm.S_K_ROD_OUT] = 401.0
+    next_wake(st.S, io.OUT)
+    assert io.OUT[ci.OUT_WAKE] == 401.0
+
+
+def test_timers_hand_over_the_delayed_rod_command():
+    """At the ROD output tick the pending ROD pulses become the throttle command, once."""
+    st, io = _computer(phase=66.0)
+    st.S[mm.S_K_ROD], st.S[mm.S_K_ROD_OUT], st.S[mm.S_ROD_PULSES] = 1000.0, 500.0, -37.0
+    st.S[mm.S_K_OUT] = -1.0
+    io.IN[ci.IN_T] = 25.0
+    lgc_timers(*st[:3], io.IN, io.PIPA, io.CBP, io.OUT, io.DL, io.ALQ, K, 500)
+    assert io.OUT[ci.OUT_THR_PULSES] == -37.0 and io.OUT[ci.OUT_THR_NEW] == 1.0
+    assert st.S[mm.S_T_LAST_CMD] == 25.0 and st.S[mm.S_K_ROD_OUT] == -1.0
+    assert io.OUT[ci.OUT_WAKE] == 1000.0  # the next ROD pass

@@ -22,7 +22,9 @@ inputs (written by the scheduler from the world and the crew, read by the comput
 outputs (written by the computer, read by the scheduler and applied to the world / recorded)
   ``OUT``    scalars, slots ``OUT_*``: the throttle command (DECA pulses and a new-command flag),
              engine-on and ullage commands, the landing-radar antenna position-2 command, the
-             program display, the event and alarm counts.
+             program display, the event and alarm counts, and the clock ticks at which the
+             computer next wants to run a timed task (``OUT_WAKE``) or an engine-sequencing step
+             (``OUT_SEQ``), as the real computer's waitlist set its timer.
   ``DAPREF`` (2, 3) the attitude command: the DAP's reference gimbal angles and their rates (the
              attitude model of :mod:`apollo_descent.world.attitude` follows them; RCS jet
              commands take this place with a rigid-body model).
@@ -72,7 +74,9 @@ OUT_ANT_POS2 = 4  # 1.0: command the landing-radar antenna to position 2 (the sc
 OUT_PROGRAM = 5  # displayed program: 0 before throttle-up, then 63, 64, 65, 66
 OUT_NEV = 6  # events in EVQ
 OUT_NAL = 7  # alarms in ALQ
-N_OUT = 8
+OUT_WAKE = 8  # clock tick of the computer's next timed task (delayed outputs, ROD pass; -1: none)
+OUT_SEQ = 9  # clock tick of its next engine-sequencing step (ullage, ignition; -1: none)
+N_OUT = 10
 # ---- DAPREF rows ----
 REF_ANGLES, REF_RATES = 0, 1
 # ---- DL: displays and downlink ----

@@ -5,7 +5,8 @@ Schedule, in clock ticks of the scheduler (:func:`lgc_start` converts the period
   SERVICER every 2 s  -- :func:`servicer_navigate` (PIPA read, average-G, mass update, R12
                          landing-radar incorporation) then :func:`servicer_sequence` (throttle-up,
                          program changes) and :func:`servicer_guide` (guidance of the program in
-                         force, THROT), outputs after the computation delay (:func:`lgc_tick`);
+                         force, THROT), outputs after the computation delay (:func:`lgc_timers`, at the tick
+                         the computer publishes in OUT_WAKE);
   ROD pass every 1 s  -- in P66 (:func:`rod_step`), THROT with dt = 1 s, output after its delay;
   DAP every 0.1 s     -- the reference gimbal angles move by a twentieth of the ATT increment
                          (:func:`dap_cycle`, R-695 15.29).
@@ -88,9 +89,11 @@ from .interface import (
     IN_T,
     OUT_ENGINE_ON,
     OUT_PROGRAM,
+    OUT_SEQ,
     OUT_THR_NEW,
     OUT_THR_PULSES,
     OUT_ULLAGE,
+    OUT_WAKE,
     PIPA_ACC,
     PIPA_READ,
     PIPA_ROD,
@@ -257,6 +260,8 @@ def lgc_start(st, io, K, Rn, Vn, TLAND, LP0, TGB, IGN, mest0, h, MU, OMEGA, opts
     DL[DL_TT] = -1e9
     DL[DL_FIRST_PASS_DTH] = np.nan
     io.OUT[OUT_PROGRAM] = 0.0
+    io.OUT[OUT_WAKE] = -1.0
+    io.OUT[OUT_SEQ] = S[S_K_ULLAGE] if S[S_K_ULLAGE] >= 0 else S[S_K_IGN]
     return 0, t_start
 
 
@@ -292,10 +297,12 @@ def lgc_sequence(S, OUT, k):
     the ullage tick, 2 on the ignition tick, 0 otherwise (the OUT discretes say the same)."""
     if k == S[S_K_ULLAGE]:
         OUT[OUT_ULLAGE] = 1.0
+        OUT[OUT_SEQ] = S[S_K_IGN]
         return 1
     if k == S[S_K_IGN]:
         OUT[OUT_ULLAGE] = 0.0
         OUT[OUT_ENGINE_ON] = 1.0
+        OUT[OUT_SEQ] = -1.0
         return 2
     return 0
 
@@ -551,6 +558,7 @@ def servicer_guide(S, V, M, IN, ACA, OUT, DL, DLV, EVQ, ALQ, K, TGB, TGA, k):
     if S[S_OUT_ATT] > 0.5 or S[S_OUT_THR] > 0.5:
         S[S_OUT_PENDING] = 1.0
         S[S_K_OUT] = k + S[S_N_DELAY]
+    next_wake(S, OUT)
 
 
 @kernel
@@ -630,10 +638,24 @@ def dap_cycle(S, V, DAPREF):
         DAPREF[REF_ANGLES, i] = V[V_THRB, i]
 
 
-@kernel(inline="always")
-def lgc_tick(S, V, M, IN, PIPA, CBP, OUT, DAPREF, DL, ALQ, K, k):
-    """Everything of clock tick k after the SERVICER: its delayed outputs, the P66 ROD pass and its
-    output, and (every 0.1 s) the DAP."""
+@kernel
+def next_wake(S, OUT):
+    """Publish the tick of the next timed task (OUT_WAKE): the SERVICER's delayed output, the next
+    P66 ROD pass, the ROD pass's output; -1 when none is pending."""
+    w = -1.0
+    if S[S_OUT_PENDING] > 0.5:
+        w = S[S_K_OUT]
+    if S[S_PHASE] == 66 and S[S_K_ROD] >= 0.0 and (w < 0.0 or S[S_K_ROD] < w):
+        w = S[S_K_ROD]
+    if S[S_K_ROD_OUT] >= 0.0 and (w < 0.0 or S[S_K_ROD_OUT] < w):
+        w = S[S_K_ROD_OUT]
+    OUT[OUT_WAKE] = w
+
+
+@kernel
+def lgc_timers(S, V, M, IN, PIPA, CBP, OUT, DL, ALQ, K, k):
+    """The computer's timed tasks at clock tick k (the scheduler calls it at OUT_WAKE): the
+    SERVICER's delayed outputs, the P66 ROD pass and its output."""
     t = IN[IN_T]
     if S[S_OUT_PENDING] > 0.5 and k == S[S_K_OUT]:
         servicer_output(S, V, M, OUT, ALQ, K, t)
@@ -642,8 +664,7 @@ def lgc_tick(S, V, M, IN, PIPA, CBP, OUT, DAPREF, DL, ALQ, K, k):
     if k == S[S_K_ROD_OUT]:
         throttle_command(S, OUT, S[S_ROD_PULSES], t)
         S[S_K_ROD_OUT] = -1
-    if k % int(S[S_N_DAP]) == 0:
-        dap_cycle(S, V, DAPREF)
+    next_wake(S, OUT)
 
 
 @kernel

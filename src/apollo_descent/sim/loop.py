@@ -106,21 +106,24 @@ from ..lgc.interface import (
     OUT_NAL,
     OUT_NEV,
     OUT_PROGRAM,
+    OUT_SEQ,
     OUT_THR_NEW,
     OUT_THR_PULSES,
+    OUT_WAKE,
     PIPA_ACC,
     PIPA_READ,
     PIPA_ROD,
 )
 from ..lgc.navigation import lr_read_schedule, lr_read_velocity
 from ..lgc.servicer import (
+    dap_cycle,
     downlink_final,
     key_lr_permit,
     key_rod,
     lgc_coast,
     lgc_sequence,
     lgc_start,
-    lgc_tick,
+    lgc_timers,
     servicer_guide,
     servicer_navigate,
     servicer_sequence,
@@ -521,6 +524,17 @@ N_SIM = 8
 
 
 @kernel
+def new_sim():
+    """The scheduler's scalars: navigation errors unknown, no P64, terminal phase, contact yet."""
+    SIM = np.full(N_SIM, np.nan)
+    SIM[N_T_P64] = -1.0
+    SIM[N_T_TERM0] = -1.0
+    SIM[N_T_CONTACT] = -1.0
+    SIM[N_K_OFF] = -1.0
+    return SIM
+
+
+@kernel
 def nav_errors(DL, DLV, R, V, SIM, INFO, P):
     """Navigated minus true state at the PIPA time (the computer's downlinked state against truth)."""
     Rn, Vn, LP = DLV[DV_RN], DLV[DV_VN], DLV[DV_LP]
@@ -624,22 +638,6 @@ def servicer_after(P, RDR, PAD, OUT, EVQ, ALQ, DL, DLV, TR, REC, SIM, tk, NORB, 
         OUT[OUT_ANT_POS2] = 0.0
         antenna_command_position2(TR.ANT, RDR)
     return nev, nal, ngl
-
-
-@kernel(inline="always")
-def attitude_step(P, DAPREF, CBP, thB, rateB, Mpl, CBPI, uT, drift, phi0, aligned, u_thr_B, dt_drift, drift_due):
-    """The world after a DAP cycle: the body follows the computer's attitude command, the CDUs
-    read it (CBP), the platform drifts (every 2 s), the inertial body axes and thrust axis."""
-    follow_reference(thB, rateB, DAPREF, 0.1, P)
-    gimbal_matrix_into(CBP, thB[0], thB[1], thB[2])
-    if drift_due and (drift[0] != 0.0 or drift[1] != 0.0 or drift[2] != 0.0):
-        # the platform drifts by micro-radians per pass: updated every 2 s
-        Mpl[:] = small_rotation(axpy(dt_drift, drift, phi0))
-    if aligned:
-        CBPI[:] = CBP
-    else:
-        mxm_into(CBPI, CBP, Mpl)
-    uT[:] = mtxv(CBPI, u_thr_B)
 
 
 @kernel(inline="always")
@@ -807,11 +805,7 @@ def fly_kernel(K, P, RDR, PAD, FL, CREW, TERR, REC, io, st):
     pipa_bias = FL.IMUERR[0:3].copy()
     pipa_sf = FL.IMUERR[3]
     B_ANT = beams_antenna(LAMBDA_BEAM, XI)
-    SIM = np.full(N_SIM, np.nan)
-    SIM[N_T_P64] = -1.0
-    SIM[N_T_TERM0] = -1.0
-    SIM[N_T_CONTACT] = -1.0
-    SIM[N_K_OFF] = -1.0
+    SIM = new_sim()
     DONE = np.zeros((4, max(1, REDES.shape[0], RODC.shape[0], LRCMD.shape[0])), dtype=np.bool_)
     DONE[3, 0] = TAKEOVER[0] < 0.0
     geo = (TLAND, P.OMEGA, P.R_SITE, XS, HS)
@@ -837,7 +831,7 @@ def fly_kernel(K, P, RDR, PAD, FL, CREW, TERR, REC, io, st):
         IN[IN_T] = t
         IN[IN_TICK] = k
         hist_due = nh < HIST.shape[0] and k % n_hist == 0
-        seq = lgc_sequence(LS, OUT, k)
+        seq = lgc_sequence(LS, OUT, k) if k == OUT[OUT_SEQ] else 0
         if hist_due or ks == 0 or near_surface or seq != 0:
             # truth observables for the history, the SERVICER events and close to the surface
             S[:] = site_now(S_TLAND, t, TLAND, P.OMEGA)
@@ -870,7 +864,8 @@ def fly_kernel(K, P, RDR, PAD, FL, CREW, TERR, REC, io, st):
             servicer_pass(K, P, PAD, st, io, CARRY, R, V, SIM, INFO, k)
             nev, nal, ngl = servicer_after(P, RDR, PAD, OUT, EVQ, ALQ, DL, DLV, TR, REC, SIM, (t, TIG, TLAND), NORB,
                                            (alt, vr, vh, rng), (nev, nal, ngl))
-        lgc_tick(LS, LV, LM, IN, PIPA, CBP, OUT, DAPREF, DL, ALQ, K, k)
+        if k == OUT[OUT_WAKE]:
+            lgc_timers(LS, LV, LM, IN, PIPA, CBP, OUT, DL, ALQ, K, k)
         if OUT[OUT_NAL] > 0.0:
             nal = drain_alarms(OUT, ALQ, AL, nal, t - TIG)
         if OUT[OUT_THR_NEW] > 0.5:
@@ -878,8 +873,17 @@ def fly_kernel(K, P, RDR, PAD, FL, CREW, TERR, REC, io, st):
             OUT[OUT_THR_NEW] = 0.0
             W[W_PENDING] = OUT[OUT_THR_PULSES]
         if kd == 0:
-            attitude_step(P, DAPREF, CBP, thB, rateB, Mpl, CBPI, uT, drift, phi0, aligned, u_thr_B, t - t_start,
-                          ks == 0)
+            # the DAP's reference, the body following it, the CDUs, the platform
+            dap_cycle(LS, LV, DAPREF)
+            follow_reference(thB, rateB, DAPREF, 0.1, P)
+            gimbal_matrix_into(CBP, thB[0], thB[1], thB[2])
+            if ks == 0 and not aligned and (drift[0] != 0.0 or drift[1] != 0.0 or drift[2] != 0.0):
+                Mpl[:] = small_rotation(axpy(t - t_start, drift, phi0))  # micro-radians per pass
+            if aligned:
+                CBPI[:] = CBP
+            else:
+                mxm_into(CBPI, CBP, Mpl)
+            uT[:] = mtxv(CBPI, u_thr_B)
         if hist_due:
             record_history(HIST, nh, t - TIG, OUT[OUT_PROGRAM], (alt, vr, down, crossr, rng, vh, fwd), W[W_F] / FR,
                            R, CBPI, onboard_display(OUT, DL), (W[W_MASS], W[W_PROP]),
