@@ -12,10 +12,9 @@ import math
 import numpy as np
 
 from ..jit import kernel
-from ..units import MU_MOON  # noqa: F401  (m^3/s^2, its one home; re-exported)
+from ..units import MU_MOON, OMEGA_MOON  # noqa: F401  (m^3/s^2, rad/s: their one home; re-exported)
 from ..vec import axpy, cross, dot, norm, rotate_about, sub, unit
 
-from ..units import OMEGA_MOON  # noqa: E402,F401  (rad/s, sidereal rotation; its one home)
 R_MOON = 1738090.0  # m, LGC default lunar radius (/LAND/); missions use the site radius
 
 
