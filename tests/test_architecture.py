@@ -73,7 +73,13 @@ def test_world_never_imports_a_flight_computer():
 
 
 def test_simulator_does_not_import_the_command_line():
-    assert _offenders(("sim", "campaign"), _pkg("cli", "report")) == []
+    """sim/ and campaign/ never import the command line; of report/ they use only the drawing
+    helpers behind Result's notebook methods (report.display) and the campaign figures' style
+    (report.style), never the report writers."""
+    assert _offenders(("sim", "campaign"), _pkg("cli")) == []
+    allowed = ("apollo_descent.report.display", "apollo_descent.report.style")
+    reports = _offenders(("sim", "campaign"), _pkg("report"))
+    assert [(f, [m for m in hits if not m.startswith(allowed)]) for f, hits in reports] == [(f, []) for f, _ in reports]
 
 
 def test_the_rule_checker_catches_a_violation(tmp_path):
