@@ -13,6 +13,7 @@ nav:
   - Command line: cli.md
   - API: api.md
   - Architecture: architecture.md
+  - The flown computer (AGC): agc.md
   - Nomenclature: nomenclature.md
 hooks:
   - docs/hooks.py

@@ -19,8 +19,6 @@ def test_docs_build_strict(tmp_path):
     yaml = pytest.importorskip("yaml")
     docs = tmp_path / "docs"
     shutil.copytree(ROOT / "docs", docs)
-    if not (docs / "architecture.md").exists():  # written on another branch; the nav links it
-        (docs / "architecture.md").write_text("# Architecture\n\n(not on this branch)\n")
     cfg = yaml.safe_load((ROOT / "mkdocs.yml").read_text())
     cfg["docs_dir"] = str(docs)
     cfg["hooks"] = [str(docs / "hooks.py")]
@@ -36,6 +34,7 @@ def test_docs_build_strict(tmp_path):
         assert name in api, name
     assert "Miller-Madow" in api
     cli = (site / "cli" / "index.html").read_text()
-    for command in ("apollo-descent fly", "apollo-descent montecarlo", "apollo-descent report"):
+    for command in ("apollo-descent fly", "apollo-descent montecarlo", "apollo-descent report", "apollo-descent dsky",
+                    "apollo-descent padload"):
         assert command in cli
     assert "--from-campaign" in cli

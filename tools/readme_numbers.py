@@ -23,7 +23,7 @@ README = ROOT / "README.md"
 sys.path.insert(0, str(ROOT / "tools"))
 
 BLOCK = re.compile(r"(<!-- numbers:(\w+) -->\n)(.*?)(<!-- /numbers -->)", re.S)
-NUMBER = re.compile(r"-?\d+(?:\.\d+)?")
+NUMBER = re.compile(r"(?<![A-Za-z\d.])-?\d+(?:\.\d+)?")
 
 
 def _fly(name):
