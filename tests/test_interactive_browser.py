@@ -138,8 +138,8 @@ def test_campaign_interactive_renders_and_hovers(browser, tmp_path):
                          "tilt_deg": 1.0 + 0 * x, "alarms": ""})
     d = tmp_path / "mc"
     write_batch(d, rows.to_dict("records"))
-    (d / "manifest.json").write_text(json.dumps({"scenario_source": "<x>", "spec_source": "<y>", "seed": 1,
-                                                 "runs": n}))
+    (d / "manifest.json").write_text(json.dumps({"scenario": {}, "scenario_source": "<x>", "spec": {},
+                                                 "spec_source": "<y>", "seed": 1, "runs": n}))
     page = d / "interactive.html"
     page.write_text(campaign_interactive_html(d))
     browser.cmd("/url", {"url": page.resolve().as_uri()})
