@@ -108,3 +108,15 @@ def test_platform_misalignment_is_corrected_by_the_radar():
     assert r.outcome == "landed" and abs(r.info["nav_alt_err_at_100m_m"]) < 3.0
     bad = api.fly("r695", mis + ["navigation.lr_permitted=false"])
     assert bad.outcome != "landed"
+
+
+def test_high_gate_in_p64_when_rpcrtime_is_shorter_than_the_braking_phase():
+    """HIGATCHK (L099 SERVICER) is not tied to P63: with RPCRTIME = 60 s < TENDBRAK = 62 s the braking
+    phase ends first and the antenna still goes to position 2, early in P64, when the approach
+    phase's T passes -60 s."""
+    r = api.fly("apollo11", ["constants_override.RPCRTIME=60"])
+    names = [e["name"] for e in r.events]
+    assert "high_gate" in names and "antenna_position_2" in names
+    p64, hg = r.event("p64")["t"], r.event("high_gate")["t"]
+    assert hg > p64
+    assert r.outcome == "landed" and not r.alarms

@@ -30,7 +30,6 @@ from .interface import (
     IN_LR_ALT_LOW,
     IN_LR_POS2,
     OUT_ANT_POS2,
-    OUT_PROGRAM,
     PIPA_ACC,
     post_alarm,
     post_event,
@@ -358,7 +357,10 @@ def r12(S, V, M, LRS, LRB, LRR, LRRV, IN, OUT, DL, EVQ, ALQ, K, ABSC, SLOPE, t):
     HCALC = norm(V[V_RN]) - norm(V[V_LP])
     if HCALC < K.LR_READ_ALT:
         LRS[LR_READLR] = 1.0
-    if (OUT[OUT_PROGRAM] == 63 and LRS[LR_POSTHG] < 0.5 and DL[DL_TT] > -K.RPCRTIME
+    # HIGATCHK runs on every pass until past high gate, in P63 and P64 alike (L099 SERVICER:
+    # CA TTF/8, AD RPCRTIME, BZMF; the RPCRTQSW angle test is off, -1, in every flown load), so
+    # an RPCRTIME shorter than TENDBRAK repositions the antenna early in P64.
+    if (LRS[LR_POSTHG] < 0.5 and DL[DL_TT] > -K.RPCRTIME
             and LRS[LR_READLR] > 0.5):
         LRS[LR_POSTHG] = 1.0
         LRS[LR_NOREAD] = 1.0
