@@ -754,6 +754,11 @@ def run(E, F, C, S, P, OUT, DL, n_mct):
                     v = sx(E[((E[3] >> 8) & 7) * 256 + (k12 - 0o1400)])
                 elif k12 >= 0o24 and k12 != NEWJOB:
                     v = sx(E[k12])
+                elif op == 7 and k12 >= 0o20:
+                    # MASK reads an editing register without re-editing it ("MASK CYR # ...
+                    # WITHOUT EDITING CYR", INTERPRETER SHORTV, Luminary 099 p. 1109; the
+                    # interpreter's CALL/ITA dispatch after 15BITADR's MASK CYR relies on it)
+                    v = sx(E[k12])
                 else:
                     v = rd(E, F, C, S, k12)
                 if op == 3:

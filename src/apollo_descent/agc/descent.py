@@ -1,0 +1,267 @@
+"""The emulated LGC's state at P63 keying, built from a scenario: the ground's uplink.
+
+Luminary 099 is cold-started with the flown pad load; then the words the ground (and P52, for
+the stable member) had put in erasable before the crew keyed V37E63E are written from the
+scenario: the clock, the LM's permanent state vector, REFSMMAT, the landing site RLS and TLAND.
+
+Every erasable address below is computed from the Luminary 099 listing's ERASABLE_ASSIGNMENTS
+(``SETLOC`` / ``ERASE`` / ``EQUALS``, Luminary 099 pp. 40-110; the Virtual AGC transcription,
+e.g. chrislgarry/Apollo-11 ``Luminary099/ERASABLE_ASSIGNMENTS.agc``), and checked against the
+flown Apollo 11 pad load, which writes the same addresses (RLS 2022-2027, TLAND 2400-2401,
+REFSMMAT's first row 1733-1740, TETLEM 1642 = 37777 "no state vector", TEPHEM 1706-1710).
+Scale factors are those of the listing's comments (``B-27`` = the value divided by 2^27).
+
+Frames. The scenario's platform frame P (XP through the site at TLAND, the LM moving toward +ZP,
+the Moon spinning about +YP) is the landing REFSMMAT's frame: REFSMMAT's rows are XP, YP, ZP in
+the AGC's basic reference coordinates. Where the landing site and the Moon's pole lie in those
+coordinates is the rope's own lunar model (RP-TO-R, MOONMX with the pad-loaded ephemeris
+constants), so it is read from the program itself: a probe run with REFSMMAT = I keys P63 and
+reads LAND (= RP-TO-R(RLS, TLAND)) and WM (= RP-TO-R(UNITZ) x MOONRATE), both written by P63's
+first steps (THE_LUNAR_LANDING p. 806, GUIDINIT in P12 p. 841). Then REFSMMAT puts the site at
++XP and the pole along +YP (orthogonalised; the project's Moon has the site on its spin equator,
+the flown site lies at 0.69 N: 2 cm of site motion over the descent, see docs/agc.md).
+
+This module imports neither ``world`` nor ``sim``: the caller hands in the numbers.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from . import cpu
+
+# -- erasable addresses (octal), Luminary 099 ERASABLE_ASSIGNMENTS ---------------------------------
+FLAGWRD3 = 0o77          # STATE +3: REFSMFLG is flag 47 = FLAGWRD3 bit 13 (FLAGWORD_ASSIGNMENTS)
+FLAGWRD8 = 0o104         # STATE +8D: LMOONFLG flag 124 = bit 11, SURFFLAG flag 125 = bit 10
+REFSMBIT = 0o10000
+LMOONBIT = 0o2000
+SURFFBIT = 0o1000
+RRECTLEM = 0o1626        # B(6)PRM LM position, metres B-27 in the Moon's sphere
+VRECTLEM = 0o1634        # B(6)PRM LM velocity, metres/centisecond B-5 in the Moon's sphere
+TETLEM = 0o1642          # B(2)PRM time of the state vector, centiseconds B-28
+DELTALEM = 0o1644        # B(6) Encke deviation, position (zero after rectification)
+NUVLEM = 0o1652          # B(6) Encke deviation, velocity
+RCVLEM = 0o1660          # B(6) conic position (= RRECT after rectification)
+VCVLEM = 0o1666          # B(6) conic velocity
+TCLEM = 0o1674           # B(2) time since rectification
+XKEPLEM = 0o1676         # B(2) Kepler parameter
+REFSMMAT = 0o1733        # I(18D)PRM, elements B-1 (the pad load holds its first row)
+RLS = 0o2022             # I(6) landing site, Moon-fixed, metres B-27
+TLAND = 0o2400           # I(2) nominal landing time, centiseconds B-28
+WM = 0o2324              # I(6) lunar rotation vector in stable-member axes (GUIDINIT)
+LAND = 0o3634            # B(6) landing site in stable-member axes (P63 IGNALG), metres B-24
+TIG = 0o3441             # B(2) ignition time, centiseconds B-28
+TTOGO = 0o3453           # B(2) time to go to ignition (TFI), centiseconds B-28
+MODREG = 0o1011          # the major mode shown in PROG
+FAILREG = 0o375          # program alarm codes (ALARM_AND_ABORT); Computer.failreg finds it in the rope
+VGU = 0o3626             # B(6) velocity in guidance axes (the ignition algorithm's last pass), m/cs B-10
+RGU = 0o2636             # I(6) position in guidance axes, metres B-24
+OUTOFPLN = 0o2626        # I(2) the site's distance out of the LM's orbital plane at ignition
+TIME2, TIME1 = cpu.TIME2, cpu.TIME1
+
+LAND_SCALE = 24          # RP-TO-R (B-27) VSL4 then MXV by REFSMMAT (B-1): B-24
+R_SCALE, V_SCALE, T_SCALE, M_SCALE = 27, 5, 28, 1
+
+
+# -- words ------------------------------------------------------------------------------------------
+
+def _word(n: int) -> int:
+    """A signed 14-bit magnitude as a 15-bit ones'-complement word."""
+    return n & 0o77777 if n >= 0 else (~(-n)) & 0o77777
+
+
+def _signed(w: int) -> int:
+    w = int(w) & 0o77777
+    return w if w < 0o40000 else -((~w) & 0o37777)
+
+
+def dp_words(x: float, scale: int) -> tuple[int, int]:
+    """The two words of a double-precision value ``x`` scaled B-``scale`` (|x| < 2^scale)."""
+    f = x / 2.0 ** scale
+    if not -1.0 < f < 1.0:
+        raise ValueError(f"{x} does not fit scale B-{scale}")
+    n = int(round(abs(f) * 2.0 ** 28))
+    n = min(n, 2 ** 28 - 1)
+    hi, lo = divmod(n, 2 ** 14)
+    if f < 0:
+        return _word(-hi) if hi else 0o77777, _word(-lo) if lo else 0o77777
+    return hi, lo
+
+
+def dp_value(hi: int, lo: int, scale: int) -> float:
+    """The value of a double-precision word pair scaled B-``scale`` (mixed signs allowed)."""
+    return (_signed(hi) * 2 ** 14 + _signed(lo)) * 2.0 ** (scale - 28)
+
+
+def put_dp(E, address: int, x: float, scale: int) -> None:
+    E[address], E[address + 1] = dp_words(x, scale)
+
+
+def put_vec(E, address: int, v, scale: int) -> None:
+    for i in range(3):
+        put_dp(E, address + 2 * i, float(v[i]), scale)
+
+
+def get_dp(E, address: int, scale: int) -> float:
+    return dp_value(E[address], E[address + 1], scale)
+
+
+def get_vec(E, address: int, scale: int) -> np.ndarray:
+    return np.array([get_dp(E, address + 2 * i, scale) for i in range(3)])
+
+
+# -- the uplink ---------------------------------------------------------------------------------------
+
+def set_clock(E, seconds: float) -> None:
+    """TIME2/TIME1: the AGC clock in centiseconds (TIME1 14 bits, carrying into TIME2)."""
+    cs = int(round(seconds * 100.0))
+    E[TIME2], E[TIME1] = divmod(cs, 2 ** 14)
+
+
+def write_refsmmat(E, M) -> None:
+    """REFSMMAT (rows: the stable-member axes in reference coordinates), elements B-1; sets REFSMFLG."""
+    for r in range(3):
+        put_vec(E, REFSMMAT + 6 * r, M[r], M_SCALE)
+    E[FLAGWRD3] |= REFSMBIT
+
+
+def write_lm_state(E, r_ref, v_ref, t_agc: float) -> None:
+    """The LM's permanent state vector, rectified at ``t_agc`` (AGC clock, s), in the Moon's sphere
+    (LMOONFLG set, SURFFLAG clear): RRECT = RCV = r, VRECT = VCV = v, deviations, TC, XKEP zero."""
+    put_vec(E, RRECTLEM, r_ref, R_SCALE)
+    put_vec(E, RCVLEM, r_ref, R_SCALE)
+    v_mcs = np.asarray(v_ref, dtype=float) / 100.0
+    put_vec(E, VRECTLEM, v_mcs, V_SCALE)
+    put_vec(E, VCVLEM, v_mcs, V_SCALE)
+    put_dp(E, TETLEM, t_agc * 100.0, T_SCALE)
+    E[DELTALEM:DELTALEM + 6] = 0
+    E[NUVLEM:NUVLEM + 6] = 0
+    E[TCLEM:TCLEM + 2] = 0
+    E[XKEPLEM:XKEPLEM + 2] = 0
+    E[FLAGWRD8] = (int(E[FLAGWRD8]) | LMOONBIT) & ~SURFFBIT
+
+
+def write_site(E, rls_moonfixed, tland_agc: float) -> None:
+    put_vec(E, RLS, rls_moonfixed, R_SCALE)
+    put_dp(E, TLAND, tland_agc * 100.0, T_SCALE)
+
+
+def pad_rls(pad) -> np.ndarray | None:
+    """RLS (Moon-fixed, m) from a pad load's (address, word) list, or None."""
+    d = dict(pad)
+    if not all(RLS + i in d for i in range(6)):
+        return None
+    return np.array([dp_value(d[RLS + 2 * i], d[RLS + 2 * i + 1], R_SCALE) for i in range(3)])
+
+
+def pad_tland(pad) -> float | None:
+    """TLAND (AGC clock, s) from a pad load, or None."""
+    d = dict(pad)
+    if TLAND not in d or TLAND + 1 not in d:
+        return None
+    return dp_value(d[TLAND], d[TLAND + 1], T_SCALE) / 100.0
+
+
+def key_p63(c) -> None:
+    c.type("V37E63E")
+
+
+def probe_site_frame(c, rls, tland_agc: float, clock0: float, max_s: float = 5.0):
+    """Unit vectors (reference coordinates) of the site at TLAND and of the Moon's spin axis, as the
+    rope computes them: REFSMMAT = I, a placeholder state vector, V37E63E, run until P63 has
+    written LAND and WM. ``c`` is a freshly cold-started Computer (it is left in P63)."""
+    E = c.E
+    set_clock(E, clock0)
+    write_site(E, rls, tland_agc)
+    write_refsmmat(E, np.eye(3))
+    # placeholder: 15 km above the site, circular speed (only so that P63's first steps run)
+    u = np.asarray(rls, dtype=float) / np.linalg.norm(rls)
+    w = np.cross(u, [0.0, 0.0, 1.0])
+    w /= np.linalg.norm(w)
+    r = (np.linalg.norm(rls) + 15e3) * u
+    write_lm_state(E, r, 1600.0 * w, clock0)
+    E[LAND:LAND + 6] = 0
+    E[WM:WM + 6] = 0
+    key_p63(c)
+    end = c.time + max_s
+    while c.time < end:
+        c.run_for(0.05)
+        land, wm = get_vec(E, LAND, LAND_SCALE), get_vec(E, WM, 0)
+        if np.linalg.norm(land) > 1e5 and np.linalg.norm(wm) > 0:
+            c.run_for(0.05)   # let the last word of each land
+            land, wm = get_vec(E, LAND, LAND_SCALE), get_vec(E, WM, 0)
+            return land / np.linalg.norm(land), wm / np.linalg.norm(wm), np.linalg.norm(land)
+    raise RuntimeError("P63 did not compute LAND/WM within the probe's time (check the rope and pad load)")
+
+
+def landing_refsmmat(site_u, pole_u) -> np.ndarray:
+    """Rows XP (site at TLAND), YP (the pole, orthogonalised), ZP = XP x YP (downrange)."""
+    x = np.asarray(site_u, dtype=float)
+    y = np.asarray(pole_u, dtype=float) - np.dot(pole_u, x) * x
+    y /= np.linalg.norm(y)
+    z = np.cross(x, y)
+    return np.array([x, y, z])
+
+
+def agc_clock_at_keying(pad, TLAND_s: float, default: float = 370031.05) -> float:
+    """The AGC clock at P63 keying: the pad load's TLAND less the scenario's keying-to-TLAND time
+    (so the ground's TLAND and ephemeris epoch stay as flown); ``default`` without one."""
+    t = pad_tland(pad)
+    return (t if t is not None else default) - TLAND_s
+
+
+def build_p63_state(make_computer, R, V, TLAND_s: float, rls=None):
+    """A Computer at P63 keying (not yet keyed). ``make_computer()`` returns a cold-started Computer
+    (rope + pad load); ``R``, ``V``: the onboard (navigated) LM state in the scenario's platform
+    frame at scenario time 0 (P63 keying), m and m/s; ``TLAND_s``: the scenario's TLAND (s after
+    keying). ``rls``: the Moon-fixed landing site (default: the pad load's RLS).
+
+    Returns (computer, info) with info: clock0 (AGC clock at scenario time 0), REFSMMAT,
+    the site radius the rope uses."""
+    probe = make_computer()
+    rls = pad_rls(probe.pad) if rls is None else np.asarray(rls, dtype=float)
+    if rls is None:
+        raise ValueError("the pad load holds no RLS (2022-2027) and no landing site was given")
+    clock0 = agc_clock_at_keying(probe.pad, TLAND_s)
+    tland = clock0 + TLAND_s
+    site_u, pole_u, land_r = probe_site_frame(probe, rls, tland, clock0)
+    M = landing_refsmmat(site_u, pole_u)
+    c = make_computer()
+    E = c.E
+    set_clock(E, clock0)
+    write_site(E, rls, tland)
+    write_refsmmat(E, M)
+    write_lm_state(E, M.T @ np.asarray(R, dtype=float), M.T @ np.asarray(V, dtype=float), clock0)
+    return c, {"clock0": clock0, "REFSMMAT": M, "site_radius": float(np.linalg.norm(rls)),
+               "land_radius": float(land_r), "pole_dot_site": float(np.dot(site_u, pole_u))}
+
+
+def guidance_state(c):
+    """(RGU m, VGU m/s): the LM's state in guidance axes (x up through the site, z downrange) at the
+    ignition algorithm's last guidance pass."""
+    return get_vec(c.E, RGU, 24), get_vec(c.E, VGU, 10) * 100.0
+
+
+def read_tig(c, clock0: float) -> float:
+    """TIG written by the ignition algorithm, in scenario seconds (AGC clock less clock0)."""
+    return get_dp(c.E, TIG, T_SCALE) / 100.0 - clock0
+
+
+def ignition_solved(c) -> bool:
+    return get_dp(c.E, TIG, T_SCALE) != 0.0
+
+
+def p63_ignition(c, clock0: float, max_s: float = 120.0, poll_s: float = 0.5):
+    """Key V37E63E and run until the ignition algorithm's N61 display; returns the DSKY, TIG (scenario s)
+    and the AGC time the iteration took."""
+    E = c.E
+    E[TIG:TIG + 2] = 0
+    t0 = c.time
+    key_p63(c)
+    while c.time - t0 < max_s:
+        c.run_for(poll_s)
+        d = c.dsky()
+        if d.get("noun") == "61" and ignition_solved(c):
+            return d, read_tig(c, clock0), c.time - t0
+    raise RuntimeError(f"no N61 within {max_s} s of AGC time: DSKY {c.dsky()}, alarms {c.alarms()}")
+

@@ -1,0 +1,23 @@
+"""The emulated LGC of a scenario at P63 keying: the scenario's truth and navigation error handed
+to :mod:`apollo_descent.agc.descent`, which writes the ground's uplink into erasable (``agc/``
+never sees ``world/`` or ``sim/``; the values cross here)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+
+def p63_computer(sc, rope, padload):
+    """A cold-started, uplinked Luminary computer for scenario ``sc`` at P63 keying (scenario time 0),
+    not yet keyed. Returns (computer, info) with info from ``agc.descent.build_p63_state`` plus the
+    onboard state handed over (``Rn``, ``Vn``: platform frame, m, m/s) and ``TLAND`` (s)."""
+    from ..agc.computer import Computer
+    from ..agc.descent import build_p63_state
+    from .run import initial_nav_errors, initial_state
+
+    R0, V0, S, TLAND = initial_state(sc)
+    dr, dv = initial_nav_errors(sc, R0, V0, S)
+    Rn, Vn = np.asarray(R0 + dr, float), np.asarray(V0 + dv, float)
+    c, info = build_p63_state(lambda: Computer(rope, padload=padload), Rn, Vn, float(TLAND))
+    info.update(Rn=Rn, Vn=Vn, TLAND=float(TLAND))
+    return c, info
