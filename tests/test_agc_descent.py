@@ -160,7 +160,7 @@ def test_p63_ignition_agrees_with_the_project_ignition_algorithm(p63):
     assert face["prog"] == "63" and face["noun"] == "61"
     assert c.alarms() == [] and c.restarts() == []
     assert 5.0 < took < 60.0                       # "after a long iteration"
-    assert abs(int(face["r3"])) <= 1               # crossrange, 0.1 NM
+    assert abs(int(face["r3"].replace(" ", "0"))) <= 1   # crossrange, 0.1 NM (a blank digit mid-update)
     _, _, S, TLAND = initial_state(sc)
     TGB, _, IGN = target_arrays(sc)
     P = plant_params(sc)
@@ -171,3 +171,25 @@ def test_p63_ignition_agrees_with_the_project_ignition_algorithm(p63):
     RGU, VGU = dsc.guidance_state(c)
     assert np.allclose(RGU, np.asarray(out[8]), atol=170.0)
     assert np.allclose(VGU, np.asarray(out[9]), atol=0.5)
+
+
+@needs_rope
+@pytest.mark.slow
+def test_p63_counts_down_to_ignition_as_flown():
+    """From N61 to ignition with the crew's answers and the landing radar answering its reads:
+    V06N62 counting down, V99 (engine enable) about 5 s before TIG (BURN_BABY_BURN: the V99 flash
+    at TIG-5), PRO, the engine-on discrete (channel 11 bit 13) at TIG, within the 0.1 s the
+    project's ignition time is matched (ours: ignition at TIG, t = 0), no program alarm."""
+    from apollo_descent import api
+    from apollo_descent.sim.agc_setup import p63_computer
+
+    sc = api.load_scenario("apollo11")
+    c, info = p63_computer(sc, ROPE, PAD)
+    _, tig, _ = dsc.p63_ignition(c, info["clock0"], max_s=90.0)
+    log = dsc.run_to_ignition(c, info["clock0"], tig + 2.0)
+    events = {e: t for t, e in reversed(log)}
+    assert "PRO at V06N61" in events and "ENTR at V50N18" in events
+    assert events["V99"] == pytest.approx(tig - 5.0, abs=0.5)
+    assert events["engine on"] == pytest.approx(tig, abs=0.15)
+    assert not [e for _, e in log if e.startswith("alarm")]
+    assert c.alarms() == [] and c.restarts() == []

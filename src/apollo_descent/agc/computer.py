@@ -57,7 +57,7 @@ class Computer:
     """An emulated LGC. ``rope``: a path or the fixed-memory array; ``padload``: a path, text, or
     a list of (address, word)."""
 
-    def __init__(self, rope, padload=None, downlink_ring: int = 4096):
+    def __init__(self, rope, padload=None, downlink_ring: int = 4096, discretes=None):
         fixed = load_rope(rope) if not isinstance(rope, np.ndarray) else rope
         self.rope_name = str(rope) if not isinstance(rope, np.ndarray) else "array"
         self.E, self.F, self.C, self.S, self.P, self.OUT, self.DL = cpu.new_state(fixed, downlink_ring)
@@ -71,6 +71,8 @@ class Computer:
             else:
                 self.pad = load_padload(padload)
         self._pro_release = -1
+        # input channels at power-on other than CH30_COLD..CH33_COLD, e.g. {0o33: ...} (a dict)
+        self.discretes = dict(discretes or {})
         self.cold_start()
 
     # -- lifecycle -------------------------------------------------------------------------------
@@ -91,6 +93,8 @@ class Computer:
         self.C[0o31] = CH31_COLD
         self.C[0o32] = CH32_COLD
         self.C[0o33] = CH33_COLD
+        for ch, v in self.discretes.items():
+            self.C[ch] = int(v) & 0o77777
         if fresh_start_buttons:
             self.C[0o16] = 0o20
             self.C[0o15] = dsky.KEYCODES["RSET"]

@@ -29,12 +29,15 @@ from __future__ import annotations
 import numpy as np
 
 from . import cpu
+from .computer import CH33_COLD
 
 # -- erasable addresses (octal), Luminary 099 ERASABLE_ASSIGNMENTS ---------------------------------
 FLAGWRD3 = 0o77          # STATE +3: REFSMFLG is flag 47 = FLAGWRD3 bit 13 (FLAGWORD_ASSIGNMENTS)
 FLAGWRD8 = 0o104         # STATE +8D: LMOONFLG flag 124 = bit 11, SURFFLAG flag 125 = bit 10
 REFSMBIT = 0o10000
 LMOONBIT = 0o2000
+CMOONBIT = 0o4000        # CMOONFLG flag 123 = FLAGWRD8 bit 12
+RRECTCSM = 0o1554        # the CSM's permanent state block (same layout as the LM's), TETCSM 1570
 SURFFBIT = 0o1000
 RRECTLEM = 0o1626        # B(6)PRM LM position, metres B-27 in the Moon's sphere
 VRECTLEM = 0o1634        # B(6)PRM LM velocity, metres/centisecond B-5 in the Moon's sphere
@@ -58,6 +61,14 @@ VGU = 0o3626             # B(6) velocity in guidance axes (the ignition algorith
 RGU = 0o2636             # I(6) position in guidance axes, metres B-24
 OUTOFPLN = 0o2626        # I(2) the site's distance out of the LM's orbital plane at ignition
 TIME2, TIME1 = cpu.TIME2, cpu.TIME1
+
+IMODES30 = 0o1302        # T4RUPT's image of channel 30 (IMU discretes)
+RADMODES = 0o110         # FLGWRD12 (STATE +12D); bit 6 = the LR antenna position at fresh start (STARTSUB)
+
+# RECONSTRUCTED(discretes at P63): the LR antenna in position 1 (channel 33 bit 6 low) from power-on,
+# so that fresh start's STARTSUB copies it into RADMODES (else the radar read alarms 522, "LR
+# position change"); see imu_operating() for the IMU.
+P63_DISCRETES = {0o33: CH33_COLD & ~0o40}
 
 LAND_SCALE = 24          # RP-TO-R (B-27) VSL4 then MXV by REFSMMAT (B-1): B-24
 R_SCALE, V_SCALE, T_SCALE, M_SCALE = 27, 5, 28, 1
@@ -112,6 +123,14 @@ def get_vec(E, address: int, scale: int) -> np.ndarray:
 
 # -- the uplink ---------------------------------------------------------------------------------------
 
+def imu_operating(c) -> None:
+    """RECONSTRUCTED(IMU): the IMU operating with no malfunction (channel 30 bit 9 low) and
+    T4RUPT's IMODES30 told so at the same time, as on a flight where the IMU had been on and aligned
+    for hours (no turn-on sequence, no CDU zeroing)."""
+    c.C[0o30] &= ~0o400
+    c.E[IMODES30] &= ~0o400
+
+
 def set_clock(E, seconds: float) -> None:
     """TIME2/TIME1: the AGC clock in centiseconds (TIME1 14 bits, carrying into TIME2)."""
     cs = int(round(seconds * 100.0))
@@ -125,20 +144,29 @@ def write_refsmmat(E, M) -> None:
     E[FLAGWRD3] |= REFSMBIT
 
 
-def write_lm_state(E, r_ref, v_ref, t_agc: float) -> None:
-    """The LM's permanent state vector, rectified at ``t_agc`` (AGC clock, s), in the Moon's sphere
-    (LMOONFLG set, SURFFLAG clear): RRECT = RCV = r, VRECT = VCV = v, deviations, TC, XKEP zero."""
-    put_vec(E, RRECTLEM, r_ref, R_SCALE)
-    put_vec(E, RCVLEM, r_ref, R_SCALE)
+def _write_state(E, base: int, r_ref, v_ref, t_agc: float) -> None:
+    """One permanent state block (42 words from ``base``: RRECT 6, VRECT 6, TET 2, DELTA 6, NUV 6,
+    RCV 6, VCV 6, TC 2, XKEP 2), rectified at ``t_agc``: RCV = RRECT, VCV = VRECT, the rest zero."""
+    E[base:base + 42] = 0
+    put_vec(E, base, r_ref, R_SCALE)
+    put_vec(E, base + 24, r_ref, R_SCALE)
     v_mcs = np.asarray(v_ref, dtype=float) / 100.0
-    put_vec(E, VRECTLEM, v_mcs, V_SCALE)
-    put_vec(E, VCVLEM, v_mcs, V_SCALE)
-    put_dp(E, TETLEM, t_agc * 100.0, T_SCALE)
-    E[DELTALEM:DELTALEM + 6] = 0
-    E[NUVLEM:NUVLEM + 6] = 0
-    E[TCLEM:TCLEM + 2] = 0
-    E[XKEPLEM:XKEPLEM + 2] = 0
+    put_vec(E, base + 6, v_mcs, V_SCALE)
+    put_vec(E, base + 30, v_mcs, V_SCALE)
+    put_dp(E, base + 12, t_agc * 100.0, T_SCALE)
+
+
+def write_lm_state(E, r_ref, v_ref, t_agc: float) -> None:
+    """The LM's permanent state vector (RRECTLEM 1626 ... XKEPLEM 1676) in the Moon's sphere
+    (LMOONFLG set, SURFFLAG clear)."""
+    _write_state(E, RRECTLEM, r_ref, v_ref, t_agc)
     E[FLAGWRD8] = (int(E[FLAGWRD8]) | LMOONBIT) & ~SURFFBIT
+
+
+def write_csm_state(E, r_ref, v_ref, t_agc: float) -> None:
+    """The CSM's permanent state vector (RRECTCSM 1554 ... XKEPCSM 1624), Moon sphere (CMOONFLG)."""
+    _write_state(E, RRECTCSM, r_ref, v_ref, t_agc)
+    E[FLAGWRD8] = int(E[FLAGWRD8]) | CMOONBIT
 
 
 def write_site(E, rls_moonfixed, tland_agc: float) -> None:
@@ -194,6 +222,18 @@ def probe_site_frame(c, rls, tland_agc: float, clock0: float, max_s: float = 5.0
     raise RuntimeError("P63 did not compute LAND/WM within the probe's time (check the rope and pad load)")
 
 
+def csm_state(R, V, radius: float, mu: float = 4.902778e12):
+    """RECONSTRUCTED(CSM state): a circular orbit of ``radius`` in the plane of (R, V), at R's
+    direction, moving the same way (the CSM's state at PDI matters only to abort targeting and the
+    rendezvous radar, neither of which this descent uses). MUM from Luminary's constants."""
+    R = np.asarray(R, dtype=float)
+    V = np.asarray(V, dtype=float)
+    u = R / np.linalg.norm(R)
+    n = np.cross(R, V)
+    n /= np.linalg.norm(n)
+    return radius * u, np.sqrt(mu / radius) * np.cross(n, u)
+
+
 def landing_refsmmat(site_u, pole_u) -> np.ndarray:
     """Rows XP (site at TLAND), YP (the pole, orthogonalised), ZP = XP x YP (downrange)."""
     x = np.asarray(site_u, dtype=float)
@@ -210,11 +250,13 @@ def agc_clock_at_keying(pad, TLAND_s: float, default: float = 370031.05) -> floa
     return (t if t is not None else default) - TLAND_s
 
 
-def build_p63_state(make_computer, R, V, TLAND_s: float, rls=None):
+def build_p63_state(make_computer, R, V, TLAND_s: float, rls=None, csm_altitude: float = 110e3):
     """A Computer at P63 keying (not yet keyed). ``make_computer()`` returns a cold-started Computer
     (rope + pad load); ``R``, ``V``: the onboard (navigated) LM state in the scenario's platform
     frame at scenario time 0 (P63 keying), m and m/s; ``TLAND_s``: the scenario's TLAND (s after
-    keying). ``rls``: the Moon-fixed landing site (default: the pad load's RLS).
+    keying). ``rls``: the Moon-fixed landing site (default: the pad load's RLS). The CSM's state
+    (which P63 integrates for the abort and radar data, MUNFLAG) is a circular orbit
+    ``csm_altitude`` above the site radius, in the LM's plane, over the LM at keying.
 
     Returns (computer, info) with info: clock0 (AGC clock at scenario time 0), REFSMMAT,
     the site radius the rope uses."""
@@ -232,6 +274,8 @@ def build_p63_state(make_computer, R, V, TLAND_s: float, rls=None):
     write_site(E, rls, tland)
     write_refsmmat(E, M)
     write_lm_state(E, M.T @ np.asarray(R, dtype=float), M.T @ np.asarray(V, dtype=float), clock0)
+    Rc, Vc = csm_state(R, V, csm_altitude + float(np.linalg.norm(rls)))
+    write_csm_state(E, M.T @ Rc, M.T @ Vc, clock0)
     return c, {"clock0": clock0, "REFSMMAT": M, "site_radius": float(np.linalg.norm(rls)),
                "land_radius": float(land_r), "pole_dot_site": float(np.dot(site_u, pole_u))}
 
@@ -265,3 +309,75 @@ def p63_ignition(c, clock0: float, max_s: float = 120.0, poll_s: float = 0.5):
             return d, read_tig(c, clock0), c.time - t0
     raise RuntimeError(f"no N61 within {max_s} s of AGC time: DSKY {c.dsky()}, alarms {c.alarms()}")
 
+
+
+# -- to ignition ------------------------------------------------------------------------------------------
+
+RADAR_ACTIVITY = 0o10    # channel 13 bit 4: the radar read is under way
+RADAR_DELAY_S = 0.08     # RECONSTRUCTED(radar read): RADARUPT 80 ms after the activity bit rises,
+                         # the activity bit then dropped by the radar interface (no serial timing
+                         # in the emulator)
+
+
+def answer_prompt(c, face) -> str | None:
+    """The crew's answer to P63's flashing prompts as flown (the NASSP-derived sequence in the
+    Virtual AGC notes for this rope, and the Apollo 11 flight plan): N61 PRO; V50N25 00014 (fine
+    align) ENTR, bypassed; V50N18 (maneuver to the ignition attitude) ENTR; V50N25 00203 (switches
+    for auto) PRO; V99 (engine enable) PRO. Returns the key pressed, or None."""
+    if not face["flash"]:
+        return None
+    vn = (face["verb"], face["noun"])
+    key = None
+    if vn == ("06", "61") or vn[0] == "99":
+        key = "PRO"
+    elif vn == ("50", "18"):
+        key = "ENTR"
+    elif vn == ("50", "25"):
+        key = "PRO" if face["r1"].strip("+ ") == "00203" else "ENTR"
+    if key is not None:
+        c.type([key])
+    return key
+
+
+def run_to_ignition(c, clock0: float, until_s: float, step_s: float = 0.01):
+    """Run the keyed computer (after N61) to scenario time ``until_s`` answering the prompts and the
+    landing radar's reads with an empty word (no data-good discretes: the LR is not yet locked).
+    Returns the log: (scenario time, event) for each key pressed, V99's first showing, the engine-on
+    discrete (channel 11 bit 13) and every alarm code that appears."""
+    log = []
+    pend = -1.0
+    seen = set()
+    engine = False
+    was_act = False
+    k = 0
+    while c.clock() - clock0 < until_s:
+        c.run_for(step_s)
+        t = c.clock() - clock0
+        act = bool(c.C[0o13] & RADAR_ACTIVITY)
+        if act and not was_act:                    # one read per raising of the activity bit
+            pend = c.time + RADAR_DELAY_S
+        was_act = act
+        if pend >= 0 and c.time >= pend:
+            c.E[0o46] = 0                          # RNRAD: the shifted-in word
+            c.C[0o13] &= ~RADAR_ACTIVITY           # the read done: the activity bit drops
+            c.interrupt(cpu.RADARUPT)
+            pend = -1.0
+            was_act = False
+        k += 1
+        if k % 10:
+            continue
+        face = c.dsky()
+        if face["verb"] == "99" and "V99" not in seen:
+            seen.add("V99")
+            log.append((t, "V99"))
+        key = answer_prompt(c, face)
+        if key:
+            log.append((t, f"{key} at V{face['verb']}N{face['noun']}"))
+        if not engine and c.channel(0o11) & 0o10000:
+            engine = True
+            log.append((t, "engine on"))
+        for a in c.alarms():
+            if a not in seen:
+                seen.add(a)
+                log.append((t, f"alarm {a}"))
+    return log
