@@ -120,8 +120,11 @@ def test_v82_shows_the_orbit_of_the_uplinked_state_vector():
     c.type("V82E")
     c.run_for(1.0)
     c.type(["PRO"])              # V04N12 option 2: this vehicle
-    c.run_for(4.0)
-    face = c.dsky()
+    for _ in range(100):         # R30's conic computation, then the monitor display
+        c.run_for(0.1)
+        face = c.dsky()
+        if (face["verb"], face["noun"]) == ("16", "44") and " " not in face["r1"] + face["r2"]:
+            break
     assert (face["verb"], face["noun"]) == ("16", "44")
     ra, rp = _kepler_apsides(info["Rn"], info["Vn"])
     hapo = int(face["r1"][1:]) / 10.0
@@ -177,9 +180,9 @@ def test_p63_ignition_agrees_with_the_project_ignition_algorithm(p63):
 @pytest.mark.slow
 def test_p63_counts_down_to_ignition_as_flown():
     """From N61 to ignition with the crew's answers and the landing radar answering its reads:
-    V06N62 counting down, V99 (engine enable) about 5 s before TIG (BURN_BABY_BURN: the V99 flash
-    at TIG-5), PRO, the engine-on discrete (channel 11 bit 13) at TIG, within the 0.1 s the
-    project's ignition time is matched (ours: ignition at TIG, t = 0), no program alarm."""
+    V06N62 counting down, the DAP's ullage at TIG-7.5 s, V99 (engine enable) about 5 s before TIG
+    (BURN_BABY_BURN: the V99 flash at TIG-5), PRO, the engine-on discrete (channel 11 bit 13) at
+    TIG, within the 0.1 s the project's ignition time is matched (ours: ignition at TIG, t = 0), no program alarm."""
     from apollo_descent import api
     from apollo_descent.sim.agc_setup import p63_computer
 
@@ -190,6 +193,11 @@ def test_p63_counts_down_to_ignition_as_flown():
     events = {e: t for t, e in reversed(log)}
     assert "PRO at V06N61" in events and "ENTR at V50N18" in events
     assert events["V99"] == pytest.approx(tig - 5.0, abs=0.5)
+    # ullage at TIG-7.5 (the project's lgc_sequence too): two +X jets on channel 5, bits 4 and 8
+    ullage = [(t, e) for t, e in log if e.startswith("jets")]
+    assert ullage and ullage[0][1] == "jets 210 0"
+    # the DAP fires at its next 0.1 s cycle, the log samples every 0.1 s
+    assert ullage[0][0] == pytest.approx(tig - 7.5 + 0.1, abs=0.2)
     assert events["engine on"] == pytest.approx(tig, abs=0.15)
     assert not [e for _, e in log if e.startswith("alarm")]
     assert c.alarms() == [] and c.restarts() == []

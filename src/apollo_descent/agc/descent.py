@@ -63,6 +63,7 @@ OUTOFPLN = 0o2626        # I(2) the site's distance out of the LM's orbital plan
 TIME2, TIME1 = cpu.TIME2, cpu.TIME1
 
 IMODES30 = 0o1302        # T4RUPT's image of channel 30 (IMU discretes)
+IMODES33 = 0o1303        # bit 6: DAP and needles off until the ICDU zero (FRESH_START p. 211)
 RADMODES = 0o110         # FLGWRD12 (STATE +12D); bit 6 = the LR antenna position at fresh start (STARTSUB)
 
 # RECONSTRUCTED(discretes at P63): the LR antenna in position 1 (channel 33 bit 6 low) from power-on,
@@ -129,6 +130,7 @@ def imu_operating(c) -> None:
     for hours (no turn-on sequence, no CDU zeroing)."""
     c.C[0o30] &= ~0o400
     c.E[IMODES30] &= ~0o400
+    c.E[IMODES33] &= ~0o40     # ICDU zero finished: fresh start keeps the DAP off until then
 
 
 def set_clock(E, seconds: float) -> None:
@@ -342,7 +344,8 @@ def answer_prompt(c, face) -> str | None:
 def run_to_ignition(c, clock0: float, until_s: float, step_s: float = 0.01):
     """Run the keyed computer (after N61) to scenario time ``until_s`` answering the prompts and the
     landing radar's reads with an empty word (no data-good discretes: the LR is not yet locked).
-    Returns the log: (scenario time, event) for each key pressed, V99's first showing, the engine-on
+    Returns the log: (scenario time, event) for each key pressed, V99's first showing, the first RCS
+    jet command (channels 5, 6: the ullage when the DAP holds attitude), the engine-on
     discrete (channel 11 bit 13) and every alarm code that appears."""
     log = []
     pend = -1.0
@@ -373,6 +376,9 @@ def run_to_ignition(c, clock0: float, until_s: float, step_s: float = 0.01):
         key = answer_prompt(c, face)
         if key:
             log.append((t, f"{key} at V{face['verb']}N{face['noun']}"))
+        if "jets" not in seen and (c.channel(5) or c.channel(6)):
+            seen.add("jets")
+            log.append((t, f"jets {c.channel(5):o} {c.channel(6):o}"))
         if not engine and c.channel(0o11) & 0o10000:
             engine = True
             log.append((t, "engine on"))
