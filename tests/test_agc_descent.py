@@ -201,3 +201,38 @@ def test_p63_counts_down_to_ignition_as_flown():
     assert events["engine on"] == pytest.approx(tig, abs=0.15)
     assert not [e for _, e in log if e.startswith("alarm")]
     assert c.alarms() == [] and c.restarts() == []
+
+
+@needs_rope
+@pytest.mark.slow
+def test_luminary_flies_the_braking_phase_in_the_closed_loop():
+    """sim/agc_loop.py: Luminary 099 flies apollo11 from V37E63E through ignition and the braking
+    phase into P64 with the PIPA, CDU, THRUST and engine-on interfaces wired (interim attitude:
+    DEVIATION, see the module). Ignition at the project's TIG (0.15 s: the 0.1 s match above and
+    the loop's 0.1 s crew/record sampling); throttle-up ZOOMTIME = 26 s later (the pad load's
+    ZOOMTIME 3422 = 05050 = 2600 cs) to the DPS's mechanical stop (FMAX 93 %, [L099 FMAXPOS]);
+    the coast's truth on the Kepler orbit. The flight is stopped in P64: past it the emulated
+    program alarms 1103 (see docs/agc.md, not solved)."""
+    from apollo_descent import api
+    from apollo_descent.lgc.ignition import kepler
+    from apollo_descent.sim.agc_loop import fly_luminary
+    from apollo_descent.sim.run import initial_state, plant_params
+    from apollo_descent.units import MU_MOON
+
+    sc = api.load_scenario("apollo11")
+    out = fly_luminary(sc, ROPE, PAD, t_max=1060.0, hist_dt=1.0)
+    ev = {}
+    for t, e in out["events"]:
+        ev.setdefault(e, t)
+    assert ev["ignition"] == pytest.approx(585.92, abs=0.15)
+    # the throttle-up command: the DECA count past 1000 pulses (the drain at 3200/s, sampled at 0.1 s)
+    assert ev["throttle_up"] - ev["ignition"] == pytest.approx(26.0, abs=0.5)
+    assert "P64" in ev and ev["P64"] > ev["throttle_up"] + 300.0
+    assert not [e for e, t in ev.items() if e.startswith("alarm") and t < ev["P64"]]
+    P = plant_params(sc)
+    peak = max(h[9] for h in out["history"])
+    assert peak == pytest.approx(P.FMAX_N, rel=0.01)
+    R0, V0, S, _ = initial_state(sc)
+    row = min(out["history"], key=lambda h: abs(h[0] - 300.0))
+    Rk, _, _ = kepler(R0, V0, row[0], MU_MOON)
+    assert np.linalg.norm(np.array(row[2:5]) - Rk) < 50.0     # coast truth: 50 m at 300 s

@@ -321,11 +321,12 @@ RADAR_DELAY_S = 0.08     # RECONSTRUCTED(radar read): RADARUPT 80 ms after the a
                          # in the emulator)
 
 
-def answer_prompt(c, face) -> str | None:
+def answer_prompt(c, face, press=None) -> str | None:
     """The crew's answer to P63's flashing prompts as flown (the NASSP-derived sequence in the
     Virtual AGC notes for this rope, and the Apollo 11 flight plan): N61 PRO; V50N25 00014 (fine
     align) ENTR, bypassed; V50N18 (maneuver to the ignition attitude) ENTR; V50N25 00203 (switches
-    for auto) PRO; V99 (engine enable) PRO. Returns the key pressed, or None."""
+    for auto) PRO; V99 (engine enable) PRO. ``press``: how to key (default ``c.type``, which runs the
+    computer through the keystroke; a closed loop passes ``c.press``). Returns the key, or None."""
     if not face["flash"]:
         return None
     vn = (face["verb"], face["noun"])
@@ -337,7 +338,7 @@ def answer_prompt(c, face) -> str | None:
     elif vn == ("50", "25"):
         key = "PRO" if face["r1"].strip("+ ") == "00203" else "ENTR"
     if key is not None:
-        c.type([key])
+        (press or (lambda k: c.type([k])))(key)
     return key
 
 

@@ -1,0 +1,172 @@
+"""The descent flown by the emulated Luminary: a Python scheduler joining the AGC (agc/) to the truth.
+
+Interfaces wired as the LGC saw them (Luminary 099 INPUT_OUTPUT_CHANNEL_BIT_DESCRIPTIONS,
+ERASABLE_ASSIGNMENTS): PIPA counters PIPAX/Y/Z (0037-0041, 1 cm/s per pulse: SERVICER's ABDELV
+"CM/SEC*2(-14)") from the true non-gravitational velocity change in stable-member axes; CDU
+counters CDUX/Y/Z (0032-0034, 2^15 = 360 deg); the engine-on discrete (channel 11 bit 13); the
+THRUST output counter (0055) into the project's DECA and engine model (world/engine.py); the
+landing radar's reads answered (agc.descent.run_to_ignition's responder) with no data-good
+discretes; the crew's prompt answers.
+
+DEVIATION(issue 17, attitude): no rigid-body RCS dynamics yet. The body attitude follows the
+DAP's desired CDU angles CDUXD, CDUYD, CDUZD (3235-3237, written by the steering FINDCDUW and
+KALCMANU) at most ``ATT_RATE`` per axis, and the jets (channels 5, 6) only give the +X ullage.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+CDUX, PIPAX, THRUST, RNRAD = 0o32, 0o37, 0o55, 0o46
+CDUXD = 0o3235
+CDU_LSB = 2.0 * math.pi / 32768.0
+PIPA_LSB = 0.01          # m/s per PIPA pulse
+ATT_RATE = math.radians(10.0)   # rad/s, RECONSTRUCTED: the interim attitude's rate limit per axis
+ENGINE_ON = 0o10000      # channel 11 bit 13
+ULLAGE_BITS = 0o210      # channel 5: the two +X jets the DAP fires for ullage
+
+
+def _cdu_angle(w: int) -> float:
+    w = int(w) & 0o77777
+    return (w - 32768 if w >= 16384 else w) * CDU_LSB
+
+
+def body_x_in_sm(cx: float, cy: float, cz: float) -> np.ndarray:
+    """The body X (thrust) axis in stable-member axes from the gimbal angles (inner Y, middle Z,
+    outer X, as Luminary's *NBSM* transformation takes them)."""
+    return np.array([math.cos(cy) * math.cos(cz), math.sin(cz), -math.sin(cy) * math.cos(cz)])
+
+
+def fly_luminary(sc, rope, padload, t_max: float = 1000.0, dt: float = 0.01, hist_dt: float = 1.0):
+    """Fly ``sc`` with Luminary from P63 keying until touchdown (altitude above the site radius
+    below zero), ``t_max`` or the computer's crash. Returns a dict: history rows (t, altitude, x, y,
+    z, vx, vy, vz, mass, thrust N, PROG), events (t, name), the AGC's alarms and restarts."""
+    from ..agc import cpu
+    from ..agc.descent import RADAR_ACTIVITY, RADAR_DELAY_S
+    from ..units import MU_MOON
+    from ..world.engine import deca_step, engine_step
+    from .agc_setup import p63_computer
+    from .run import initial_state, plant_params
+
+    c, info = p63_computer(sc, rope, padload)
+    clock0 = info["clock0"]
+    R, V, S, _ = initial_state(sc)
+    R, V = np.array(R, float), np.array(V, float)
+    P = plant_params(sc)
+    m = float(P.MASS0)
+    F, N, pending = 0.0, 0.0, 0.0
+    decay = math.exp(-dt / P.ENG_TAU)
+    dv_sm = np.zeros(3)
+    sent = np.zeros(3)
+    hist, events = [], []
+    seen = set()
+    crew = {}
+    pend, was_act = -1.0, False
+    for key in ("V", "3", "7", "E", "6", "3", "E"):   # V37E63E at scenario time 0 (truth coasts along)
+        c.press(key)
+        c.run_for(0.04)
+        h = 0.04
+        r = np.linalg.norm(R)
+        V += -MU_MOON * R / r ** 3 * h
+        R += V * h
+    t = c.clock() - clock0
+    next_hist = 0.0
+    k = 0
+    t_agc = c.time
+    while t < t_max:
+        c.run_for(dt)
+        t = c.clock() - clock0
+        h = c.time - t_agc              # the AGC time this step took: the truth's step
+        t_agc = c.time
+        k += 1
+        # -- landing radar: answer each read -----------------------------------------------------
+        act = bool(c.C[0o13] & RADAR_ACTIVITY)
+        if act and not was_act:
+            pend = c.time + RADAR_DELAY_S
+        was_act = act
+        if pend >= 0 and c.time >= pend:
+            c.E[RNRAD] = 0
+            c.C[0o13] &= ~RADAR_ACTIVITY
+            c.interrupt(cpu.RADARUPT)
+            pend, was_act = -1.0, False
+        # -- attitude (DEVIATION: follows the DAP's desired CDUs) --------------------------------
+        for i in range(3):
+            err = (int(c.E[CDUXD + i]) - int(c.E[CDUX + i])) & 0o77777
+            err = err - 32768 if err >= 16384 else err
+            lim = max(1, int(ATT_RATE * dt / CDU_LSB))
+            n = max(-lim, min(lim, err))
+            if n:
+                c.count(CDUX + i, n)
+        xb = body_x_in_sm(*(_cdu_angle(c.E[CDUX + i]) for i in range(3)))
+        # -- engine: THRUST pulses into the DECA, the engine-on discrete -------------------------
+        pulses = c.take_pulses().get(THRUST, 0)
+        pending += pulses
+        N, pending = deca_step(N, pending, dt, P.FRATE, P.NSAT)
+        on = bool(c.channel(0o11) & ENGINE_ON)
+        F = engine_step(F, N, on, decay, P)
+        f_ull = P.ULLAGE_F if (c.channel(5) & ULLAGE_BITS) == ULLAGE_BITS else 0.0
+        acc = (F + f_ull) / m * xb
+        # -- truth: point-mass Moon, semi-implicit Euler at dt ---------------------------------
+        r = np.linalg.norm(R)
+        V += (acc - MU_MOON * R / r ** 3) * h
+        R += V * h
+        m -= (F / P.VEX + f_ull / P.RCS_VEX) * h
+        # -- PIPAs: stable-member axes = the platform frame ---------------------------------------
+        dv_sm += acc * h
+        want = np.trunc(dv_sm / PIPA_LSB)
+        for i in range(3):
+            n = int(want[i] - sent[i])
+            if n:
+                c.count(PIPAX + i, n)
+                sent[i] += n
+        # -- crew, records --------------------------------------------------------------------------
+        if k % 10 == 0:
+            face = c.dsky()
+            key = _answer(c, face, t, crew)
+            if key:
+                events.append((t, f"{key} at V{face['verb']}N{face['noun']}"))
+            for a in c.alarms():
+                if a not in seen:
+                    seen.add(a)
+                    events.append((t, f"alarm {a}"))
+            prog = face["prog"]
+            if prog not in seen:
+                seen.add(prog)
+                events.append((t, f"P{prog}"))
+            if on and "ignition" not in seen:
+                seen.add("ignition")
+                events.append((t, "ignition"))
+            if "ignition" in seen and "throttle_up" not in seen and N > 1000.0:
+                seen.add("throttle_up")
+                events.append((t, "throttle_up"))
+        alt = np.linalg.norm(R) - float(np.linalg.norm(S))
+        if t >= next_hist:
+            hist.append((t, alt, *R, *V, m, F, c.dsky()["prog"]))
+            next_hist += hist_dt
+        if alt <= 0.0:
+            events.append((t, "touchdown"))
+            break
+    return {"history": hist, "events": events, "alarms": c.alarms(), "restarts": c.restarts(),
+            "computer": c, "info": info, "R": R, "V": V, "mass": m}
+
+
+def _answer(c, face, t, crew) -> str | None:
+    """The crew in the closed loop: as agc.descent.answer_prompt (keys pressed, the loop's time
+    running on), once per prompt and at most every 1.5 s. The maneuver to the ignition attitude
+    (V50N18) is bypassed as in the flown-sequence test: the interim attitude follows the DAP's
+    desired CDUs from the first guidance pass (DEVIATION: the crew let R60 maneuver)."""
+    from ..agc.descent import answer_prompt
+
+    if not face["flash"]:
+        return None
+    prompt = (face["verb"], face["noun"], face["r1"])
+    if prompt == crew.get("last") and t - crew.get("t", -9.0) < 1.5:
+        return None
+    if t - crew.get("t", -9.0) < 0.6:
+        return None
+    key = answer_prompt(c, face, press=c.press)
+    if key:
+        crew.update(last=prompt, t=t)
+    return key
