@@ -333,8 +333,10 @@ def test_time6_counts_at_1600_hz_only_when_enabled_then_t6rupt():
         if m[cpu.TIME6] != seen[-1]:
             seen.append(m[cpu.TIME6])
     dt = (int(m.S[cpu.TICKS]) - t0) / cpu.TICK_HZ
-    assert seen == [4, 3, 2, 1, 0]                     # DINC toward zero, 1600 per second
-    # four counts to +0, the fifth finds +0 (ZOUT): T6RUPT after 4-5 periods of 0.625 ms
+    # DINC toward zero, 1600 per second; +1 - 1 is -0 in ones' complement (Luminary's T6JOB: "RUPT
+    # OCCURS 1 DINC AFTER T6 = 77777", the program sees TIME6 = -0; +0 would be its CCSHOLE, 1103)
+    assert seen == [4, 3, 2, 1, 0o77777]
+    # four counts to -0, the fifth finds -0 (ZOUT): T6RUPT after 4-5 periods of 0.625 ms
     assert 4 * 0.000625 < dt <= 5 * 0.000625 + 0.00005
     assert not m.C[0o13] & 0o40000                     # and counting stops
 

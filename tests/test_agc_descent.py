@@ -205,14 +205,15 @@ def test_p63_counts_down_to_ignition_as_flown():
 
 @needs_rope
 @pytest.mark.slow
-def test_luminary_flies_the_braking_phase_in_the_closed_loop():
-    """sim/agc_loop.py: Luminary 099 flies apollo11 from V37E63E through ignition and the braking
-    phase into P64 with the PIPA, CDU, THRUST and engine-on interfaces wired (interim attitude:
-    DEVIATION, see the module). Ignition at the project's TIG (0.15 s: the 0.1 s match above and
-    the loop's 0.1 s crew/record sampling); throttle-up ZOOMTIME = 26 s later (the pad load's
-    ZOOMTIME 3422 = 05050 = 2600 cs) to the DPS's mechanical stop (FMAX 93 %, [L099 FMAXPOS]);
-    the coast's truth on the Kepler orbit. The flight is stopped in P64: past it the emulated
-    program alarms 1103 (see docs/agc.md, not solved)."""
+def test_luminary_flies_p63_and_p64_to_the_surface_in_the_closed_loop():
+    """sim/agc_loop.py: Luminary 099 flies apollo11 from V37E63E through ignition, the braking
+    phase and P64 to the surface with the PIPA, CDU, THRUST, engine-on, LR-antenna interfaces wired
+    (interim attitude: DEVIATION, see the module). Ignition at the project's TIG (0.15 s: the 0.1 s
+    match above and the loop's 0.1 s crew/record sampling); throttle-up ZOOMTIME = 26 s later (the
+    pad load's ZOOMTIME 3422 = 05050 = 2600 cs) to the DPS's mechanical stop (FMAX 93 %, [L099
+    FMAXPOS]); the antenna commanded to position 2 as P64 begins; no program alarm, no restart;
+    the coast's truth on the Kepler orbit. P64 begins within 40 s of the project's (TIG + 500 s):
+    the interim attitude starts the burn pointing up and no LR data are given (docs/agc.md)."""
     from apollo_descent import api
     from apollo_descent.lgc.ignition import kepler
     from apollo_descent.sim.agc_loop import fly_luminary
@@ -220,15 +221,17 @@ def test_luminary_flies_the_braking_phase_in_the_closed_loop():
     from apollo_descent.units import MU_MOON
 
     sc = api.load_scenario("apollo11")
-    out = fly_luminary(sc, ROPE, PAD, t_max=1060.0, hist_dt=1.0)
+    out = fly_luminary(sc, ROPE, PAD, t_max=1400.0, hist_dt=1.0)
     ev = {}
     for t, e in out["events"]:
         ev.setdefault(e, t)
     assert ev["ignition"] == pytest.approx(585.92, abs=0.15)
     # the throttle-up command: the DECA count past 1000 pulses (the drain at 3200/s, sampled at 0.1 s)
     assert ev["throttle_up"] - ev["ignition"] == pytest.approx(26.0, abs=0.5)
-    assert "P64" in ev and ev["P64"] > ev["throttle_up"] + 300.0
-    assert not [e for e, t in ev.items() if e.startswith("alarm") and t < ev["P64"]]
+    assert ev["P64"] - ev["ignition"] == pytest.approx(500.0, abs=40.0)
+    assert abs(ev["antenna_command_position_2"] - ev["P64"]) < 1.0
+    assert "touchdown" in ev
+    assert out["alarms"] == [] and out["restarts"] == []
     P = plant_params(sc)
     peak = max(h[9] for h in out["history"])
     assert peak == pytest.approx(P.FMAX_N, rel=0.01)

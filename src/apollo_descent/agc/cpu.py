@@ -417,7 +417,10 @@ def counter_step(E, C, S, P, OUT, DL):
             elif w & 0o40000:
                 E[TIME6] = w + 1 if w != 0o77776 else 0o77777
             else:
-                E[TIME6] = w - 1
+                # ones'-complement decrement: +1 - 1 = -0 (the adder's 00001 + 77776), so the rupt
+                # comes "1 DINC after T6 = 77777" and the program finds TIME6 = -0, never +0
+                # (T6-RUPT_PROGRAMS, T6JOBCHK / T6JOB, Luminary 099 p. 1404: +0 is a CCSHOLE, 1103)
+                E[TIME6] = w - 1 if w != 1 else 0o77777
         else:                      # disabled: no 1600 Hz events until channel 13 bit 15 is set
             S[NEXT6] = FAR
     if t >= S[NEXTDN]:

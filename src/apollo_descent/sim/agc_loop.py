@@ -25,6 +25,9 @@ CDU_LSB = 2.0 * math.pi / 32768.0
 PIPA_LSB = 0.01          # m/s per PIPA pulse
 ATT_RATE = math.radians(10.0)   # rad/s, RECONSTRUCTED: the interim attitude's rate limit per axis
 ENGINE_ON = 0o10000      # channel 11 bit 13
+LR_POS2_CMD = 0o10000    # channel 12 bit 13
+LR_POS1, LR_POS2 = 0o40, 0o100   # channel 33 bits 6, 7 (inverted: 0 = in that position)
+ANTENNA_SLEW_S = 10.0    # position 1 -> 2 (world/radar.py: about 10 s at 2.4 deg/s)
 ULLAGE_BITS = 0o210      # channel 5: the two +X jets the DAP fires for ullage
 
 
@@ -64,6 +67,7 @@ def fly_luminary(sc, rope, padload, t_max: float = 1000.0, dt: float = 0.01, his
     seen = set()
     crew = {}
     pend, was_act = -1.0, False
+    t_pos2 = -1.0
     for key in ("V", "3", "7", "E", "6", "3", "E"):   # V37E63E at scenario time 0 (truth coasts along)
         c.press(key)
         c.run_for(0.04)
@@ -91,6 +95,14 @@ def fly_luminary(sc, rope, padload, t_max: float = 1000.0, dt: float = 0.01, his
             c.C[0o13] &= ~RADAR_ACTIVITY
             c.interrupt(cpu.RADARUPT)
             pend, was_act = -1.0, False
+        # -- LR antenna: position 1 -> 2 on command, the discretes of channel 33 ---------------------
+        if t_pos2 < 0 and c.channel(0o12) & LR_POS2_CMD:
+            t_pos2 = t + ANTENNA_SLEW_S
+            c.C[0o33] |= LR_POS1                      # leaving position 1
+            events.append((t, "antenna_command_position_2"))
+        if t_pos2 >= 0 and t >= t_pos2 and c.C[0o33] & LR_POS2:
+            c.C[0o33] &= ~LR_POS2
+            events.append((t, "antenna_position_2"))
         # -- attitude (DEVIATION: follows the DAP's desired CDUs) --------------------------------
         for i in range(3):
             err = (int(c.E[CDUXD + i]) - int(c.E[CDUX + i])) & 0o77777
