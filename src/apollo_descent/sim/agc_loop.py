@@ -42,12 +42,16 @@ def body_x_in_sm(cx: float, cy: float, cz: float) -> np.ndarray:
     return np.array([math.cos(cy) * math.cos(cz), math.sin(cz), -math.sin(cy) * math.cos(cz)])
 
 
-def fly_luminary(sc, rope, padload, t_max: float = 1000.0, dt: float = 0.01, hist_dt: float = 1.0):
+def fly_luminary(sc, rope, padload, t_max: float = 1000.0, dt: float = 0.02, hist_dt: float = 1.0,
+                 dt_coast: float = 0.1):
     """Fly ``sc`` with Luminary from P63 keying until touchdown (altitude above the site radius
-    below zero), ``t_max`` or the computer's crash. Returns a dict: history rows (t, altitude, x, y,
+    below zero), ``t_max`` or the computer's crash. ``dt``: the step while the engine or a jet
+    burns; ``dt_coast``: the coast's (truth on the exact Kepler orbit, no PIPA counts). Returns a
+    dict: history rows (t, altitude, x, y,
     z, vx, vy, vz, mass, thrust N, PROG), events (t, name), the AGC's alarms and restarts."""
     from ..agc import cpu
     from ..agc.descent import RADAR_ACTIVITY, RADAR_DELAY_S
+    from ..lgc.ignition import kepler
     from ..units import MU_MOON
     from ..world.engine import deca_step, engine_step
     from .agc_setup import p63_computer
@@ -79,8 +83,9 @@ def fly_luminary(sc, rope, padload, t_max: float = 1000.0, dt: float = 0.01, his
     next_hist = 0.0
     k = 0
     t_agc = c.time
+    coasting = True
     while t < t_max:
-        c.run_for(dt)
+        c.run_for(dt_coast if coasting else dt)
         t = c.clock() - clock0
         h = c.time - t_agc              # the AGC time this step took: the truth's step
         t_agc = c.time
@@ -107,7 +112,7 @@ def fly_luminary(sc, rope, padload, t_max: float = 1000.0, dt: float = 0.01, his
         for i in range(3):
             err = (int(c.E[CDUXD + i]) - int(c.E[CDUX + i])) & 0o77777
             err = err - 32768 if err >= 16384 else err
-            lim = max(1, int(ATT_RATE * dt / CDU_LSB))
+            lim = max(1, int(ATT_RATE * h / CDU_LSB))
             n = max(-lim, min(lim, err))
             if n:
                 c.count(CDUX + i, n)
@@ -120,10 +125,15 @@ def fly_luminary(sc, rope, padload, t_max: float = 1000.0, dt: float = 0.01, his
         F = engine_step(F, N, on, decay, P)
         f_ull = P.ULLAGE_F if (c.channel(5) & ULLAGE_BITS) == ULLAGE_BITS else 0.0
         acc = (F + f_ull) / m * xb
-        # -- truth: point-mass Moon, semi-implicit Euler at dt ---------------------------------
-        r = np.linalg.norm(R)
-        V += (acc - MU_MOON * R / r ** 3) * h
-        R += V * h
+        # -- truth: point-mass Moon, semi-implicit Euler at dt; Kepler's orbit in the coast -------
+        coasting = F == 0.0 and f_ull == 0.0 and not on and pend < 0 and not act
+        if coasting:
+            Rk, Vk, ok = kepler(R, V, h, MU_MOON)
+            R, V = np.array(Rk, float), np.array(Vk, float)
+        else:
+            r = np.linalg.norm(R)
+            V += (acc - MU_MOON * R / r ** 3) * h
+            R += V * h
         m -= (F / P.VEX + f_ull / P.RCS_VEX) * h
         # -- PIPAs: stable-member axes = the platform frame ---------------------------------------
         dv_sm += acc * h
@@ -134,7 +144,7 @@ def fly_luminary(sc, rope, padload, t_max: float = 1000.0, dt: float = 0.01, his
                 c.count(PIPAX + i, n)
                 sent[i] += n
         # -- crew, records --------------------------------------------------------------------------
-        if k % 10 == 0:
+        if coasting or k % 10 == 0:
             face = c.dsky()
             key = _answer(c, face, t, crew)
             if key:
