@@ -99,6 +99,12 @@ def p63():
     return sc, c, info, face, tig, took
 
 
+def _dry_mass(sc):
+    """Ignition mass less the usable DPS propellant (the scenario's vehicle table)."""
+    v = sc.values["vehicle"]
+    return v["mass"] - v["propellant"]
+
+
 def _kepler_apsides(R, V, mu=4.902778e12):
     r, v = np.linalg.norm(R), np.linalg.norm(V)
     a = 1.0 / (2.0 / r - v * v / mu)
@@ -205,15 +211,18 @@ def test_p63_counts_down_to_ignition_as_flown():
 
 @needs_rope
 @pytest.mark.slow
-def test_luminary_flies_p63_and_p64_to_the_surface_in_the_closed_loop():
+def test_luminary_lands_apollo11_in_the_closed_loop():
     """sim/agc_loop.py: Luminary 099 flies apollo11 from V37E63E through ignition, the braking
-    phase and P64 to the surface with the PIPA, CDU, THRUST, engine-on, LR-antenna interfaces wired
+    phase, P64 and P65 (its automatic velocity nulling and descent) to touchdown with the PIPA,
+    CDU, THRUST, engine-on, LR-antenna interfaces wired
     (interim attitude: DEVIATION, see the module). Ignition at the project's TIG (0.15 s: the 0.1 s
     match above and the loop's 0.1 s crew/record sampling); throttle-up ZOOMTIME = 26 s later (the
     pad load's ZOOMTIME 3422 = 05050 = 2600 cs) to the DPS's mechanical stop (FMAX 93 %, [L099
     FMAXPOS]); the antenna commanded to position 2 as P64 begins; no program alarm, no restart;
     the coast's truth on the Kepler orbit. P64 begins within 40 s of the project's (TIG + 500 s):
-    the interim attitude starts the burn pointing up and no LR data are given (docs/agc.md)."""
+    the interim attitude starts the burn pointing up and no LR data are given (docs/agc.md).
+    Touchdown within the LM landing gear's design limits (10 ft/s = 3.05 m/s vertical, 4 ft/s =
+    1.22 m/s horizontal) and, with no landing-radar update, within 500 m of the site."""
     from apollo_descent import api
     from apollo_descent.lgc.ignition import kepler
     from apollo_descent.sim.agc_loop import fly_luminary
@@ -230,8 +239,13 @@ def test_luminary_flies_p63_and_p64_to_the_surface_in_the_closed_loop():
     assert ev["throttle_up"] - ev["ignition"] == pytest.approx(26.0, abs=0.5)
     assert ev["P64"] - ev["ignition"] == pytest.approx(500.0, abs=40.0)
     assert abs(ev["antenna_command_position_2"] - ev["P64"]) < 1.0
-    assert "touchdown" in ev
+    assert ev["P64"] < ev["P65"] < ev["touchdown"]
     assert out["alarms"] == [] and out["restarts"] == []
+    td = out["surface"]
+    assert -3.05 < td["vertical_speed"] < 0.0
+    assert td["horizontal_speed"] < 1.22
+    assert td["distance_to_site"] < 500.0
+    assert out["mass"] > _dry_mass(sc)
     P = plant_params(sc)
     peak = max(h[9] for h in out["history"])
     assert peak == pytest.approx(P.FMAX_N, rel=0.01)

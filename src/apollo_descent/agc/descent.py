@@ -133,6 +133,17 @@ def imu_operating(c) -> None:
     c.E[IMODES33] &= ~0o40     # ICDU zero finished: fresh start keeps the DAP off until then
 
 
+IMU_COMP = (0o1452, 0o1471)   # PBIASX ... ADSRAZ: PIPA bias and scale-factor error, gyro drifts
+
+
+def ideal_imu(E) -> None:
+    """RECONSTRUCTED(IMU errors): zero the pad load's IMU compensation words (PIPA biases PBIASX/Y/Z,
+    scale-factor errors PIPASCFX/Y/Z, gyro drifts NBDX/Y/Z, ADIAX/Y/Z, ADSRAX/Y/Z; 1452-1470,
+    ERASABLE_ASSIGNMENTS "IMU COMPENSATION"): they calibrate Eagle's own IMU, and the simulated PIPAs
+    carry no such errors (uncompensated, the 569 s burn grew a 150-400 m navigation error)."""
+    E[IMU_COMP[0]:IMU_COMP[1]] = 0
+
+
 def set_clock(E, seconds: float) -> None:
     """TIME2/TIME1: the AGC clock in centiseconds (TIME1 14 bits, carrying into TIME2)."""
     cs = int(round(seconds * 100.0))
@@ -272,6 +283,7 @@ def build_p63_state(make_computer, R, V, TLAND_s: float, rls=None, csm_altitude:
     M = landing_refsmmat(site_u, pole_u)
     c = make_computer()
     E = c.E
+    ideal_imu(E)
     set_clock(E, clock0)
     write_site(E, rls, tland)
     write_refsmmat(E, M)

@@ -171,7 +171,25 @@ def fly_luminary(sc, rope, padload, t_max: float = 1000.0, dt: float = 0.02, his
             events.append((t, "touchdown"))
             break
     return {"history": hist, "events": events, "alarms": c.alarms(), "restarts": c.restarts(),
-            "computer": c, "info": info, "R": R, "V": V, "mass": m}
+            "computer": c, "info": info, "R": R, "V": V, "mass": m,
+            "surface": relative_to_site(R, V, S, t, info["TLAND"])}
+
+
+def relative_to_site(R, V, S_TLAND, t, TLAND):
+    """The LM relative to the truth site at t (the Moon spins about +YP, world/moon.py): vertical
+    speed (m/s, + up), horizontal speed over the surface, distance along the surface to the site
+    (m), and the downrange/crossrange of the site from the LM (m, + = site ahead / to the right)."""
+    from ..vec import rotate_about
+    from ..world.moon import OMEGA_MOON
+
+    St = np.array(rotate_about(tuple(S_TLAND), (0.0, 1.0, 0.0), OMEGA_MOON * (t - TLAND)))
+    u = R / np.linalg.norm(R)
+    vrel = V - np.cross([0.0, OMEGA_MOON, 0.0], R)
+    vv = float(vrel @ u)
+    vh = float(np.linalg.norm(vrel - vv * u))
+    rs = float(np.linalg.norm(St))
+    dist = rs * math.acos(max(-1.0, min(1.0, float(u @ St) / rs)))
+    return {"vertical_speed": vv, "horizontal_speed": vh, "distance_to_site": dist}
 
 
 def _answer(c, face, t, crew) -> str | None:
