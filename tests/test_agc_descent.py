@@ -253,3 +253,34 @@ def test_luminary_lands_apollo11_in_the_closed_loop():
     row = min(out["history"], key=lambda h: abs(h[0] - 300.0))
     Rk, _, _ = kepler(R0, V0, row[0], MU_MOON)
     assert np.linalg.norm(np.array(row[2:5]) - Rk) < 50.0     # coast truth: 50 m at 300 s
+
+
+@needs_rope
+@pytest.mark.slow
+def test_rendezvous_radar_cdu_load_takes_its_share_of_the_computer():
+    """Apollo 11's RR CDU increments (sim/agc_loop.RR_CDU_PPS_APOLLO11 = 6400/s per CDU, two CDUs,
+    one memory cycle each: 2 x 6400 x 11.72 us = 15 % of the machine) slow the ignition
+    algorithm's iteration by at least the stolen share: t_loaded >= t_free / (1 - 0.15) - 1 s."""
+    from apollo_descent import api
+    from apollo_descent.agc import cpu as acpu
+    from apollo_descent.sim.agc_loop import CDUS, CDUT, RR_CDU_PPS_APOLLO11
+    from apollo_descent.sim.agc_setup import p63_computer
+
+    assert 2 * RR_CDU_PPS_APOLLO11 * acpu.MCT_SECONDS == pytest.approx(0.15, abs=0.005)
+    sc = api.load_scenario("apollo11")
+    took = []
+    for load in (0.0, RR_CDU_PPS_APOLLO11):
+        c, info = p63_computer(sc, ROPE, PAD)
+        c.type("V37E63E")
+        t0, sign = c.time, 1
+        while c.time - t0 < 60.0:
+            c.run_for(0.01)
+            if load:
+                sign = -sign
+                c.count(CDUT, sign * int(load * 0.01))
+                c.count(CDUS, sign * int(load * 0.01))
+            face = c.dsky()
+            if face["noun"] == "61" and dsc.ignition_solved(c):
+                break
+        took.append(c.time - t0)
+    assert took[1] >= took[0] / (1.0 - 0.15) - 1.0

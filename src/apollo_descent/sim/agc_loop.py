@@ -16,8 +16,13 @@ KALCMANU) at most ``ATT_RATE`` per axis, and the jets (channels 5, 6) only give 
 from __future__ import annotations
 
 import math
+from types import SimpleNamespace
 
 import numpy as np
+
+from ..agc import cpu
+from ..agc.descent import RADAR_ACTIVITY, RADAR_DELAY_S
+from ..agc.dsky import parse_keys
 
 CDUX, PIPAX, THRUST, RNRAD = 0o32, 0o37, 0o55, 0o46
 CDUXD = 0o3235
@@ -27,6 +32,11 @@ ATT_RATE = math.radians(10.0)   # rad/s, RECONSTRUCTED: the interim attitude's r
 ENGINE_ON = 0o10000      # channel 11 bit 13
 LR_POS2_CMD = 0o10000    # channel 12 bit 13
 LR_POS1, LR_POS2 = 0o40, 0o100   # channel 33 bits 6, 7 (inverted: 0 = in that position)
+CDUT, CDUS = 0o35, 0o36  # rendezvous-radar trunnion and shaft CDU counters
+# Apollo 11's 1201/1202: the RR CDUs, their 800 Hz excitation out of phase with the LGC's, counted
+# at the maximum rate, 6.4 kpps each (Eyles, "Tales from the lunar module guidance computer", 2004:
+# about 15 % of the computer's time; 2 x 6400 x 11.7 us = 15 %)
+RR_CDU_PPS_APOLLO11 = 6400.0
 ANTENNA_SLEW_S = 10.0    # position 1 -> 2 (world/radar.py: about 10 s at 2.4 deg/s)
 ULLAGE_BITS = 0o210      # channel 5: the two +X jets the DAP fires for ullage
 
@@ -43,14 +53,15 @@ def body_x_in_sm(cx: float, cy: float, cz: float) -> np.ndarray:
 
 
 def fly_luminary(sc, rope, padload, t_max: float = 1000.0, dt: float = 0.02, hist_dt: float = 1.0,
-                 dt_coast: float = 0.1):
+                 dt_coast: float = 0.1, rr_cdu_pps: float = 0.0, crew_keys=()):
     """Fly ``sc`` with Luminary from P63 keying until touchdown (altitude above the site radius
     below zero), ``t_max`` or the computer's crash. ``dt``: the step while the engine or a jet
     burns; ``dt_coast``: the coast's (truth on the exact Kepler orbit, no PIPA counts). Returns a
-    dict: history rows (t, altitude, x, y,
+    dict. ``rr_cdu_pps``: the rendezvous-radar CDUs' spurious counter increments per second and per
+    CDU (Apollo 11: about 6400, see RR_CDU_PPS_APOLLO11), alternating in sign on CDUT and CDUS, each
+    taking a memory cycle as the hardware's cycle steal did. ``crew_keys``: (scenario time, keys)
+    typed in flight, e.g. ((885.0, "V16N68E"),). Returns history rows (t, altitude, x, y,
     z, vx, vy, vz, mass, thrust N, PROG), events (t, name), the AGC's alarms and restarts."""
-    from ..agc import cpu
-    from ..agc.descent import RADAR_ACTIVITY, RADAR_DELAY_S
     from ..lgc.ignition import kepler
     from ..units import MU_MOON
     from ..world.engine import deca_step, engine_step
@@ -64,14 +75,13 @@ def fly_luminary(sc, rope, padload, t_max: float = 1000.0, dt: float = 0.02, his
     P = plant_params(sc)
     m = float(P.MASS0)
     F, N, pending = 0.0, 0.0, 0.0
-    decay = math.exp(-dt / P.ENG_TAU)
     dv_sm = np.zeros(3)
     sent = np.zeros(3)
     hist, events = [], []
     seen = set()
     crew = {}
-    pend, was_act = -1.0, False
-    t_pos2 = -1.0
+    st = SimpleNamespace(pend=-1.0, was_act=False, act=False, t_pos2=-1.0, rr_pps=rr_cdu_pps, rr_acc=0.0,
+                         rr_sign=1, keys=sorted(crew_keys), queue=[], t_key=0.0)
     for key in ("V", "3", "7", "E", "6", "3", "E"):   # V37E63E at scenario time 0 (truth coasts along)
         c.press(key)
         c.run_for(0.04)
@@ -90,43 +100,22 @@ def fly_luminary(sc, rope, padload, t_max: float = 1000.0, dt: float = 0.02, his
         h = c.time - t_agc              # the AGC time this step took: the truth's step
         t_agc = c.time
         k += 1
-        # -- landing radar: answer each read -----------------------------------------------------
-        act = bool(c.C[0o13] & RADAR_ACTIVITY)
-        if act and not was_act:
-            pend = c.time + RADAR_DELAY_S
-        was_act = act
-        if pend >= 0 and c.time >= pend:
-            c.E[RNRAD] = 0
-            c.C[0o13] &= ~RADAR_ACTIVITY
-            c.interrupt(cpu.RADARUPT)
-            pend, was_act = -1.0, False
-        # -- LR antenna: position 1 -> 2 on command, the discretes of channel 33 ---------------------
-        if t_pos2 < 0 and c.channel(0o12) & LR_POS2_CMD:
-            t_pos2 = t + ANTENNA_SLEW_S
-            c.C[0o33] |= LR_POS1                      # leaving position 1
-            events.append((t, "antenna_command_position_2"))
-        if t_pos2 >= 0 and t >= t_pos2 and c.C[0o33] & LR_POS2:
-            c.C[0o33] &= ~LR_POS2
-            events.append((t, "antenna_position_2"))
-        # -- attitude (DEVIATION: follows the DAP's desired CDUs) --------------------------------
-        for i in range(3):
-            err = (int(c.E[CDUXD + i]) - int(c.E[CDUX + i])) & 0o77777
-            err = err - 32768 if err >= 16384 else err
-            lim = max(1, int(ATT_RATE * h / CDU_LSB))
-            n = max(-lim, min(lim, err))
-            if n:
-                c.count(CDUX + i, n)
-        xb = body_x_in_sm(*(_cdu_angle(c.E[CDUX + i]) for i in range(3)))
+        _radar_step(c, st)
+        _crew_and_load_step(c, st, t, h)
+        _antenna_step(c, st, t, events)
+        xb = _attitude_step(c, h)
         # -- engine: THRUST pulses into the DECA, the engine-on discrete -------------------------
         pulses = c.take_pulses().get(THRUST, 0)
         pending += pulses
-        N, pending = deca_step(N, pending, dt, P.FRATE, P.NSAT)
+        N, pending = deca_step(N, pending, h, P.FRATE, P.NSAT)
         on = bool(c.channel(0o11) & ENGINE_ON)
-        F = engine_step(F, N, on, decay, P)
+        F = engine_step(F, N, on, math.exp(-h / P.ENG_TAU), P)
         f_ull = P.ULLAGE_F if (c.channel(5) & ULLAGE_BITS) == ULLAGE_BITS else 0.0
         acc = (F + f_ull) / m * xb
         # -- truth: point-mass Moon, semi-implicit Euler at dt; Kepler's orbit in the coast -------
-        coasting = F == 0.0 and f_ull == 0.0 and not on and pend < 0 and not act
+        # (with the RR CDU load the coast keeps the short step: a 0.1 s step would inject the
+        # increments in 15 ms bursts, and the TC trap would fire)
+        coasting = F == 0.0 and f_ull == 0.0 and not on and st.pend < 0 and not st.act and rr_cdu_pps == 0.0
         if coasting:
             Rk, Vk, ok = kepler(R, V, h, MU_MOON)
             R, V = np.array(Rk, float), np.array(Vk, float)
@@ -137,12 +126,7 @@ def fly_luminary(sc, rope, padload, t_max: float = 1000.0, dt: float = 0.02, his
         m -= (F / P.VEX + f_ull / P.RCS_VEX) * h
         # -- PIPAs: stable-member axes = the platform frame ---------------------------------------
         dv_sm += acc * h
-        want = np.trunc(dv_sm / PIPA_LSB)
-        for i in range(3):
-            n = int(want[i] - sent[i])
-            if n:
-                c.count(PIPAX + i, n)
-                sent[i] += n
+        _pipa_step(c, dv_sm, sent)
         # -- crew, records --------------------------------------------------------------------------
         if coasting or k % 10 == 0:
             face = c.dsky()
@@ -173,6 +157,70 @@ def fly_luminary(sc, rope, padload, t_max: float = 1000.0, dt: float = 0.02, his
     return {"history": hist, "events": events, "alarms": c.alarms(), "restarts": c.restarts(),
             "computer": c, "info": info, "R": R, "V": V, "mass": m,
             "surface": relative_to_site(R, V, S, t, info["TLAND"])}
+
+
+def _radar_step(c, st) -> None:
+    """The landing radar: answer each raising of the activity bit 80 ms later (RNRAD, RADARUPT)."""
+    st.act = bool(c.C[0o13] & RADAR_ACTIVITY)
+    if st.act and not st.was_act:
+        st.pend = c.time + RADAR_DELAY_S
+    st.was_act = st.act
+    if st.pend >= 0 and c.time >= st.pend:
+        c.E[RNRAD] = 0
+        c.C[0o13] &= ~RADAR_ACTIVITY
+        c.interrupt(cpu.RADARUPT)
+        st.pend, st.was_act = -1.0, False
+
+
+def _crew_and_load_step(c, st, t, h) -> None:
+    """The RR CDUs' counter load (alternating in sign) and the crew's scripted keys (0.3 s apart)."""
+    if st.rr_pps > 0.0:
+        st.rr_acc += st.rr_pps * h
+        n = int(st.rr_acc)
+        if n:
+            st.rr_acc -= n
+            st.rr_sign = -st.rr_sign
+            c.count(CDUT, st.rr_sign * n)
+            c.count(CDUS, st.rr_sign * n)
+    while st.keys and t >= st.keys[0][0]:
+        st.queue.extend(parse_keys(st.keys.pop(0)[1]))
+    if st.queue and t >= st.t_key:
+        c.press(st.queue.pop(0))
+        st.t_key = t + 0.3
+
+
+def _antenna_step(c, st, t, events) -> None:
+    """LR antenna: position 1 -> 2 on command, the discretes of channel 33."""
+    if st.t_pos2 < 0 and c.channel(0o12) & LR_POS2_CMD:
+        st.t_pos2 = t + ANTENNA_SLEW_S
+        c.C[0o33] |= LR_POS1                      # leaving position 1
+        events.append((t, "antenna_command_position_2"))
+    if st.t_pos2 >= 0 and t >= st.t_pos2 and c.C[0o33] & LR_POS2:
+        c.C[0o33] &= ~LR_POS2
+        events.append((t, "antenna_position_2"))
+
+
+def _attitude_step(c, h) -> np.ndarray:
+    """DEVIATION(attitude): the CDUs follow the DAP's desired CDUXD/YD/ZD at most ATT_RATE; returns
+    the thrust axis in stable-member axes."""
+    for i in range(3):
+        err = (int(c.E[CDUXD + i]) - int(c.E[CDUX + i])) & 0o77777
+        err = err - 32768 if err >= 16384 else err
+        lim = max(1, int(ATT_RATE * h / CDU_LSB))
+        n = max(-lim, min(lim, err))
+        if n:
+            c.count(CDUX + i, n)
+    return body_x_in_sm(*(_cdu_angle(c.E[CDUX + i]) for i in range(3)))
+
+
+def _pipa_step(c, dv_sm, sent) -> None:
+    """PIPA pulses (1 cm/s) for the non-gravitational velocity change accumulated in dv_sm."""
+    want = np.trunc(dv_sm / PIPA_LSB)
+    for i in range(3):
+        n = int(want[i] - sent[i])
+        if n:
+            c.count(PIPAX + i, n)
+            sent[i] += n
 
 
 def relative_to_site(R, V, S_TLAND, t, TLAND):
