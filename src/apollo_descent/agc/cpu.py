@@ -417,7 +417,10 @@ def counter_step(E, C, S, P, OUT, DL):
             elif w & 0o40000:
                 E[TIME6] = w + 1 if w != 0o77776 else 0o77777
             else:
-                E[TIME6] = w - 1
+                # ones'-complement decrement: +1 - 1 = -0 (the adder's 00001 + 77776), so the rupt
+                # comes "1 DINC after T6 = 77777" and the program finds TIME6 = -0, never +0
+                # (T6-RUPT_PROGRAMS, T6JOBCHK / T6JOB, Luminary 099 p. 1404: +0 is a CCSHOLE, 1103)
+                E[TIME6] = w - 1 if w != 1 else 0o77777
         else:                      # disabled: no 1600 Hz events until channel 13 bit 15 is set
             S[NEXT6] = FAR
     if t >= S[NEXTDN]:
@@ -753,6 +756,11 @@ def run(E, F, C, S, P, OUT, DL, n_mct):
                 elif k12 >= 0o1400:
                     v = sx(E[((E[3] >> 8) & 7) * 256 + (k12 - 0o1400)])
                 elif k12 >= 0o24 and k12 != NEWJOB:
+                    v = sx(E[k12])
+                elif op == 7 and k12 >= 0o20:
+                    # MASK reads an editing register without re-editing it ("MASK CYR # ...
+                    # WITHOUT EDITING CYR", INTERPRETER SHORTV, Luminary 099 p. 1109; the
+                    # interpreter's CALL/ITA dispatch after 15BITADR's MASK CYR relies on it)
                     v = sx(E[k12])
                 else:
                     v = rd(E, F, C, S, k12)
