@@ -153,6 +153,7 @@ from ..world.imu import pipa_read
 from ..world.moon import site_now, terrain_height, truth_obs
 from ..world.radar import (
     ANT_POS2,
+    ANT_SLEWING,
     ANT_T_ALT_IN,
     ANT_T_VEL_IN,
     LAMBDA_BEAM,
@@ -454,7 +455,37 @@ def drain_alarms(OUT, ALQ, AL, nal, t_rel):
     return nal
 
 
+@kernel
+def crew_triggers(REDES, RODC, TAKEOVER, LRCMD):
+    """The crew script's DONE flags (4, n) and its triggers in one array CT (4, n, 2) of (kind,
+    value), rows (redesignations, ROD clicks, V57/V58, takeover); kind -1: no action."""
+    n = max(1, REDES.shape[0], RODC.shape[0], LRCMD.shape[0])
+    DONE = np.zeros((4, n), dtype=np.bool_)
+    DONE[3, 0] = TAKEOVER[0] < 0.0
+    CT = np.full((4, n, 2), -1.0)
+    for j in range(REDES.shape[0]):
+        CT[0, j, 0], CT[0, j, 1] = REDES[j, 0], REDES[j, 1]
+    for j in range(RODC.shape[0]):
+        CT[1, j, 0], CT[1, j, 1] = RODC[j, 0], RODC[j, 1]
+    for j in range(LRCMD.shape[0]):
+        CT[2, j, 0], CT[2, j, 1] = LRCMD[j, 0], LRCMD[j, 1]
+    CT[3, 0, 0], CT[3, 0, 1] = TAKEOVER[0], TAKEOVER[1]
+    return DONE, CT
+
+
 @kernel(inline="always")
+def crew_due(CT, DONE, tt):
+    """True when one of the crew's scripted actions (crew_triggers) fires this DAP cycle: the
+    cheap check every cycle, so that crew_step and its arrays are touched only then."""
+    t_ign, tp64, tterm, alt = tt
+    for r in range(4):
+        for j in range(CT.shape[1]):
+            if not DONE[r, j] and triggered(int(CT[r, j, 0]), CT[r, j, 1], t_ign, tp64, tterm, alt):
+                return True
+    return False
+
+
+@kernel
 def crew_step(REDES, RODC, TAKEOVER, LRCMD, DONE, LS, LRS, IN, OUT, EVQ, EV, nev, tt, obs, mass, F, FRATED):
     """The crew's scripted inputs (sim.loop.Crew), checked every DAP cycle, into the computer's
     counters, keys and switches. tt = (t from ignition, since P64 (-1 before), since the terminal
@@ -483,38 +514,42 @@ def crew_step(REDES, RODC, TAKEOVER, LRCMD, DONE, LS, LRS, IN, OUT, EVQ, EV, nev
 
 
 @kernel
-def radar_reads(RDR, W, R, V, S, S_TLAND, CBPI, ANT, M_NB_A, FLAGS, B_ANT, LRR, LRRV, IN, PIPA, CBP, reads, tk, alt,
-                NORB, geo, DROP, EV, nev, obs, FRATED):
-    """The reads the computer makes before its PIPA read (reads = (altimeter, velocity, first
-    velocity read, mid-sampling read)): the altimeter's counts and discretes into IN, the velocity
-    counts into the computer's read routine, with the data-good events. tk = (t, TIG); geo =
-    (TLAND, OMEGA, R_SITE, XS, HS)."""
+def radar_altimeter(RDR, R, S, S_TLAND, CBPI, ANT, M_NB_A, FLAGS, B_ANT, IN, tk, NORB, geo, DROP, EV, nev, obs,
+                    mass, F, FRATED):
+    """The altimeter read the computer makes before its PIPA read: the counts and discretes into
+    IN, with the data-good event. tk = (t, TIG); geo = (TLAND, OMEGA, R_SITE, XS, HS)."""
     t, TIG = tk
     TLAND, OMEGA, R_SITE, XS, HS = geo
-    alt_read, vel_read, vel_first, vel_mid = reads
     usable = antenna_usable(ANT, RDR, t, t - TIG, DROP)
-    mass = W[W_MASS]
-    F = W[W_F]
-    if alt_read:
-        S[:] = site_now(S_TLAND, t, TLAND, OMEGA)
-        cnt, low, inwin, a_slant = sample_altimeter(R, CBPI, M_NB_A, B_ANT, S, NORB, XS, HS, R_SITE, usable, RDR)
-        t_in, a_valid = acquired(inwin, ANT[ANT_T_ALT_IN], t, RDR.ACQ)
-        ANT[ANT_T_ALT_IN] = t_in
-        if a_valid and FLAGS[0] < 0.5:
-            FLAGS[0] = 1.0
-            nev = record_event(EV, nev, EV_LR_ALT_GOOD, t - TIG, obs, mass, F, a_slant, FRATED)
-        IN[IN_LR_ALT_COUNTS] = cnt
-        IN[IN_LR_ALT_LOW] = 1.0 if low else 0.0
-        IN[IN_LR_ALT_GOOD] = 1.0 if a_valid else 0.0
-    if vel_read:
-        vrel_t = sub(V, cross((0.0, OMEGA, 0.0), R))
-        cnts, inwin = sample_velocity(vrel_t, CBPI, M_NB_A, B_ANT, alt, usable, RDR)
-        t_in, good = acquired(inwin, ANT[ANT_T_VEL_IN], t, RDR.ACQ)
-        ANT[ANT_T_VEL_IN] = t_in
-        lr_read_velocity(LRR, LRRV, PIPA, CBP, cnts, good, vel_first, vel_mid, t)
-        if good and FLAGS[1] < 0.5:
-            FLAGS[1] = 1.0
-            nev = record_event(EV, nev, EV_LR_VEL_GOOD, t - TIG, obs, mass, F, 0.0, FRATED)
+    S[:] = site_now(S_TLAND, t, TLAND, OMEGA)
+    cnt, low, inwin, a_slant = sample_altimeter(R, CBPI, M_NB_A, B_ANT, S, NORB, XS, HS, R_SITE, usable, RDR)
+    t_in, a_valid = acquired(inwin, ANT[ANT_T_ALT_IN], t, RDR.ACQ)
+    ANT[ANT_T_ALT_IN] = t_in
+    if a_valid and FLAGS[0] < 0.5:
+        FLAGS[0] = 1.0
+        nev = record_event(EV, nev, EV_LR_ALT_GOOD, t - TIG, obs, mass, F, a_slant, FRATED)
+    IN[IN_LR_ALT_COUNTS] = cnt
+    IN[IN_LR_ALT_LOW] = 1.0 if low else 0.0
+    IN[IN_LR_ALT_GOOD] = 1.0 if a_valid else 0.0
+    return nev
+
+
+@kernel
+def radar_velocity(RDR, R, V, CBPI, ANT, M_NB_A, FLAGS, B_ANT, LRR, LRRV, PIPA, CBP, reads, tk, alt, DROP, EV, nev,
+                   obs, mass, F, FRATED):
+    """A velocity read (reads = (altimeter, velocity, first velocity read, mid-sampling read)):
+    the counts into the computer's read routine, with the data-good event. tk = (t, TIG, OMEGA)."""
+    t, TIG, OMEGA = tk
+    _alt_read, _vel_read, vel_first, vel_mid = reads
+    usable = antenna_usable(ANT, RDR, t, t - TIG, DROP)
+    vrel_t = sub(V, cross((0.0, OMEGA, 0.0), R))
+    cnts, inwin = sample_velocity(vrel_t, CBPI, M_NB_A, B_ANT, alt, usable, RDR)
+    t_in, good = acquired(inwin, ANT[ANT_T_VEL_IN], t, RDR.ACQ)
+    ANT[ANT_T_VEL_IN] = t_in
+    lr_read_velocity(LRR, LRRV, PIPA, CBP, cnts, good, vel_first, vel_mid, t)
+    if good and FLAGS[1] < 0.5:
+        FLAGS[1] = 1.0
+        nev = record_event(EV, nev, EV_LR_VEL_GOOD, t - TIG, obs, mass, F, 0.0, FRATED)
     return nev
 
 
@@ -713,6 +748,13 @@ def start_truth(P, RDR, FL, t_start, UNFCP):
 
 
 @kernel
+def downlink_info(INFO, DL):
+    """The computer's downlink slots that the flight's INFO keeps (_DL_INFO)."""
+    for j in range(len(_DL_INFO)):
+        INFO[_DL_INFO[j][1]] = DL[_DL_INFO[j][0]]
+
+
+@kernel
 def finish(P, TR, REC, io, st, SIM, geo, tk, landed, counts):
     """The end of a flight: the last history row, the outcome, the site shift, the totals and the
     computer's downlink into INFO. geo = (NORB, ALONG, S0_TLAND, XS, HS); tk = (t, h, TIG);
@@ -748,8 +790,7 @@ def finish(P, TR, REC, io, st, SIM, geo, tk, landed, counts):
     INFO[I_T_END] = t - TIG
     INFO[I_MAX_FORBIDDEN] = W[W_FORBIDDEN]
     downlink_final(st.LRS, io.DL)
-    for j in range(len(_DL_INFO)):
-        INFO[_DL_INFO[j][1]] = io.DL[_DL_INFO[j][0]]
+    downlink_info(INFO, io.DL)
     return nh, nev
 
 
@@ -774,16 +815,14 @@ def fly_kernel(K, P, RDR, PAD, FL, CREW, TERR, REC, io, st):
     NORB = unit(cross(FL.R0, FL.V0))
     ALONG = unit(cross(NORB, unit(FL.S_TLAND)))
     # ---- P63 keyed: the onboard state uplinked (truth plus the navigation errors), the ignition algorithm
-    Rn0 = FL.R0 + FL.DR0
-    Vn0 = FL.V0 + FL.DV0
+    Rn0, Vn0 = FL.R0 + FL.DR0, FL.V0 + FL.DV0
     LP0 = FL.S_TLAND.copy()  # RECONSTRUCTED: the onboard site at TLAND is the true site (no map error)
     opts = (RDR.ENABLED, RDR.LR_PERMIT0, RDR.TERRAIN_MODEL, P.DELAY, P.ROD_DELAY, P.DAP_ALPHA)
     alarm, t_start = lgc_start(st, io, K, Rn0, Vn0, TLAND, LP0, PAD.TGB, PAD.IGN, P.MASS0 + P.MASS_EST_ERR, P.DT_SUB,
                                P.MU, P.OMEGA, opts)
     if alarm != 0:
         nal = record_alarm(AL, nal, alarm, 0.0)
-        for j in range(len(_DL_INFO)):
-            INFO[_DL_INFO[j][1]] = io.DL[_DL_INFO[j][0]]
+        downlink_info(INFO, io.DL)
         INFO[I_MEST] = np.nan
         INFO[I_OUTCOME] = OUT_IGN_FAIL
         return nh, nev, nal, 0
@@ -800,14 +839,11 @@ def fly_kernel(K, P, RDR, PAD, FL, CREW, TERR, REC, io, st):
     W, R, V, thB, rateB, CBPI, Mpl, uT, aI, S, S_TLAND, CARRY, ANT, M_NB_A, FLAGS = TR
     REDES, RODC, TAKEOVER, LRCMD = CREW
     XS, HS = TERR
-    phi0 = FL.IMUERR[4:7].copy()
-    drift = FL.IMUERR[7:10].copy()
-    pipa_bias = FL.IMUERR[0:3].copy()
+    phi0, drift, pipa_bias = FL.IMUERR[4:7].copy(), FL.IMUERR[7:10].copy(), FL.IMUERR[0:3].copy()
     pipa_sf = FL.IMUERR[3]
     B_ANT = beams_antenna(LAMBDA_BEAM, XI)
     SIM = new_sim()
-    DONE = np.zeros((4, max(1, REDES.shape[0], RODC.shape[0], LRCMD.shape[0])), dtype=np.bool_)
-    DONE[3, 0] = TAKEOVER[0] < 0.0
+    DONE, CT = crew_triggers(REDES, RODC, TAKEOVER, LRCMD)
     geo = (TLAND, P.OMEGA, P.R_SITE, XS, HS)
     # the clock: ticks of DT_SUB; DAP every 0.1 s; SERVICER every 2 s; history every DT_HIST
     h = P.DT_SUB
@@ -822,8 +858,7 @@ def fly_kernel(K, P, RDR, PAD, FL, CREW, TERR, REC, io, st):
     near_surface = False
     h_terr = 0.0
     alt = vr = vh = rng = down = crossr = fwd = 0.0
-    landed = False
-    k = 0
+    landed, k = False, 0
     while k <= k_end:
         t = t_start + k * h
         ks = k % n_serv  # ticks since the last SERVICER time (integer divisions are not free)
@@ -851,15 +886,23 @@ def fly_kernel(K, P, RDR, PAD, FL, CREW, TERR, REC, io, st):
             alt = W[W_R_NOW] - P.R_SITE - h_terr
             tt = (t - TIG, t - SIM[N_T_P64] if SIM[N_T_P64] >= 0.0 else -1.0,
                   t - SIM[N_T_TERM0] if SIM[N_T_TERM0] >= 0.0 else -1.0, alt)
-            nev = crew_step(REDES, RODC, TAKEOVER, LRCMD, DONE, LS, LRS, IN, OUT, EVQ, EV, nev, tt,
-                            (alt, vr, vh, rng), W[W_MASS], W[W_F], FR)
+            if crew_due(CT, DONE, tt):
+                nev = crew_step(REDES, RODC, TAKEOVER, LRCMD, DONE, LS, LRS, IN, OUT, EVQ, EV, nev, tt,
+                                (alt, vr, vh, rng), W[W_MASS], W[W_F], FR)
+            elif OUT[OUT_NEV] > 0.0:
+                nev, _ = drain_events(OUT, EVQ, EV, nev, tt[0], (alt, vr, vh, rng), W[W_MASS], W[W_F], FR)
         if RDR.ENABLED > 0.5:
-            antenna_drive(ANT, M_NB_A, RDR, h, t)
+            if ANT[ANT_SLEWING] >= 0.5:  # the antenna moves only while slewing
+                antenna_drive(ANT, M_NB_A, RDR, h, t)
             IN[IN_LR_POS2] = ANT[ANT_POS2]
             reads = lr_read_schedule(LS, ks)
-            if reads[0] or reads[1]:
-                nev = radar_reads(RDR, W, R, V, S, S_TLAND, CBPI, ANT, M_NB_A, FLAGS, B_ANT, LRR, LRRV, IN, PIPA, CBP,
-                                  reads, (t, TIG), alt, NORB, geo, FL.DROP, EV, nev, (alt, vr, vh, rng), FR)
+            if reads[0]:
+                nev = radar_altimeter(RDR, R, S, S_TLAND, CBPI, ANT, M_NB_A, FLAGS, B_ANT, IN, (t, TIG), NORB, geo,
+                                      FL.DROP, EV, nev, (alt, vr, vh, rng), W[W_MASS], W[W_F], FR)
+            if reads[1]:
+                nev = radar_velocity(RDR, R, V, CBPI, ANT, M_NB_A, FLAGS, B_ANT, LRR, LRRV, PIPA, CBP, reads,
+                                     (t, TIG, P.OMEGA), alt, FL.DROP, EV, nev, (alt, vr, vh, rng), W[W_MASS], W[W_F],
+                                     FR)
         if ks == 0:
             servicer_pass(K, P, PAD, st, io, CARRY, R, V, SIM, INFO, k)
             nev, nal, ngl = servicer_after(P, RDR, PAD, OUT, EVQ, ALQ, DL, DLV, TR, REC, SIM, (t, TIG, TLAND), NORB,
