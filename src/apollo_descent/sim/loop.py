@@ -647,31 +647,31 @@ def servicer_pass(K, P, PAD, LGC, IO, CARRY, R, V, SIM, INFO, k):
 
 
 @kernel
-def servicer_after(P, RDR, PAD, OUT, EVQ, ALQ, DL, DLV, TR, REC, SIM, tk, NORB, obs, counts):
+def servicer_after(P, RDR, TGB, TGA, OUT, EVQ, ALQ, DL, DLV, W, R, V, S_TLAND, ANT, EV, AL, INFO, GL, SIM, tk, NORB,
+                   obs, counts):
     """After a SERVICER pass: the computer's events, alarms, downlink and antenna command taken
     into the recording and the world (snapshots, the crew's view of P64 and the terminal phase, a
-    redesignation moving the truth site). tk = (t, TIG, TLAND); counts = (nev, nal, ngl)."""
+    redesignation moving the truth site). Only the arrays it uses are passed (each array argument
+    is reference-counted at every call). tk = (t, TIG, TLAND); counts = (nev, nal, ngl)."""
     t, TIG, TLAND = tk
     nev, nal, ngl = counts
-    mass = TR.W[W_MASS]
-    nev, seen = drain_events(OUT, EVQ, REC.EV, nev, t - TIG, obs, mass, TR.W[W_F], F_RATED)
-    nal = drain_alarms(OUT, ALQ, REC.AL, nal, t - TIG)
+    mass = W[W_MASS]
+    nev, seen = drain_events(OUT, EVQ, EV, nev, t - TIG, obs, mass, W[W_F], F_RATED)
+    nal = drain_alarms(OUT, ALQ, AL, nal, t - TIG)
     if seen & SEEN_THROTTLE_UP:
-        snapshot(REC.INFO, I_SNAP_UP, TR.R, TR.V, site_now(TR.S_TLAND, t, TLAND, P.OMEGA), NORB, P.OMEGA, mass,
-                 t - TIG)
+        snapshot(INFO, I_SNAP_UP, R, V, site_now(S_TLAND, t, TLAND, P.OMEGA), NORB, P.OMEGA, mass, t - TIG)
     if seen & SEEN_P64:
         SIM[N_T_P64] = t
-        snapshot(REC.INFO, I_SNAP_P64, TR.R, TR.V, site_now(TR.S_TLAND, t, TLAND, P.OMEGA), NORB, P.OMEGA, mass,
-                 t - TIG)
+        snapshot(INFO, I_SNAP_P64, R, V, site_now(S_TLAND, t, TLAND, P.OMEGA), NORB, P.OMEGA, mass, t - TIG)
     if seen & SEEN_TERMINAL and SIM[N_T_TERM0] < 0.0:
         SIM[N_T_TERM0] = t
     if seen & SEEN_REDES:
-        move_site(TR.S_TLAND, DLV[DV_SITE_SHIFT], t, TLAND, P)
+        move_site(S_TLAND, DLV[DV_SITE_SHIFT], t, TLAND, P)
     if DL[DL_PASS_NEW] > 0.5:
-        ngl = log_pass(REC.GL, ngl, DL, DLV, PAD.TGB, PAD.TGA, t - TIG)
+        ngl = log_pass(GL, ngl, DL, DLV, TGB, TGA, t - TIG)
     if OUT[OUT_ANT_POS2] > 0.5:
         OUT[OUT_ANT_POS2] = 0.0
-        antenna_command_position2(TR.ANT, RDR)
+        antenna_command_position2(ANT, RDR)
     return nev, nal, ngl
 
 
@@ -805,7 +805,7 @@ def fly_kernel(K, P, RDR, PAD, FL, CREW, TERR, REC, io, st):
     Inside the loop the structures are taken apart into their arrays (binding a NamedTuple of
     arrays counts references to each of them, every time)."""
     np.random.seed(int(RDR.SEED))
-    HIST, EV, AL, INFO = REC.HIST, REC.EV, REC.AL, REC.INFO
+    HIST, EV, AL, INFO, GL = REC
     FR = K.FRATED
     nev, nal, nh, ngl = 0, 0, 0, 0
     for i in range(INFO.shape[0]):
@@ -838,7 +838,7 @@ def fly_kernel(K, P, RDR, PAD, FL, CREW, TERR, REC, io, st):
     IN, PIPA, CBP, ACA, OUT, DAPREF, DL, DLV, EVQ, ALQ = io
     W, R, V, thB, rateB, CBPI, Mpl, uT, aI, S, S_TLAND, CARRY, ANT, M_NB_A, FLAGS = TR
     REDES, RODC, TAKEOVER, LRCMD = CREW
-    XS, HS = TERR
+    XS, HS, TGB, TGA, DROP = TERR.XS, TERR.HS, PAD.TGB, PAD.TGA, FL.DROP
     phi0, drift, pipa_bias = FL.IMUERR[4:7].copy(), FL.IMUERR[7:10].copy(), FL.IMUERR[0:3].copy()
     pipa_sf = FL.IMUERR[3]
     B_ANT = beams_antenna(LAMBDA_BEAM, XI)
@@ -898,15 +898,15 @@ def fly_kernel(K, P, RDR, PAD, FL, CREW, TERR, REC, io, st):
             reads = lr_read_schedule(LS, ks)
             if reads[0]:
                 nev = radar_altimeter(RDR, R, S, S_TLAND, CBPI, ANT, M_NB_A, FLAGS, B_ANT, IN, (t, TIG), NORB, geo,
-                                      FL.DROP, EV, nev, (alt, vr, vh, rng), W[W_MASS], W[W_F], FR)
+                                      DROP, EV, nev, (alt, vr, vh, rng), W[W_MASS], W[W_F], FR)
             if reads[1]:
                 nev = radar_velocity(RDR, R, V, CBPI, ANT, M_NB_A, FLAGS, B_ANT, LRR, LRRV, PIPA, CBP, reads,
-                                     (t, TIG, P.OMEGA), alt, FL.DROP, EV, nev, (alt, vr, vh, rng), W[W_MASS], W[W_F],
+                                     (t, TIG, P.OMEGA), alt, DROP, EV, nev, (alt, vr, vh, rng), W[W_MASS], W[W_F],
                                      FR)
         if ks == 0:
             servicer_pass(K, P, PAD, st, io, CARRY, R, V, SIM, INFO, k)
-            nev, nal, ngl = servicer_after(P, RDR, PAD, OUT, EVQ, ALQ, DL, DLV, TR, REC, SIM, (t, TIG, TLAND), NORB,
-                                           (alt, vr, vh, rng), (nev, nal, ngl))
+            nev, nal, ngl = servicer_after(P, RDR, TGB, TGA, OUT, EVQ, ALQ, DL, DLV, W, R, V, S_TLAND, ANT, EV, AL,
+                                           INFO, GL, SIM, (t, TIG, TLAND), NORB, (alt, vr, vh, rng), (nev, nal, ngl))
         if k == OUT[OUT_WAKE]:
             lgc_timers(LS, LV, LM, IN, PIPA, CBP, OUT, DL, ALQ, K, k)
         if OUT[OUT_NAL] > 0.0:
