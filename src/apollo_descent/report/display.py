@@ -4,17 +4,15 @@ numbers, units, the event timeline in one line each), an HTML table for notebook
 from __future__ import annotations
 
 import html
-import math
+
+from .style import finite
 
 PLOT_KINDS = ("profile", "thrust", "altitude_rate", "attitude", "propellant", "radar", "navigation")
 
 
 def _f(x, fmt="{:.1f}") -> str:
-    try:
-        v = float(x)
-    except (TypeError, ValueError):
-        return "n/a"
-    if not math.isfinite(v):
+    v = finite(x)
+    if v is None:
         return "n/a"
     v = 0.0 if abs(v) < 0.5 * 10 ** -_decimals(fmt) else v  # no "-0.0"
     return fmt.format(v)
@@ -27,11 +25,8 @@ def _decimals(fmt: str) -> int:
 
 def _dist(x) -> str:
     """A distance: metres below 10 km, kilometres above ('1466.2 km', not '1466157.4 m')."""
-    try:
-        v = float(x)
-    except (TypeError, ValueError):
-        return "n/a"
-    if not math.isfinite(v):
+    v = finite(x)
+    if v is None:
         return "n/a"
     return f"{v / 1000.0:.1f} km" if abs(v) >= 10_000.0 else f"{_f(v)} m"
 

@@ -15,6 +15,7 @@ import time
 from pathlib import Path
 
 from .. import __version__
+from .style import finite
 
 RESULT_FILE = "result.json"
 
@@ -53,11 +54,8 @@ def esc(x) -> str:
 
 
 def _num(x, fmt="{:.1f}", unit="") -> str:
-    try:
-        v = float(x)
-    except (TypeError, ValueError):
-        return "n/a"
-    if not math.isfinite(v):
+    v = finite(x)
+    if v is None:
         return "n/a"
     text = fmt.format(v)
     text = text[1:] if text.startswith("-") and not text.strip("-0.") else text  # never "-0.0"
@@ -78,22 +76,16 @@ def _len(x) -> str:
 
 
 def _speed(x) -> str:
-    try:
-        v = float(x)
-    except (TypeError, ValueError):
-        return "n/a"
-    if not math.isfinite(v):
+    v = finite(x)
+    if v is None:
         return "n/a"
     v = 0.0 if abs(v) < 0.005 else v
     return f"{v:.1f} m/s ({v / 0.3048:.0f} ft/s)" if abs(v) >= 100.0 else f"{v:.2f} m/s ({v / 0.3048:.1f} ft/s)"
 
 
 def _kg(x) -> str:
-    try:
-        v = float(x)
-    except (TypeError, ValueError):
-        return "n/a"
-    if not math.isfinite(v):
+    v = finite(x)
+    if v is None:
         return "n/a"
     return f"{v:,.0f} kg ({v / 0.45359237:,.0f} lb)".replace(",", "\u2009")
 

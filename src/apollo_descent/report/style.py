@@ -98,13 +98,19 @@ def decimate_indices(n: int, keep=(), max_points: int = MAX_POINTS) -> np.ndarra
     return np.unique(np.concatenate(parts))
 
 
+def finite(x) -> float | None:
+    """``x`` as a float, or None when it is not a finite number (shown as 'n/a', never as NaN)."""
+    try:
+        v = float(x)
+    except (TypeError, ValueError):
+        return None
+    return v if np.isfinite(v) else None
+
+
 def si_feet(meters, digits: int | None = None) -> str:
     """A length in SI with a sensible unit and precision, and feet beside: '1 466 km (4 810 000 ft)'."""
-    try:
-        v = float(meters)
-    except (TypeError, ValueError):
-        return "n/a"
-    if not np.isfinite(v):
+    v = finite(meters)
+    if v is None:
         return "n/a"
     v = v + 0.0  # no "-0.00 m"
     if abs(v) < 0.005:
