@@ -138,43 +138,45 @@ def parse_binsource(text: str, name: str = "rope") -> np.ndarray:
 
 def load_rope(path) -> np.ndarray:
     """Read and check a ``.binsource`` file (see :func:`parse_binsource`)."""
-    p = Path(path)
-    try:
-        text = p.read_text(encoding="latin-1")
-    except OSError as exc:
-        raise RopeError(f"{p}: cannot read the rope ({exc.strerror or exc})") from None
-    return parse_binsource(text, str(p))
+    return parse_binsource(_read(path, "the rope"), str(path))
+
+
+PADLOAD_LINE = "'LMPAD <octal address 0-3777> <octal word 0-77777>'"
 
 
 def parse_padload(text: str, name: str = "padload") -> list[tuple[int, int]]:
-    """``LMPAD <octal address> <octal word>`` lines -> [(flat erasable address, word)]."""
+    """``LMPAD <octal address> <octal word>`` lines (``#``/``;`` comments) -> [(flat erasable
+    address, word)], in file order. The one reader of the pad-load format: the emulator's cold start
+    and the ground's decoder (``ground/padload.py``) both use it."""
     out = []
     for lineno, raw in enumerate(text.splitlines(), 1):
         line = raw.split("#", 1)[0].split(";", 1)[0].strip()
         if not line:
             continue
         parts = line.split()
-        if len(parts) != 3 or parts[0].upper() not in ("LMPAD", "CMPAD"):
-            raise RopeError(f"{name}: line {lineno}: {line!r} is not 'LMPAD <octal address> <octal word>'")
         try:
+            if len(parts) != 3 or parts[0].upper() != "LMPAD":
+                raise ValueError
             addr, word = int(parts[1], 8), int(parts[2], 8)
+            if not (0 <= addr < ERASABLE_WORDS and 0 <= word <= 0o77777):
+                raise ValueError
         except ValueError:
-            raise RopeError(f"{name}: line {lineno}: {line!r}: address and word must be octal") from None
-        if not 0 <= addr < ERASABLE_WORDS:
-            raise RopeError(f"{name}: line {lineno}: address {parts[1]} is outside erasable 0000-3777")
-        if not 0 <= word <= 0o77777:
-            raise RopeError(f"{name}: line {lineno}: word {parts[2]} is more than 15 bits")
+            raise RopeError(f"{name}: line {lineno}: {line!r} is not {PADLOAD_LINE}") from None
         out.append((addr, word))
     return out
 
 
 def load_padload(path) -> list[tuple[int, int]]:
-    p = Path(path)
+    """Read and check a pad-load file (see :func:`parse_padload`)."""
+    return parse_padload(_read(path, "the pad load"), str(path))
+
+
+def _read(path, what: str) -> str:
+    """The text of a rope or pad-load file, or a one-line RopeError naming it."""
     try:
-        text = p.read_text(encoding="latin-1")
+        return Path(path).read_text(encoding="latin-1")
     except OSError as exc:
-        raise RopeError(f"{p}: cannot read the pad load ({exc.strerror or exc})") from None
-    return parse_padload(text, str(p))
+        raise RopeError(f"{path}: cannot read {what} ({exc.strerror or exc})") from None
 
 
 ROPE_NAMES = {"luminary099": "Luminary099.binsource", "luminary116": "Luminary116.binsource",

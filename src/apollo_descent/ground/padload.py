@@ -161,29 +161,13 @@ def ones(w: int) -> int:
 
 
 def read_padload(path) -> dict[int, int]:
-    """``{address: word}`` of an ``LMPAD <octal address> <octal word>`` file (one-line errors)."""
-    p = Path(path)
-    try:
-        text = p.read_text()
-    except OSError as e:
-        raise InputError(f"padload: cannot read {str(p)!r}: {e.strerror or e}") from None
-    words: dict[int, int] = {}
-    for n, line in enumerate(text.splitlines(), 1):
-        parts = line.split()
-        if not parts:
-            continue
-        try:
-            if len(parts) != 3 or parts[0] != "LMPAD":
-                raise ValueError
-            a, w = int(parts[1], 8), int(parts[2], 8)
-            if not (0 <= a <= 0o3777 and 0 <= w <= 0o77777):
-                raise ValueError
-        except ValueError:
-            raise InputError(f"padload: {p.name} line {n}: {line.strip()!r} is not "
-                             "'LMPAD <octal address 0-3777> <octal word 0-77777>'") from None
-        words[a] = w
+    """``{address: word}`` of an ``LMPAD <octal address> <octal word>`` file (one-line errors; the
+    reader is the emulator's, :func:`apollo_descent.agc.rope.load_padload`)."""
+    from ..agc.rope import load_padload
+
+    words = dict(load_padload(path))
     if not words:
-        raise InputError(f"padload: {p.name} has no LMPAD lines")
+        raise InputError(f"padload: {Path(path).name} has no LMPAD lines")
     return words
 
 
