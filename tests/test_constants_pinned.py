@@ -94,8 +94,13 @@ COMMON = {
     "LRWH": (0.35, "PAD11 3421"),
     "DELQFIX": (200.0 * FT, "PAD11 2520 / NASSP A11-13: 200 ft"),
     "LRVF": (200.0 * FT, "PAD11 2527: 200 ft/s"),
-    "LRWV": (0.30, "PAD11 2530-32"),
-    "LRWVF": (0.20, "PAD11 2533-35"),
+    "LRWVZ": (0.30, "PAD11 2530 LRWVZ"),
+    "LRWVY": (0.30, "PAD11 2531 LRWVY"),
+    "LRWVX": (0.30, "PAD11 2532 LRWVX"),
+    "LRWVFZ": (0.20, "PAD11 2533 LRWVFZ"),
+    "LRWVFY": (0.20, "PAD11 2534 LRWVFY"),
+    "LRWVFX": (0.20, "PAD11 2535 LRWVFX"),
+    "LRV_DT": (0.08, "L099/L210 radar read cycle 80 ms (RV §5: sampling every 80 ms)"),
     "LRWVFF": (0.10, "PAD11 2536"),
     "HSCAL": (0.32888, "L099 HSCAL 1.079 ft/bit"),
     "VXSCAL": (-0.196291, "L099 VXSCAL 0.644 ft/s/bit, sign reversed (RV §5.2)"),
@@ -131,6 +136,9 @@ PINS = {
         "LRALPHA2": (6.0 * DEG, "RV §5.2 nominal alpha 6 deg"),
         "LRBETA2": (0.0, "RV §5.2 0 deg in position 2"),
         "HLROFF": (50.0 * FT, "L210 / RV §5.2 table 50FT: LR incorporation off below 50 ft"),
+        "LRV_SAME_PASS": (1.0, "RECON: R-695 silent; L210 R12READ, velocity used in the same pass"),
+        "LRV_T0": (-0.20, "L210 READACCS: R12 0.25 s before the PIPA read, first read done 0.2 s before"),
+        "LRV_GAP": (0.08, "L210 R12READ: 2 V reads, the altitude read, 3 V reads"),
     },
     "luminary099": {
         **COMMON,
@@ -155,6 +163,9 @@ PINS = {
         "LRALPHA2": (5.82 * DEG, "PAD11 2524: 5.82 deg"),
         "LRBETA2": (0.044 * DEG, "PAD11 2525: 0.044 deg"),
         "HLROFF": (0.0, "L099: no cut-off, updates continue to touchdown"),
+        "LRV_SAME_PASS": (0.0, "L099 LRVJOB after SERVICER, VELDABIT: used on the next pass via V_U"),
+        "LRV_T0": (0.12, "RECON (spec control_and_radar §7.8): reads 0.12-0.44 s after the PIPA read"),
+        "LRV_GAP": (0.0, "L099: five velocity reads in a row"),
     },
 }
 
@@ -195,6 +206,9 @@ DERIVED = {
         "LRALPHA2": (6.0 * DEG, "L210: 6 deg"),
         "LRBETA2": (0.0, "L210: 0 deg"),
         "HLROFF": (15.24, "L210 HLROFF 50 ft"),
+        "LRV_SAME_PASS": (1.0, "L210 READACCS R12READ; VELUPDAT after R12THRU? with V1S and XNBPIP"),
+        "LRV_T0": (-0.20, "L210 R12 0.25 s before READACCS, 2 V reads before PIPTIME"),
+        "LRV_GAP": (0.08, "L210 the altitude read between the 2nd and 3rd V reads"),
     }),
     "luminary178": ("luminary210", {
         "DELQFIX": (152.4, "PAD14 DELQFIX; missions.md 152.4 m (RECONSTRUCTED: no L178 listing, the load "

@@ -217,9 +217,10 @@ def test_lag_tau_mass_and_weights():
     assert sc["vehicle.mass_estimate_error"] == pytest.approx(100.0)
     with pytest.raises(InputError, match="LAG/TAU as the pad stores it"):
         _sc({"LAG_TAU": 0.62 / 0.41333 * 1.0 + 0.5})
-    assert _sc({"LRWVX": 0.25, "LRWVY": 0.25, "LRWVZ": 0.25}).K.LRWV == 0.25
-    with pytest.raises(InputError, match="one weight for the X, Y and Z beams"):
-        _sc({"LRWVX": 0.3, "LRWVY": 0.2})
+    K = _sc({"LRWVX": 0.4, "LRWVY": 0.7, "LRWVZ": 0.6, "LRWVFX": 0.1, "LRWVFZ": 0.3}).K  # unequal, as Apollo 10's
+    assert (K.LRWVX, K.LRWVY, K.LRWVZ, K.LRWVFX, K.LRWVFY, K.LRWVFZ) == (0.4, 0.7, 0.6, 0.1, 0.2, 0.3)
+    with pytest.raises(InputError, match="differs from another pad word"):
+        _sc({"LAG_TAU": 0.41333, "LAG/TAU": 0.23333})
     with pytest.raises(InputError, match="pad.NOSUCH: unknown pad word"):
         _sc({"NOSUCH": 1})
     with pytest.raises(InputError, match="pulses"):

@@ -89,6 +89,31 @@ def test_velocity_weights_spec_typical_values():
     assert lr_velocity_weight(0, 700.0, False, K) == 0.0
 
 
+def test_velocity_weights_per_axis_pad_words():
+    """[L099/L210 VELUPDAT] INDEX VSELECT* MP LRWVZ / CA LRWVFZ: each antenna axis has its own pad weights
+    (Apollo 10's load: 0.7 / 0.7 / 0.4); axis 0 = X, 1 = Y, 2 = Z."""
+    K = LUMINARY099._replace(LRWVX=0.4, LRWVY=0.7, LRWVZ=0.6, LRWVFX=0.1, LRWVFY=0.15, LRWVFZ=0.25)
+    f = 1.0 - 400.0 / K.LRVMAX
+    assert [lr_velocity_weight(a, 400.0, False, K) for a in range(3)] == pytest.approx([0.4 * f, 0.7 * f, 0.6 * f])
+    assert [lr_velocity_weight(a, 50.0, False, K) for a in range(3)] == pytest.approx([0.1, 0.15, 0.25])
+    assert [lr_velocity_weight(a, 50.0, True, K) for a in range(3)] == pytest.approx([K.LRWVFF] * 3)
+
+
+def test_velocity_weight_uses_the_inertial_speed():
+    """[L099/L210 VELUPDAT] the weight compares ABVEL = ABVAL(V1S) (inertial, MUNRVG) with LRVF/LRVMAX; the
+    reasonableness test uses the surface-relative speed. At 605 m/s inertial and 601 m/s relative to the
+    surface (LRVMAX 609.6 m/s) the weight is WV (1 - 605/609.6), not WV (1 - 601/609.6)."""
+    K = LUMINARY099
+    beam = np.array([0.0, 0.0, 1.0])
+    Vrel = np.array([0.0, 0.0, 601.0])
+    meas = 5 * (602.0 / K.VZSCAL)
+    _, dV, acc, W = lr_velocity_update(Vrel, Vrel, meas, 2, beam, False, True, 605.0, K)
+    assert acc and dV == pytest.approx(1.0, abs=1e-9)
+    assert W == pytest.approx(K.LRWVZ * (1.0 - 605.0 / K.LRVMAX), rel=1e-12)
+    _, _, _, W0 = lr_velocity_update(Vrel, Vrel, meas, 2, beam, False, True, 612.0, K)
+    assert W0 == 0.0  # inertial speed above LRVMAX: no weight, although the surface speed is below it
+
+
 def test_altitude_update_moves_state_toward_radar():
     R = np.array([1735418.0 + 2000.0, 0.0, 0.0])
     HB = np.array([-1.0, 0.0, 0.0])
@@ -120,11 +145,11 @@ def test_velocity_update_and_test():
     beam = np.array([0.0, 0.0, 1.0])
     # the radar reads 1 m/s more along +Z: five samples summed, in counts of VZSCAL
     meas = 5 * (151.0 / K.VZSCAL)
-    Vn, dV, acc, W = lr_velocity_update(V, V, meas, 2, beam, False, True, K)
+    Vn, dV, acc, W = lr_velocity_update(V, V, meas, 2, beam, False, True, np.linalg.norm(V), K)
     assert acc and dV == pytest.approx(1.0, abs=1e-9)
     assert Vn[2] - V[2] == pytest.approx(W * 1.0)
     wild = 5 * (180.0 / K.VZSCAL)  # 30 m/s off: beyond 2.286 + |V|/8 = 21.7 m/s
-    Vn, dV, acc, W = lr_velocity_update(V, V, wild, 2, beam, False, True, K)
+    Vn, dV, acc, W = lr_velocity_update(V, V, wild, 2, beam, False, True, np.linalg.norm(V), K)
     assert not acc and np.array_equal(Vn, V)
 
 

@@ -12,15 +12,23 @@ import pytest
 
 from apollo_descent.lgc import interface as ci
 from apollo_descent.lgc import memory as mm
-from apollo_descent.lgc.constants import LUMINARY099
+from apollo_descent.lgc.constants import CONSTANT_SETS, LUMINARY099
 from apollo_descent.lgc.navigation import (
     LR_ALARM523,
+    LR_DV,
     LR_NOREAD,
+    LR_PERMIT,
     LR_POS2,
     LR_POSTHG,
     LR_READLR,
+    LR_STIL_V,
+    LR_VSELECT,
+    LR_WV,
     lr_beams_nb,
+    lr_read_at,
     lr_read_schedule,
+    lr_read_setup,
+    lr_read_time,
     lr_read_velocity,
     r12,
 )
@@ -48,8 +56,8 @@ def _computer(phase=63.0, program=None):
     io.OUT[ci.OUT_PROGRAM] = phase if program is None else program
     st.S[mm.S_N_SERV] = round(2.0 / H)
     st.S[mm.S_N_DAP] = round(0.1 / H)
-    st.S[mm.S_S80] = max(1, round(0.08 / H))
     st.S[mm.S_SALT] = round(0.04 / H)
+    lr_read_setup(st.S, K, H)
     st.S[mm.S_MU] = 4.902778e12
     st.V[mm.V_WM] = (0.0, 2.66169947e-6, 0.0)
     st.S[mm.S_K_OUT] = st.S[mm.S_K_ROD] = st.S[mm.S_K_ROD_OUT] = -1.0  # no timed task (as lgc_start)
@@ -159,16 +167,89 @@ def test_dap_holds_the_attitude_before_throttle_up():
     assert np.all(io.DAPREF[ci.REF_RATES] == 0.0)
 
 
-def test_radar_read_schedule_five_velocity_reads_one_altimeter_read():
-    """Velocity read every 80 ms, five per pass, the last at the PIPA read; the altimeter 40 ms before it."""
+def _read_times(K, h):
+    """(tick of the pass, nominal time of each velocity read relative to its PIPA read) over one 2 s pass."""
     st, _ = _computer()
+    st.S[mm.S_N_SERV] = round(2.0 / h)
+    st.S[mm.S_SALT] = round(0.04 / h)
+    lr_read_setup(st.S, K, h)
     n = int(st.S[mm.S_N_SERV])
-    reads = [(ks, *lr_read_schedule(st.S, ks)) for ks in range(n)]
-    vel = [ks for ks, a, v, f, m in reads if v]
-    assert sorted(vel) == [0, n - 8, n - 6, n - 4, n - 2]  # 0.4, 0.3, 0.2, 0.1 s before and at the read
-    assert [ks for ks, a, v, f, m in reads if a] == [n - 1]
-    assert [ks for ks, a, v, f, m in reads if f] == [n - 8]
-    assert [ks for ks, a, v, f, m in reads if m] == [n - 4]
+    out, alt = [], []
+    for ks in range(n):
+        a, lo, hi = lr_read_schedule(st.S, ks)
+        if a:
+            alt.append(ks)
+        for j in range(lo, hi):
+            dt, first, mid = lr_read_at(st.S, j)
+            tick = ks * h if (ks * h < 1.0 or K.LRV_SAME_PASS < 0.5) else ks * h - 2.0  # before the PIPA read
+            out.append((j, tick + dt, first, mid))
+    return sorted(out, key=lambda r: r[1]), alt, n
+
+
+@pytest.mark.parametrize("h", [0.1, 0.05, 0.025, 0.02, 0.01])
+def test_radar_read_times_are_the_programs_not_the_substeps(h):
+    """Luminary 099 (LRVJOB after the pass): five reads 80 ms apart, 0.12-0.44 s after the PIPA read, the
+    mid one keeping t_U; Luminary 210 (R12READ 0.25 s before READACCS): 2 reads, the altimeter, 3 reads,
+    centred on the PIPA read. The same read times for every truth substep."""
+    want = {"luminary099": [0.12, 0.20, 0.28, 0.36, 0.44], "luminary116": [0.12, 0.20, 0.28, 0.36, 0.44],
+            "luminary210": [-0.20, -0.12, 0.04, 0.12, 0.20], "luminary178": [-0.20, -0.12, 0.04, 0.12, 0.20],
+            "r695": [-0.20, -0.12, 0.04, 0.12, 0.20]}
+    assert set(want) == set(CONSTANT_SETS)
+    for name, times in want.items():
+        Kc = CONSTANT_SETS[name]
+        assert [lr_read_time(Kc, j) for j in range(5)] == pytest.approx(times, abs=1e-12)
+        reads, alt, n = _read_times(Kc, h)
+        assert [j for j, *_ in reads] == [0, 1, 2, 3, 4], name  # each read once per pass, in time order
+        assert [t for _, t, _, _ in reads] == pytest.approx(times, abs=1e-9), (name, h)
+        assert [f for _, _, f, _ in reads] == [True, False, False, False, False]
+        assert [m for *_, m in reads] == [False, False, Kc.LRV_SAME_PASS < 0.5, False, False]
+        assert alt == [(n - round(0.04 / h)) % n]  # 40 ms before the PIPA read (at it when h = 0.1 s)
+
+
+def test_l099_reads_follow_the_pipa_read_and_l210_reads_surround_it():
+    """The L099 reads are never taken at the tick that closes a pass (the PIPA tick, before the SERVICER
+    pass): they belong to the next pass. The L210 reads after the PIPA read are taken at the PIPA tick."""
+    st, _ = _computer()
+    lr_read_setup(st.S, CONSTANT_SETS["luminary099"], 0.05)
+    assert lr_read_schedule(st.S, 0)[1:] == (5, 5)
+    assert [int(st.S[mm.S_LRV_KS + j]) for j in range(5)] == [2, 4, 5, 7, 8]
+    lr_read_setup(st.S, CONSTANT_SETS["luminary210"], 0.05)
+    assert lr_read_schedule(st.S, 0)[1:] == (2, 5)
+    assert [int(st.S[mm.S_LRV_KS + j]) for j in range(2)] == [36, 37]
+
+
+@pytest.mark.parametrize("name", ["luminary099", "luminary210"])
+def test_velocity_update_compares_l099_with_v_u_and_l210_with_this_pass(name):
+    """VELUPDAT: L099 compares the previous pass's reads with V_U = V(t_N-1) + DV_pipa(t_U) + g (t_U - t_N-1)
+    at the CDUs of t_U; L210 compares this pass's reads with this pass's V1S at the PIPA-time CDUs. Both
+    subtract the Moon's rotation and weight with the inertial |V1S|."""
+    Kc = CONSTANT_SETS[name]
+    st, io = _computer(phase=63.0)
+    lr_read_setup(st.S, Kc, H)
+    st.V[mm.V_RN] = (1738e3 + 3000.0, 0.0, 0.0)
+    st.V[mm.V_LP] = (1738e3, 0.0, 0.0)
+    st.V[mm.V_VN] = (-30.0, 0.0, 150.0)
+    st.M[mm.M_CBP_PIP] = np.eye(3)
+    st.LRB[:] = lr_beams_nb(False, Kc)
+    for slot, x in ((LR_READLR, 1.0), (LR_POSTHG, 1.0), (LR_PERMIT, 1.0), (LR_STIL_V, 0.0), (LR_VSELECT, 0.0)):
+        st.LRS[slot] = x
+    st.LRR[mm.LRR_VN], st.LRR[mm.LRR_ALLGOOD] = 5.0, 1.0
+    st.LRR[mm.LRR_T_PREV], st.LRR[mm.LRR_T_U] = 98.0, 98.25
+    st.LRRV[mm.LRRV_VPREV] = (-31.0, 0.0, 155.0)
+    st.LRRV[mm.LRRV_GPREV] = (-1.6, 0.0, 0.0)
+    st.LRRV[mm.LRRV_DVU] = (0.5, 0.0, -1.0)
+    st.LRRV[mm.LRRV_CBP_U:mm.LRRV_CBP_U + 3] = np.eye(3)
+    V1S = st.V[mm.V_VN].copy()
+    if Kc.LRV_SAME_PASS > 0.5:
+        VU = V1S
+    else:
+        VU = st.LRRV[mm.LRRV_VPREV] + st.LRRV[mm.LRRV_DVU] + 0.25 * st.LRRV[mm.LRRV_GPREV]
+    vrel = VU - np.cross(st.V[mm.V_WM], st.V[mm.V_RN])
+    st.LRRV[mm.LRRV_VSUM, 0] = 5.0 * (vrel @ st.LRB[1] + 1.0) / Kc.VXSCAL  # the radar: 1 m/s more along X
+    r12(*st, io.IN, io.OUT, io.DL, io.EVQ, io.ALQ, Kc, np.zeros(0), np.zeros(0), 100.0)
+    assert st.LRS[LR_DV] == pytest.approx(1.0, abs=1e-9)
+    assert st.LRS[LR_WV] == pytest.approx(Kc.LRWVX * (1.0 - np.linalg.norm(V1S) / Kc.LRVMAX), rel=1e-12)
+    assert st.V[mm.V_VN] == pytest.approx(V1S + st.LRS[LR_WV] * st.LRS[LR_DV] * st.LRB[1], abs=1e-12)
 
 
 def test_velocity_reads_sum_counts_and_keep_the_mid_sample():

@@ -109,8 +109,12 @@ class LGCConstants(NamedTuple):
     ALT_TEST_DIV: float  # the test allows DELQFIX + HCALC/ALT_TEST_DIV (8 in L099, 4 in L210)
     LRVMAX: float  # m/s, velocity weight zero above this speed
     LRVF: float  # m/s, constant weight below this speed
-    LRWV: float  # velocity weight scale (each axis)
-    LRWVF: float  # velocity weight below LRVF
+    LRWVZ: float  # velocity weight scale of the Z antenna axis (pad LRWVZ; L099 VELUPDAT indexes it by VSELECT)
+    LRWVY: float  # same, Y axis
+    LRWVX: float  # same, X axis
+    LRWVFZ: float  # velocity weight below LRVF, Z axis (pad LRWVFZ)
+    LRWVFY: float
+    LRWVFX: float
     LRWVFF: float  # velocity weight in P65/P66
     VELTEST_BASE: float  # m/s, base of the velocity reasonableness test (L099 7.5 ft/s; L210 VELBIAS)
     HSCAL: float  # m per low-scale altitude count
@@ -125,6 +129,13 @@ class LGCConstants(NamedTuple):
     STILBAD: float  # good readings to discard after bad data (2 readings = 4 s)
     POS2_TIMEOUT: float  # s, alarm 523 if position 2 is not reached in this time
     HLROFF: float  # m, LR incorporation off below this altitude (L131+); 0 = never (L099)
+    # ---- the velocity read's timing (spec control_and_radar.md §7.1, §7.4 "L210 form") -------------------
+    LRV_SAME_PASS: float  # 1.0: L210 R12READ, reads around the PIPA read, used in this pass against this pass's
+    #                       state and PIPA-time CDUs; 0.0: L099 LRVJOB, reads after the PIPA read, used on the
+    #                       next pass against V_U (the state carried to the mid-read time)
+    LRV_T0: float  # s, first of the five velocity reads relative to the PIPA read
+    LRV_DT: float  # s, between velocity reads (the radar read cycle)
+    LRV_GAP: float  # s, extra gap before the third velocity read (L210: the altimeter read between them)
 
 
 _COMMON = dict(
@@ -186,7 +197,8 @@ _COMMON = dict(
     LRWH=0.35,  # [PAD11]
     DELQFIX=60.96,  # m [NASSP] Apollo 11-13 (200 ft)
     LRVF=60.96,  # m/s [PAD11] 200 ft/s
-    LRWV=0.3, LRWVF=0.2, LRWVFF=0.1,  # [PAD11]
+    LRWVZ=0.3, LRWVY=0.3, LRWVX=0.3, LRWVFZ=0.2, LRWVFY=0.2, LRWVFX=0.2, LRWVFF=0.1,  # [PAD11] 2530-2536
+    LRV_DT=0.08,  # s [L099/L210] the radar read routine's 80 ms cycle (reference_values.md §5)
     HSCAL=0.32888,  # m/count [L099 HSCAL 1.079 ft]
     VXSCAL=-0.196291, VYSCAL=0.369418, VZSCAL=0.264201,  # m/s per count [L099 CONTROLLED_CONSTANTS]
     RPCRTIME=62.0,  # s [PAD11]
@@ -219,6 +231,11 @@ R695 = LGCConstants(
     VELTEST_BASE=0.762,  # m/s [L210 VELBIAS pad load]
     LRALPHA=6.0 * DEG, LRBETA1=24.0 * DEG, LRALPHA2=6.0 * DEG, LRBETA2=0.0,  # [L069PAD/NASSP] nominal
     HLROFF=15.24,  # m [TIND; L210] LR incorporation off below 50 ft
+    # RECONSTRUCTED: R-695 does not describe the radar reads; the later program it describes is used, Luminary
+    # 210's R12READ (READACCS: "CALL R12 0.25 SEC PRIOR TO NEXT READACCS ... 2 VELOCITY AND 1 ALTITUDE READINGS
+    # BEFORE PIPTIME, 3 V AFTER"; VELUPDAT compares V1S - VSURFACE with XNBPIP in the same pass after R12THRU?).
+    # Read times -0.20, -0.12, (altimeter -0.04), +0.04, +0.12, +0.20 s: the 80 ms cycle centred on the PIPA read.
+    LRV_SAME_PASS=1.0, LRV_T0=-0.20, LRV_GAP=0.08,
     **_COMMON,
 )
 
@@ -243,6 +260,11 @@ LUMINARY099 = LGCConstants(
     VELTEST_BASE=2.286,  # m/s [L099] 7.5 ft/s
     LRALPHA=5.88 * DEG, LRBETA1=23.95 * DEG, LRALPHA2=5.82 * DEG, LRBETA2=0.044 * DEG,  # [PAD11] LM-5
     HLROFF=0.0,  # [L099] no cut-off: updates continue to touchdown
+    # [L099 SERVICER] VALTCHK starts LRVJOB after the pass; LRVJOB reads 5 samples "ABOUT 500 MS" with the RDGIMS
+    # task (CDUs, PIPAs, time) at 170MS; VELDABIT makes VELUPDAT use them on the next pass via V_U.
+    # RECONSTRUCTED: the first read 0.12 s after the PIPA read (the SERVICER's run time before VALTCHK), so reads
+    # at 0.12-0.44 s and the mid read near RDGIMS' 0.27 s (spec control_and_radar.md §7.8).
+    LRV_SAME_PASS=0.0, LRV_T0=0.12, LRV_GAP=0.0,
     **_COMMON,
 )
 
@@ -262,7 +284,8 @@ LUMINARY116 = LUMINARY099._replace(
     LRVMAX=609.4,  # m/s [PAD12] LRVMAX 01414 = 780 x 2^-7 m/cs; missions.md 609.4 m/s
     LRALPHA=6.0 * DEG, LRBETA1=24.01 * DEG, LRALPHA2=6.0 * DEG, LRBETA2=0.0,  # [PAD12] 01042/04211/01042/0 (LM-6)
     # RECONSTRUCTED: not read in the L116 listing here, kept as L099 (same program line, 1969):
-    # DAZ/DEL 2/0.5 deg, TREDES gate, ALT_TEST_DIV 8, VELTEST_BASE 7.5 ft/s, HLROFF 0 (L131 added it).
+    # DAZ/DEL 2/0.5 deg, TREDES gate, ALT_TEST_DIV 8, VELTEST_BASE 7.5 ft/s, HLROFF 0 (L131 added it), and the
+    # L099 velocity-read timing (LRVJOB after the pass, used on the next one; the R12READ form is L210's).
 )
 
 #: Apollo 15-17: Luminary 210 ("Luminary 1E") and the Apollo 15 erasable load ([L210] virtualagc
@@ -290,6 +313,7 @@ LUMINARY210 = R695._replace(
     VELTEST_BASE=0.7620,  # m/s [PAD15] VELBIAS 00001 36331 (B6 m/cs) = 2.5 ft/s
     LRALPHA=6.0 * DEG, LRBETA1=24.0 * DEG, LRALPHA2=6.0 * DEG, LRBETA2=0.0,  # [L210] HBEAMNB/V*BEAMNB fixed
     HLROFF=15.24,  # m [L210] HLROFF: no LR updates below 50 ft
+    LRV_SAME_PASS=1.0, LRV_T0=-0.20, LRV_GAP=0.08,  # [L210 READACCS R12READ, VELUPDAT after R12THRU?] (see R695)
 )
 
 #: Apollo 14: Luminary 178 ("Luminary 1D") and the flown Apollo 14 load. RECONSTRUCTED: no Luminary 178

@@ -34,8 +34,11 @@ S_LR_ON, S_TERRAIN = 37, 38  # landing radar installed; terrain model in the alt
 S_DAP_ALPHA = 39
 S_MU = 40
 S_DELAY, S_ROD_DELAY = 41, 42
-S_S80, S_SALT = 43, 44  # ticks: 80 ms between velocity reads; altimeter read before the PIPA read
-N_S = 48
+S_SALT = 44  # ticks: the altimeter read before the PIPA read (slot 43 unused)
+S_LRV_SAME = 45  # 1.0: velocity reads used in the pass they surround (L210 form), 0.0: on the next pass (L099)
+S_LRV_KS = 46  # slots 46..50: the tick of the pass (0 = the PIPA read) at which velocity read j is taken
+S_LRV_DT = 51  # slots 51..55: read j's time after that tick, s (the truth is carried to it)
+N_S = 56
 # ---- LGCState.V: vectors ----
 V_RN, V_VN, V_GPN, V_LP, V_AFCP, V_VMOONP = 0, 1, 2, 3, 4, 5
 V_OUT_UNFCP, V_OUT_UNWCP, V_AFP, V_THRB, V_DGRAMP, V_WM = 6, 7, 8, 9, 10, 11

@@ -46,10 +46,12 @@ from .memory import (
     LRRV_VSUM,
     M_CBP_PIP,
     M_CGP,
+    S_LRV_DT,
+    S_LRV_KS,
+    S_LRV_SAME,
     S_MU,
     S_N_SERV,
     S_PHASE,
-    S_S80,
     S_SALT,
     S_TERRAIN,
     V_GPN,
@@ -173,21 +175,26 @@ def lr_altitude_update(RP, counts_low, HBEAM_NB, CBP, LAND_R, post_hg, use, terr
 
 
 @kernel
-def lr_velocity_weight(axis, speed, terminal, K):
-    """Velocity-update weight (spec §7.4 step 6); the same per-axis values in every load known."""
+def lr_velocity_weight(axis, abvel, terminal, K):
+    """Velocity-update weight (spec §7.4 step 6) of antenna axis ``axis`` (0 X, 1 Y, 2 Z) at the inertial
+    speed ``abvel``: [L099/L210 VELUPDAT] compares ABVEL = ABVAL(V1S), the pass's inertial speed (MUNRVG), with
+    LRVF and LRVMAX, and indexes LRWVZ/Y/X and LRWVFZ/Y/X by VSELECT; LRWVFF in P65/P66/P67."""
     if terminal:
         return K.LRWVFF
-    if speed > K.LRVMAX:
+    if abvel > K.LRVMAX:
         return 0.0
-    if speed > K.LRVF:
-        return K.LRWV * (1.0 - speed / K.LRVMAX)
-    return K.LRWVF
+    if abvel > K.LRVF:
+        wv = K.LRWVX if axis == 0 else (K.LRWVY if axis == 1 else K.LRWVZ)
+        return wv * (1.0 - abvel / K.LRVMAX)
+    return K.LRWVFX if axis == 0 else (K.LRWVFY if axis == 1 else K.LRWVFZ)
 
 
 @kernel
-def lr_velocity_update(VP, VREL_U, VMEAS, axis, VBEAM_P, terminal, use, K):
+def lr_velocity_update(VP, VREL_U, VMEAS, axis, VBEAM_P, terminal, use, abvel, K):
     """VELUPDAT (spec §7.4), one antenna axis. VMEAS: sum over five samples of (count - 12288);
-    VREL_U: the surface-relative velocity at the mid-sampling time. Returns (VP, dV, accepted, W)."""
+    VREL_U: the surface-relative velocity the reading is compared with (L099: carried to the mid-read
+    time; L210: this pass's V1S - VSURFACE); abvel: the pass's inertial speed |V1S| (the weight's).
+    Returns (VP, dV, accepted, W)."""
     if axis == 0:
         scal = K.VXSCAL
     elif axis == 1:
@@ -198,11 +205,11 @@ def lr_velocity_update(VP, VREL_U, VMEAS, axis, VBEAM_P, terminal, use, K):
     Vm = VMEAS * scal / 5.0
     # (4) innovation
     dV = Vm - dot(VREL_U, VBEAM_P)
-    # (5) reasonableness test
+    # (5) reasonableness test on the surface-relative speed (ABS(VM)/8 of the listing)
     speed = norm(VREL_U)
     accepted = abs(dV) < K.VELTEST_BASE + speed / 8.0
-    # (6) weight, (7) update
-    W = lr_velocity_weight(axis, speed, terminal, K)
+    # (6) weight on the inertial speed, (7) update
+    W = lr_velocity_weight(axis, abvel, terminal, K)
     if accepted and use:
         return axpy(W * dV, VBEAM_P, VP), dV, accepted, W
     return (VP[0], VP[1], VP[2]), dV, accepted, W
@@ -230,17 +237,60 @@ def terrain_model_dh(x, ABSC, SLOPE):
 # ---------------------------------------------------------------------------------------------
 # R12: the radar reads between passes and the incorporation in the SERVICER pass
 # ---------------------------------------------------------------------------------------------
+@kernel
+def lr_read_time(K, j):
+    """Nominal time of velocity read j (0-4) relative to the PIPA read, s: LRV_T0 + j LRV_DT, with LRV_GAP
+    before the third read (L210: the altimeter read between the second and third)."""
+    return K.LRV_T0 + j * K.LRV_DT + (K.LRV_GAP if j >= 2 else 0.0)
+
+
+@kernel
+def lr_read_setup(S, K, h):
+    """The velocity reads in clock ticks of step ``h``, from the constant set's timing (not from the step):
+    read j is taken at the last tick at or before its nominal time and the truth is carried the remainder
+    (S_LRV_DT) to that time, so five reads are always five reads LRV_DT apart. L099 form: the reads follow
+    the PIPA read (tick >= 1 of the new pass). L210 form: the reads before the PIPA read fall in the previous
+    pass's last ticks; those after it are taken at the PIPA tick itself, carried forward by their time.
+    DEVIATION: the simulated SERVICER pass runs at its PIPA tick, while the L210 SERVICER waits for its
+    reading (R12THRU?) about 0.2 s; the three later reads are the truth carried from the PIPA tick at
+    constant acceleration and attitude (an error of about V x body rate x 0.1 s)."""
+    n_serv = int(round(2.0 / h))
+    S[S_LRV_SAME] = K.LRV_SAME_PASS
+    for j in range(5):
+        tau = lr_read_time(K, j)
+        if K.LRV_SAME_PASS > 0.5 and tau >= 0.0:
+            m = 0
+        else:
+            m = int(math.floor(tau / h + 1e-9))
+            if K.LRV_SAME_PASS < 0.5 and m < 1:
+                m = 1  # after the PIPA read: never in the tick that closes the previous pass
+        S[S_LRV_KS + j] = float(m % n_serv)
+        S[S_LRV_DT + j] = tau - m * h
+
+
 @kernel(inline="always")
 def lr_read_schedule(S, ks):
-    """The radar reads the computer makes before the PIPA read at tick ``ks`` of the 2 s pass
-    (0: the PIPA read itself): the altimeter once, SALT ticks before the PIPA read, the velocity
-    sensor five times, every 80 ms up to and including the PIPA read. Returns (altimeter read,
-    velocity read, first velocity read of the pass, mid-sampling read)."""
+    """The radar reads the computer makes at tick ``ks`` of the 2 s pass (0: the PIPA read; taken before
+    that tick's SERVICER pass): the altimeter once, SALT ticks before the PIPA read, and the velocity reads
+    j in [j_lo, j_hi) (consecutive; more than one only where two nominal times share a tick). Returns
+    (altimeter read, j_lo, j_hi)."""
     n_serv = int(S[S_N_SERV])
-    s80 = int(S[S_S80])
     dk = n_serv - ks if ks > 0 else 0  # ticks to the next PIPA read
-    vel = dk <= 4 * s80 and dk % s80 == 0
-    return dk == int(S[S_SALT]), vel, vel and dk == 4 * s80, vel and dk == 2 * s80
+    j_lo = 5
+    j_hi = 5
+    for j in range(5):
+        if S[S_LRV_KS + j] == ks:
+            if j_lo == 5:
+                j_lo = j
+            j_hi = j + 1
+    return dk == int(S[S_SALT]), j_lo, j_hi
+
+
+@kernel(inline="always")
+def lr_read_at(S, j):
+    """Velocity read j: (its time after the current tick, s; first read of the pass; the mid read, at which
+    the L099 form keeps the time, CDUs and PIPA counts for V_U)."""
+    return S[S_LRV_DT + j], j == 0, j == 2 and S[S_LRV_SAME] < 0.5
 
 
 @kernel(inline="always")
@@ -315,8 +365,11 @@ def r12_altitude(S, V, M, LRS, LRB, IN, OUT, DL, EVQ, K, ABSC, SLOPE, use):
 
 
 @kernel(inline="always")
-def r12_velocity(S, V, LRS, LRB, LRR, LRRV, OUT, EVQ, K, use):
-    """VELUPDAT of R12: one antenna axis per pass (X -> Y -> Z) from this pass's five reads."""
+def r12_velocity(S, V, M, LRS, LRB, LRR, LRRV, OUT, EVQ, K, use):
+    """VELUPDAT of R12: one antenna axis per pass (X -> Y -> Z) from the five reads in LRR/LRRV. L099 form
+    (the reads of the previous pass): compared with V_U = V(t_N-1) + DV_pipa(t_N-1 -> t_U) + g (t_U - t_N-1)
+    and the beam at the CDUs of t_U. L210 form (the reads around this PIPA read): with this pass's V1S and
+    the CDUs of the PIPA read (XNBPIP). The weight uses the inertial speed |V1S| (ABVEL) in both."""
     WM = V[V_WM]
     if LRR[LRR_ALLGOOD] < 0.5:
         LRS[LR_STIL_V] = K.STILBAD
@@ -325,16 +378,21 @@ def r12_velocity(S, V, LRS, LRB, LRR, LRRV, OUT, EVQ, K, use):
         LRS[LR_STIL_V] -= 1.0
         return
     axis = int(LRS[LR_VSELECT])
-    CBP_U = LRRV[LRRV_CBP_U:LRRV_CBP_U + 3]
-    VBp = mtxv(CBP_U, LRB[1 + axis])
     VU = np.empty(3)
-    dtu = LRR[LRR_T_U] - LRR[LRR_T_PREV]
-    for i in range(3):
-        VU[i] = LRRV[LRRV_VPREV, i] + LRRV[LRRV_DVU, i] + LRRV[LRRV_GPREV, i] * dtu
+    if S[S_LRV_SAME] > 0.5:
+        VBp = mtxv(M[M_CBP_PIP], LRB[1 + axis])
+        for i in range(3):
+            VU[i] = V[V_VN, i]
+    else:
+        CBP_U = LRRV[LRRV_CBP_U:LRRV_CBP_U + 3]
+        VBp = mtxv(CBP_U, LRB[1 + axis])
+        dtu = LRR[LRR_T_U] - LRR[LRR_T_PREV]
+        for i in range(3):
+            VU[i] = LRRV[LRRV_VPREV, i] + LRRV[LRRV_DVU, i] + LRRV[LRRV_GPREV, i] * dtu
     VREL_U = sub(VU, cross(WM, V[V_RN]))
     phase = S[S_PHASE]
     Vn1, dVv, accv, WV = lr_velocity_update(V[V_VN], VREL_U, LRRV[LRRV_VSUM, axis], axis, VBp,
-                                           phase == 65 or phase == 66, use, K)
+                                           phase == 65 or phase == 66, use, norm(V[V_VN]), K)
     V[V_VN, :] = Vn1
     LRS[LR_DV] = dVv
     LRS[LR_WV] = WV
@@ -382,6 +440,6 @@ def r12(S, V, M, LRS, LRB, LRR, LRRV, IN, OUT, DL, EVQ, ALQ, K, ABSC, SLOPE, t):
             r12_altitude(S, V, M, LRS, LRB, IN, OUT, DL, EVQ, K, ABSC, SLOPE, use)
         else:
             LRS[LR_STIL_H] = K.STILBAD
-        vrel_n = sub(V[V_VN], cross(V[V_WM], V[V_RN]))
-        if norm(vrel_n) < K.LR_VEL_SPEED and LRR[LRR_VN] == 5 and LRR[LRR_T_PREV] > 0.0:
-            r12_velocity(S, V, LRS, LRB, LRR, LRRV, OUT, EVQ, K, use)
+        # [L099 VALTCHK] the reads start once ABVEL = |V1S|, the inertial speed, is below 2000 ft/s
+        if norm(V[V_VN]) < K.LR_VEL_SPEED and LRR[LRR_VN] == 5 and LRR[LRR_T_PREV] > 0.0:
+            r12_velocity(S, V, M, LRS, LRB, LRR, LRRV, OUT, EVQ, K, use)

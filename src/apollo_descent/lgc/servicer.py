@@ -137,7 +137,6 @@ from .memory import (
     S_RECOVERED,
     S_ROD_DELAY,
     S_ROD_PULSES,
-    S_S80,
     S_SALT,
     S_T_LAST_CMD,
     S_T_PIP_LAST,
@@ -174,6 +173,7 @@ from .navigation import (
     lr_beams_nb,
     lr_init,
     lr_read_reset,
+    lr_read_setup,
     mass_update,
     r12,
 )
@@ -241,7 +241,7 @@ def lgc_start(st, io, K, Rn, Vn, TLAND, LP0, TGB, IGN, mest0, h, MU, OMEGA, opts
     S[S_N_ROD] = int(round(1.0 / h))
     S[S_N_DELAY] = int(round(opts[3] / h))
     S[S_N_ROD_DELAY] = int(round(opts[4] / h))
-    S[S_S80] = max(1, int(round(0.08 / h)))
+    lr_read_setup(S, K, h)
     S[S_SALT] = int(round(0.04 / h))
     S[S_K_ULLAGE] = int(round((TIG - K.ULLAGE - t_start) / h))
     S[S_K_IGN] = int(round((TIG - t_start) / h))

@@ -114,7 +114,7 @@ from ..lgc.interface import (
     PIPA_READ,
     PIPA_ROD,
 )
-from ..lgc.navigation import lr_read_schedule, lr_read_velocity
+from ..lgc.navigation import lr_read_at, lr_read_schedule, lr_read_velocity
 from ..lgc.servicer import (
     dap_cycle,
     downlink_final,
@@ -535,14 +535,19 @@ def radar_altimeter(RDR, R, S, S_TLAND, CBPI, ANT, M_NB_A, FLAGS, B_ANT, IN, tk,
 
 
 @kernel
-def radar_velocity(RDR, R, V, CBPI, ANT, M_NB_A, FLAGS, B_ANT, LRR, LRRV, PIPA, CBP, reads, tk, alt, DROP, EV, nev,
+def radar_velocity(RDR, R, V, aI, CBPI, ANT, M_NB_A, FLAGS, B_ANT, LRR, LRRV, PIPA, CBP, rd, tk, alt, DROP, EV, nev,
                    obs, mass, F, FRATED):
-    """A velocity read (reads = (altimeter, velocity, first velocity read, mid-sampling read)):
-    the counts into the computer's read routine, with the data-good event. tk = (t, TIG, OMEGA)."""
-    t, TIG, OMEGA = tk
-    _alt_read, _vel_read, vel_first, vel_mid = reads
+    """A velocity read (rd = (its time after this tick, first read of the pass, mid read)): the truth carried
+    to the read's own time (constant acceleration, attitude of the tick), the counts into the computer's read
+    routine, with the data-good event. tk = (t, TIG, OMEGA, MU)."""
+    t, TIG, OMEGA, MU = tk
+    dt, vel_first, vel_mid = rd
     usable = antenna_usable(ANT, RDR, t, t - TIG, DROP)
-    vrel_t = sub(V, cross((0.0, OMEGA, 0.0), R))
+    r = norm(R)
+    gk = -MU / (r * r * r)
+    Vr = (V[0] + dt * (aI[0] + gk * R[0]), V[1] + dt * (aI[1] + gk * R[1]), V[2] + dt * (aI[2] + gk * R[2]))
+    Rr = (R[0] + dt * V[0], R[1] + dt * V[1], R[2] + dt * V[2])
+    vrel_t = sub(Vr, cross((0.0, OMEGA, 0.0), Rr))
     cnts, inwin = sample_velocity(vrel_t, CBPI, M_NB_A, B_ANT, alt, usable, RDR)
     t_in, good = acquired(inwin, ANT[ANT_T_VEL_IN], t, RDR.ACQ)
     ANT[ANT_T_VEL_IN] = t_in
@@ -899,10 +904,10 @@ def fly_kernel(K, P, RDR, PAD, FL, CREW, TERR, REC, io, st):
             if reads[0]:
                 nev = radar_altimeter(RDR, R, S, S_TLAND, CBPI, ANT, M_NB_A, FLAGS, B_ANT, IN, (t, TIG), NORB, geo,
                                       DROP, EV, nev, (alt, vr, vh, rng), W[W_MASS], W[W_F], FR)
-            if reads[1]:
-                nev = radar_velocity(RDR, R, V, CBPI, ANT, M_NB_A, FLAGS, B_ANT, LRR, LRRV, PIPA, CBP, reads,
-                                     (t, TIG, P.OMEGA), alt, DROP, EV, nev, (alt, vr, vh, rng), W[W_MASS], W[W_F],
-                                     FR)
+            for j in range(reads[1], reads[2]):
+                nev = radar_velocity(RDR, R, V, aI, CBPI, ANT, M_NB_A, FLAGS, B_ANT, LRR, LRRV, PIPA, CBP,
+                                     lr_read_at(LS, j), (t, TIG, P.OMEGA, P.MU), alt, DROP, EV, nev,
+                                     (alt, vr, vh, rng), W[W_MASS], W[W_F], FR)
         if ks == 0:
             servicer_pass(K, P, PAD, st, io, CARRY, R, V, SIM, INFO, k)
             nev, nal, ngl = servicer_after(P, RDR, TGB, TGA, OUT, EVQ, ALQ, DL, DLV, W, R, V, S_TLAND, ANT, EV, AL,

@@ -184,8 +184,8 @@ PAD_KEYS: dict[str, tuple[str, str]] = {
     "TAUVERT": ("time", "K.TAUVERT"), "V2FG_X": ("speed", "K.V2FG_X"),
     "DELQFIX": ("length", "K.DELQFIX"), "LRHMAX": ("length", "K.LRHMAX"), "LRWH": ("float", "K.LRWH"),
     "LRVMAX": ("speed", "K.LRVMAX"), "LRVF": ("speed", "K.LRVF"), "VELBIAS": ("speed", "K.VELTEST_BASE"),
-    "LRWVX": ("float", "K.LRWV"), "LRWVY": ("float", "K.LRWV"), "LRWVZ": ("float", "K.LRWV"),
-    "LRWVFX": ("float", "K.LRWVF"), "LRWVFY": ("float", "K.LRWVF"), "LRWVFZ": ("float", "K.LRWVF"),
+    "LRWVX": ("float", "K.LRWVX"), "LRWVY": ("float", "K.LRWVY"), "LRWVZ": ("float", "K.LRWVZ"),
+    "LRWVFX": ("float", "K.LRWVFX"), "LRWVFY": ("float", "K.LRWVFY"), "LRWVFZ": ("float", "K.LRWVFZ"),
     "LRWVFF": ("float", "K.LRWVFF"),
     "LRALPHA": ("angle", "K.LRALPHA"), "LRBETA1": ("angle", "K.LRBETA1"),
     "LRALPHA2": ("angle", "K.LRALPHA2"), "LRBETA2": ("angle", "K.LRBETA2"),
@@ -476,7 +476,7 @@ def _pad_words(pad, over: dict, cname: str) -> tuple[dict, dict, dict]:
             raise InputError(f"{name}: constants_override.{target} is also given; give one")
         if target in kover and kover[target] != x:
             raise InputError(f"{name}: {value!r} differs from another pad word for {target} ({kover[target]!r}); "
-                             "the flight loop uses one weight for the X, Y and Z beams (see issue 18)")
+                             "give one")
         kover[target] = x
     return kover, vals, info
 
