@@ -126,7 +126,7 @@ PINS = {
         "FMAX66": (0.65 * F_RATED, "R695 permitted region upper bound 65 %"),
         "FMIN66": (0.11 * F_RATED, "R695 minimum thrust 11 %"),
         "HIGHCRIT": (65.0, "R695 Throttle Routine: return band to 65 %"),
-        "FSAT": (99.0, "R695 Throttle Routine: DECA saturation about 99 %"),
+        "FSAT": (pulses_pct(3841), "DEVIATION from R695 'about 99 %': L099/L210 FMAXODD 3841 bits (issue 18)"),
         "THROTLAG": (0.08, "R695 Throttle Routine: DPS thrust time constant 0.08 s"),
         "ALT_TEST_DIV": (4.0, "L210 DELQFIX + HCALC/4"),
         "LRVMAX": (2500.0 * FT, "NASSP/pad loads A14-17: 2500 ft/s (RV §5.2)"),

@@ -231,6 +231,9 @@ def test_lag_tau_mass_and_weights():
 def test_inactive_words_are_listed_and_site_angles_checked():
     sc = _sc({"HIASCENT": "4944 kg", "TLAND": "104:40:56.95"}, site={"latitude": "26.07 deg"})
     assert sc.values["pad"]["inactive"] == ["HIASCENT", "TLAND"]
+    assert _sc({"RPCRTQSW": -1.0}).values["pad"]["inactive"] == ["RPCRTQSW"]
+    with pytest.raises(InputError, match="pad.RPCRTQSW: 0.7 is not allowed"):  # the angle test is not flown
+        _sc({"RPCRTQSW": 0.7})
     assert sc.values["pad"]["TLAND"] == pytest.approx(104 * 3600 + 40 * 60 + 56.95)
     with pytest.raises(InputError, match="site.latitude"):
         _sc(site={"latitude": "95 deg"})

@@ -30,13 +30,14 @@ class DecaDps:
     averages are exact to the step size's effect on the ramp ends only.
     """
 
-    def __init__(self, K, F0, tau=None, floor=FLOOR):
+    def __init__(self, K, F0, tau=None, floor=FLOOR, scale=0.0):
         self.K = K
         self.floor = floor
+        self.scale = scale  # DECA scale error: thrust = floor + counter (1 + scale), as world/engine.py
         self.tau = K.THROTLAG if tau is None else tau
         self.cmax = K.FSAT - floor
-        self.C = min(max(F0 - floor, 0.0), self.cmax)
-        self.F = min(floor + self.C, K.FMAX)
+        self.C = min(max((F0 - floor) / (1.0 + scale), 0.0), self.cmax)
+        self.F = min(floor + self.C * (1.0 + scale), K.FMAX)
         self.R = 0.0  # pulses still to be issued, in percent
         self.rate = throttle_rate_percent(K)
 
@@ -50,11 +51,11 @@ class DecaDps:
         h = duration / n
         integ = 0.0
         for _ in range(n):
-            u0 = min(self.floor + self.C, self.K.FMAX)
+            u0 = min(self.floor + self.C * (1.0 + self.scale), self.K.FMAX)
             move = max(-self.rate * h, min(self.rate * h, self.R))
             self.R -= move
             self.C = min(max(self.C + move, 0.0), self.cmax)
-            u1 = min(self.floor + self.C, self.K.FMAX)
+            u1 = min(self.floor + self.C * (1.0 + self.scale), self.K.FMAX)
             if self.tau > 0.0:
                 r = (u1 - u0) / h
                 e = math.exp(-h / self.tau)
@@ -170,11 +171,33 @@ def test_unwind_pulses_luminary099():
 
 
 def test_unwind_pulses_r695():
+    """r695 unwinds from the flown saturation command (FMAXODD 3841 pulses; R-695's 'about 99 %' would
+    leave the engine in the forbidden band with a -8 % DECA scale error, issue 18)."""
     K = R695
     _, FCAUG, policy = throttle_policy(50.0, 93.0, 92.0, K)
     assert policy == 3
-    # (92 - 99) % of 46 706 N / 12.532 N = -260.9 -> -261 pulses
-    assert pulses_from_percent(FCAUG, K) == -261.0
+    # (92 % of 46 706 N) / 12.532 N = 3428.7 pulses; 3428.7 - 3841 = -412.3 -> -412 pulses
+    assert pulses_from_percent(FCAUG, K) == -412.0
+
+
+@pytest.mark.parametrize("K", [R695, LUMINARY099])
+@pytest.mark.parametrize("scale", [-0.08, 0.0, 0.05])
+def test_policy_three_recovery_with_deca_scale_error(K, scale):
+    """Throttle-up drives the DECA into saturation; THROT holds maximum thrust (policy 4) and then
+    recovers (policy 3) to a 50 % command. The saturated count must hold the engine at its mechanical stop
+    for any expected DECA scale error: FSAT (1 + scale) of the counter above the floor reaches FMAX, so the
+    engine is never held in the forbidden band (HIGHCRIT-FMAX). The recovery lands on the command within
+    the scale error's share of the step."""
+    eng = DecaDps(K, FLOOR, scale=scale)
+    out = fly_throt(K, [90.0] * 4 + [50.0] * 3, eng, 0.0, 0.0, pre_pulses=4096.0)
+    assert [o["policy"] for o in out] == [1, 4, 4, 4, 3, 2, 2]
+    assert all(o["F_next"] == pytest.approx(K.FMAX, abs=0.05) for o in out[:4])  # at the stop, not below it
+    assert abs(out[4]["F_next"] - 50.0) < abs(scale) * (K.FSAT - FLOOR) + 0.3
+    assert out[-1]["F_next"] == pytest.approx(50.0, abs=0.3)
+    bad = K._replace(FSAT=99.0)  # R-695's "about 99 %": 11 + 88 x 0.92 = 92.0 % < 93 % with a -8 % error
+    eng = DecaDps(bad, FLOOR, scale=scale)
+    held = fly_throt(bad, [90.0] * 4, eng, 0.0, 0.0, pre_pulses=4096.0)[-1]["F_next"]
+    assert (held < K.FMAX - 0.5) == (scale == -0.08)
 
 
 # ---- δFA worked case (18.13-18.15), checklist item 13 -------------------------------------------

@@ -221,10 +221,12 @@ R695 = LGCConstants(
     FMAX66=0.65 * F_RATED,  # N [R695] permitted region upper bound 65 % (spec §3.4 "literal")
     FMIN66=0.11 * F_RATED,  # N [R695] 11 %
     HIGHCRIT=65.0,  # % [R695] 65 %
-    # issue 18: R-695's "about 99 %" lies too close to the 93 % stop: a -8 % DECA scale error holds the engine
-    # in the forbidden band. The flown FMAXODD (3841 pulses = 103.1 %, L099/L116/L210) is the fix, left to the
-    # lead: it changes the r695 targets (scenarios/r695.toml must be re-targeted with it).
-    FSAT=99.0,  # % [R695] "about 99 %"
+    # DEVIATION(R-695 "about 99 %"): the flown FMAXODD, 3841 pulses = 103.06 % [L099/L116/L210]. Policy 3 unwinds
+    # from the count THROT believes the DECA saturates at (18.7), and while at "maximum thrust" the engine sits at
+    # floor + (FSAT - floor)(1 + DECA scale error), which must reach the 93 % mechanical stop for any expected
+    # scale error, or the engine is held inside the forbidden 65-93 % band: 99 % tolerates only -6 % (a -8 %
+    # error gives 92.0 %, issue 18), 103.06 % tolerates -9.7 %. The r695 targets were re-computed with it.
+    FSAT=100.0 * 3841.0 * PULSE_N / F_RATED,  # % = 103.06 [L099/L210 FMAXODD]; [R695] "about 99 %"
     THROTLAG=0.08,  # s [R695] 0.08 s; [L210 THROTLAG]
     ALT_TEST_DIV=4.0,  # [L210] DELQFIX + HCALC/4
     LRVMAX=762.0,  # m/s [NASSP] Apollo 14-17 (2500 ft/s)

@@ -464,6 +464,9 @@ def _pad_words(pad, over: dict, cname: str) -> tuple[dict, dict, dict]:
                                  "flown 0.41333 or 0.23333)")
             tau = pad.get("TAUROD")
             x = x * (_quantity("pad.TAUROD", tau, "time") if tau is not None else K0.TAUROD)
+        if key == "RPCRTQSW" and x != -1.0:
+            raise InputError(f"{name}: {value!r} is not allowed: the high-gate attitude test is not simulated, "
+                             "only -1 (the test off, as in every flown load) is accepted")
         if dest == "info":
             info[key] = x
             info["inactive"].append(key)
