@@ -295,7 +295,8 @@ def test_hysteresis_sequence_from_throttle_up(K):
 
 def test_policy_three_fa_error_after_recovery():
     """Spec §5.6: LAG ignores FCAUG, so the first pass after recovery overestimates the thrust
-    (by ~1 % with FSAT = 99 %) and the following passes correct it."""
+    (by ~1.3 % with R-695's FSAT = 99 %, ~2.2 % with the flown 103.06 % the r695 set uses) and the following
+    passes correct it."""
     K = R695
     eng = DecaDps(K, 93.0)
     eng.C = eng.cmax  # counter saturated
@@ -304,8 +305,8 @@ def test_policy_three_fa_error_after_recovery():
     assert out[0]["F_next"] == pytest.approx(56.0, abs=0.02)  # the unwind itself is exact
     # the counter spends (FSAT - FMAX)/RATE s above the stop: thrust unchanged for that long
     err = out[1]["FA"] - out[0]["F_next"]
-    assert err == pytest.approx((56.0 - 93.03) * -((99.0 - 93.03) / 85.86) / 2.0, abs=0.02)
-    assert 1.2 < err < 1.4
+    assert err == pytest.approx((56.0 - K.FMAX) * -((K.FSAT - K.FMAX) / throttle_rate_percent(K)) / 2.0, abs=0.02)
+    assert 2.0 < err < 2.3
     assert out[2]["FA"] == pytest.approx(out[1]["F_next"], abs=0.01)  # estimate right again
     assert out[3]["F_next"] == pytest.approx(56.0, abs=0.02)
     assert out[4]["F_next"] == pytest.approx(56.0, abs=0.02)
