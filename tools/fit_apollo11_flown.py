@@ -1,7 +1,10 @@
 """Estimate Apollo 11's PDI navigation error (and the two orbit/engine quantities it trades against)
 from the record: a small grid fit of the apollo11-flown scenario.
 
-    .venv/bin/python tools/fit_apollo11_flown.py [--fine]
+    .venv/bin/python tools/fit_apollo11_flown.py [--fine | --local]
+
+``--local``: a finer grid around the scenario's values (81 flights), the re-fit after the radar velocity
+read timing became the program's own (issue 18): best at 450 m, -5200 m, perilune 14 800 m, 94.4 %.
 
 Free: the onboard-minus-true altitude and downrange errors at PDI, the true perilune altitude (the
 record's DSKY shows the ONBOARD altitude, 15 231 m at ignition, so true altitude + error is pinned),
@@ -52,7 +55,9 @@ def cost(h0, d0, peri, fmax):
 
 def main(argv) -> int:
     fine = "--fine" in argv
-    if fine:  # around the coarse optimum
+    if "--local" in argv:
+        grid = itertools.product([450, 500, 550], [-5200, -4600, -4000], [14500, 14650, 14800], [94.2, 94.4, 94.6])
+    elif fine:  # around the coarse optimum
         grid = itertools.product([350, 500, 650], [-4000, -3000, -2000], [14500, 14650, 14800], [94.0, 94.4, 94.8])
     else:
         grid = itertools.product([600, 850, 1100], [-6500, -4800, -3000], [14200, 14600, 15000], [93.0, 93.5, 94.0])
