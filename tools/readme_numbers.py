@@ -79,13 +79,15 @@ def missions() -> str:
     from missions_table import MISSIONS, row
 
     lines = ["| mission | P63 length (s) | throttle recovery (s) | throttling before P64 (s) | P64 altitude (m) | "
-             "P64 altitude rate (m/s) | P64 horizontal speed (m/s) | outcome | propellant at touchdown (kg) |",
-             "|---|---|---|---|---|---|---|---|---|"]
+             "P64 altitude rate (m/s) | P64 horizontal speed (m/s) | outcome | propellant at touchdown (kg) | "
+             "throttling with a 94.0 % stop (s) |",
+             "|---|---|---|---|---|---|---|---|---|---|"]
     for n in [MISSIONS[0], "apollo11-flown", *MISSIONS[1:]]:
         o = row(n)
         lines.append(f"| {n} | {o['p63_s']:.0f} | {o['recovery_s']:.0f} | {o['throttling_s']:.0f} | "
                      f"{o.get('p64_alt_m', math.nan):.0f} | {o.get('p64_vz_mps', math.nan):.1f} | "
-                     f"{o.get('p64_vh_mps', math.nan):.1f} | {o['outcome']} | {o['prop_left_kg']:.0f} |")
+                     f"{o.get('p64_vh_mps', math.nan):.1f} | {o['outcome']} | {o['prop_left_kg']:.0f} | "
+                     + ("fitted 94.4 % |" if n == "apollo11-flown" else f"{o['throttling_94_s']:.0f} |"))
     return "\n".join(lines) + "\n"
 
 
