@@ -84,11 +84,11 @@ def test_luminary178_is_210_with_apollo14_words():
 
 def test_deca_saturation_beyond_the_stop_for_scale_errors():
     """Issue 18: the saturation command must stay beyond the 93 % stop for any expected DECA scale error.
-    The flown FMAXODD tolerates -9.7 % of the counter above the 11 % floor; R-695's 'about 99 %' only -5.8 %,
+    The flown FMAXODD tolerates -10.9 % on the counter above the 11 % floor; R-695's 'about 99 %' only -6.8 %,
     so r695 uses FMAXODD too (DEVIATION)."""
     floor = 11.0
     for K in (R695, LUMINARY099, LUMINARY116, LUMINARY178, LUMINARY210):
         assert K.FSAT == pytest.approx(FSAT_FLOWN)
         assert floor + (K.FSAT - floor) * (1 - 0.08) > K.FMAX  # -8 % scale error still reaches the stop
-        assert floor + (K.FSAT - floor) * (1 - 0.097) > K.FMAX - 0.05
+        assert floor + (K.FSAT - floor) * (1 - 0.105) > K.FMAX
     assert floor + (99.0 - floor) * (1 - 0.08) < R695.FMAX  # R-695's value: 92.0 % < 93 %, held in the band

@@ -224,8 +224,9 @@ R695 = LGCConstants(
     # DEVIATION(R-695 "about 99 %"): the flown FMAXODD, 3841 pulses = 103.06 % [L099/L116/L210]. Policy 3 unwinds
     # from the count THROT believes the DECA saturates at (18.7), and while at "maximum thrust" the engine sits at
     # floor + (FSAT - floor)(1 + DECA scale error), which must reach the 93 % mechanical stop for any expected
-    # scale error, or the engine is held inside the forbidden 65-93 % band: 99 % tolerates only -6 % (a -8 %
-    # error gives 92.0 %, issue 18), 103.06 % tolerates -9.7 %. The r695 targets were re-computed with it.
+    # scale error, or the engine is held inside the forbidden 65-93 % band: 99 % tolerates only -6.8 % (a -8 %
+    # error gives 92.0 %, issue 18), 103.06 % tolerates -10.9 % (scale error on the count above the 11 % floor).
+    # The r695 targets were re-computed with it.
     FSAT=100.0 * 3841.0 * PULSE_N / F_RATED,  # % = 103.06 [L099/L210 FMAXODD]; [R695] "about 99 %"
     THROTLAG=0.08,  # s [R695] 0.08 s; [L210 THROTLAG]
     ALT_TEST_DIV=4.0,  # [L210] DELQFIX + HCALC/4
