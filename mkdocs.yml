@@ -13,8 +13,11 @@ nav:
   - Command line: cli.md
   - API: api.md
   - Architecture: architecture.md
+  - Equations and sources: equations.md
   - The flown computer (AGC): agc.md
   - Nomenclature: nomenclature.md
+markdown_extensions:
+  - attr_list
 hooks:
   - docs/hooks.py
 plugins:
