@@ -157,7 +157,7 @@ def target(constraints: str | dict = "r695", scenario: str | None = None, overri
 
     orbit = {"perilune_altitude": base["orbit.perilune_altitude"], "apolune_altitude": base["orbit.apolune_altitude"],
              "crossrange": base["site.crossrange"], "site_radius": base["site.radius"]}
-    # cold start from Apollo 11's ignition inputs (spec guidance.md §7.1), whatever targets the base
+    # cold start from Apollo 11's ignition inputs (docs/equations.md#check-targeting), whatever targets the base
     # scenario carries, so that the result depends on the constraints only
     from .sim.scenario import APOLLO11_IGNITION
 

@@ -2,7 +2,7 @@
 (lgc/navigation.py): the beam directions in antenna axes and the antenna-to-body rotation.
 
 The two sides use the same formulas with their own angles: the truth mounting of the antenna and
-the pad-loaded LRALPHA/LRBETA the LGC believes (spec control_and_radar.md §6.2, §6.4).
+the pad-loaded LRALPHA/LRBETA the LGC believes (docs/equations.md#landing-radar).
 """
 
 from __future__ import annotations
@@ -16,7 +16,7 @@ from .jit import kernel
 
 @kernel
 def antenna_to_body(alpha, beta):
-    """M with v_NB = M v_A: Rx'(alpha) Ry'(beta) of spec §6.4."""
+    """M with v_NB = M v_A: Rx'(alpha) Ry'(beta) of [L099 SETPOS] (docs/equations.md#landing-radar)."""
     cb, sb = math.cos(beta), math.sin(beta)
     ca, sa = math.cos(alpha), math.sin(alpha)
     RY = np.array([[cb, 0.0, -sb], [0.0, 1.0, 0.0], [sb, 0.0, cb]])

@@ -1,4 +1,4 @@
-"""``apollo-descent radar-test`` and ``radar-sim``: the signal-level landing radar (seed 001).
+"""``apollo-descent radar-test`` and ``radar-sim``: the signal-level landing radar (Electronics, May 1967).
 
 The parsers and printing live with the signal models in :mod:`apollo_descent.radar_signal.commands`
 (a light module: the signal models are imported when a command runs); this module registers them.

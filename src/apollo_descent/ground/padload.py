@@ -15,7 +15,7 @@ scalings are those of each program's listing (virtualagc ``Luminary099/116/210/E
   X-approach, Z-brake, Z-approach (no Y), the starred terms, gains, TCG*, VIGN ... LOWCRIT/HIGHCRIT,
   TAUHZ/QHZ/AHZLIM, 2LATE466, DELQFIX at 2503, LR weights from 2511, the terrain model ABSC0-4/SLOPE0-4
   at 2522-2533, RODSCALE 2534 ...; RLS at 2020, TLAND at 2026, MASS at 1243. RECONSTRUCTED for 178:
-  no listing; its load decodes with the 1E assignments (every word checked against missions.md).
+  no listing; its load decodes with the 1E assignments (every word checked against docs/equations.md#missions).
 - All: HIASCENT 3000 (B16 kg), IGNAOSQ/IGNAOSR 3012/3013 (at pi/2 rad/s^2, the AOSQ scaling of the
   listing), LRHMAX 3420, LRWH 3421, ZOOMTIME 3422, TENDBRAK, TENDAPPR, DELTTFAP, LEADTIME, RPCRTIME
   (TTF/8 units: 8 cs per bit), RPCRTQSW 3430.
@@ -148,7 +148,7 @@ PROGRAMS = {
     "luminary178": _L210_E5,
     "luminary210": _L210_E5,
 }
-#: the flight programs of the built-in missions (spec/missions.md)
+#: the flight programs of the built-in missions (docs/equations.md#missions)
 MISSION_PROGRAMS = {"apollo11": "luminary099", "apollo12": "luminary116", "apollo14": "luminary178",
                     "apollo15": "luminary210", "apollo16": "luminary210", "apollo17": "luminary210"}
 

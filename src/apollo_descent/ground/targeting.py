@@ -2,7 +2,7 @@
 the loop, and the whole ground targeting program (Fig 21 approach targets + Fig 22 braking targets
 + the ignition inputs RBRIG, VBRIG and the correction coefficients K_X, K_Y, K_V).
 
-Spec: ../shared/spec/guidance.md §7 (Eqs 22.1-22.18 with their confidence grades) and §7.1 (the
+Equations, sources and confidence: docs/equations.md#fig-22 (Eqs 22.1-22.18) and #check-targeting (the
 iteration checked in closed loop). Guidance-frame components (X up, Z downrange) throughout; the
 P63 terminus is ``TBRF`` (target-referenced, negative) and the P64 initial state ``XAPIG``.
 
@@ -35,7 +35,7 @@ def achieved_jerk_snap(T, RTG, VTG, ATG, RG, VG):
 
 @dataclass
 class BrakingConstraints:
-    """Inputs of Figure 22 (SI). Defaults are R-695's typical set (spec guidance.md §7.1)."""
+    """Inputs of Figure 22 (SI). Defaults are R-695's typical set (docs/equations.md#fig-22)."""
 
     TBRF: float = -60.0  # s, braking terminus (target-referenced)
     theta_PBRF: float = math.radians(60.0)  # terminal pitch from vertical, ~60 deg for minimum propellant
@@ -190,7 +190,7 @@ def braking_targeting(simulate, approach, TAPI: float, b: BrakingConstraints, ig
     JBRFG_X = 0.0
     SBRFG = np.zeros(3)
     ign = dict(ignition0)
-    # LGC phase constants from the targets (spec §7.1): the last pass of a phase falls within 2 s
+    # LGC phase constants from the targets (docs/equations.md#sequencing): the last pass of a phase falls within 2 s
     # before its terminus
     const = {"TENDBRAK": 2.0 - b.TBRF, "DELTTFAP": TAPI - b.TBRF, "TENDAPPR": 2.0 - TAPF}
     iterations: list[TargetingIteration] = []

@@ -1,8 +1,8 @@
 """Approach-phase (P64) targeting: R-695 Figure 21 and the ground program's (TAPM, TAPI) sweep.
 
 R-695 section "Braking-phase and approach-phase targeting program", "Constraints" and
-"Approach-phase Targeting"; spec/guidance.md §3 (quartic, Φ) and §6 (Figure 21, Eqs 21.1-21.7,
-selection checked in closed loop).
+"Approach-phase Targeting"; docs/equations.md#quartic (quartic, Φ) and #fig-21 (Figure 21, Eqs 21.1-21.7,
+the selection checked in closed loop).
 
 The P64 constraint set (ten constraints in X and Z, Y planar) fixes the approach-phase quartic:
 
@@ -41,13 +41,13 @@ _BLOCK = 1024  # cases per vectorized block in the sweep
 
 
 # =================================================================================================
-# Quartic state transition matrix (spec §3, R-695 text after Eq 14)
+# Quartic state transition matrix (R-695 text after Eq 14; docs/equations.md#quartic)
 # =================================================================================================
 def phi(dt) -> np.ndarray:
     """Φ(T1, T0) of a quartic with Δ = T1 - T0: X(T1) = Φ(Δ) · X(T0), X rows R, V, A, J, S.
 
     Φ = e^{αΔ} = I + αΔ + α²Δ²/2 + α³Δ³/6 + α⁴Δ⁴/24 (the printed matrix is garbled in row 4; this
-    is the only consistent form, spec §3).
+    is the only consistent form, docs/equations.md#quartic).
     """
     d = float(dt)
     d2 = d * d / 2.0
@@ -95,7 +95,7 @@ class ApproachConstraints:
     Defaults are R-695's typical values. Midpoint and initial points lie on the approach path
     depressed ``path_angle`` below horizontal through the site:
     RAPMG = (RAPMG_X, 0, -RAPMG_X/tan γ), VAPMG = (VAPMG_X, 0, -VAPMG_X/tan γ),
-    RAPIG = (approach_length·tan γ, 0, -approach_length) (7.5 km read as ground range, spec §6).
+    RAPIG = (approach_length·tan γ, 0, -approach_length) (7.5 km read as ground range, docs/equations.md#fig-21).
     """
 
     RAPFG_X: float = 30.0  # m, terminal altitude
@@ -266,7 +266,7 @@ def approach_targets(c: ApproachConstraints, TAPF, TAPM, TAPI) -> ApproachTarget
     TIF = TAPI - TAPF
 
     # (21.2) X axis: Eq 14 with RAPFG_X, VAPFG_X known, solved for AAPFG_X, JAPFG_X, SAPFG_X
-    # form of 21.2 read off the printed Eq 14 (spec §6: H, layout derived)
+    # form of 21.2 read off the printed Eq 14 (docs/equations.md#fig-21: high, layout ours)
     MX = np.array([
         [TMF**2 / 2.0, TMF**3 / 6.0, TMF**4 / 24.0],
         [TMF, TMF**2 / 2.0, TMF**3 / 6.0],
@@ -282,7 +282,7 @@ def approach_targets(c: ApproachConstraints, TAPF, TAPM, TAPI) -> ApproachTarget
     # (21.3) Y axis: position and all derivatives zero (planar nominal trajectory)
 
     # (21.4) Z axis: Eq 14 with RAPFG_Z = AAPFG_Z τ², VAPFG_Z = -AAPFG_Z τ substituted
-    # RECONSTRUCTED: form of 21.4 derived from the text (spec §6, "form D"; agrees with 3P, M)
+    # RECONSTRUCTED: form of 21.4 derived from the text (docs/equations.md#fig-21; medium, agrees with a third party)
     MZ = np.array([
         [tau**2 - tau * TMF + TMF**2 / 2.0, TMF**3 / 6.0, TMF**4 / 24.0],
         [TMF - tau, TMF**2 / 2.0, TMF**3 / 6.0],
@@ -309,7 +309,7 @@ def approach_targets(c: ApproachConstraints, TAPF, TAPM, TAPI) -> ApproachTarget
 
 
 # =================================================================================================
-# Selection: thrust and visibility along the quartic (spec §6 "Selection, checked in closed loop")
+# Selection: thrust and visibility along the quartic (docs/equations.md#fig-21, the selection checked in closed loop)
 # =================================================================================================
 @dataclass(frozen=True)
 class CaseEvaluation:
@@ -457,7 +457,7 @@ def _reason(c, b, i):
 
 
 def evaluate_case(c: ApproachConstraints, targets: ApproachTargets, TAPI=None, dt: float = 1.0) -> CaseEvaluation:
-    """Thrust and LPD visibility along the quartic from TAPI to TAPF (spec §6 selection).
+    """Thrust and LPD visibility along the quartic from TAPI to TAPF (docs/equations.md#fig-21, selection).
 
     Thrust along AF = A + (GM, 0, 0); mass by the rocket equation from ``c.mass_P64`` at TAPI;
     body ZB in the trajectory plane perpendicular to AF, forward; LPD angle = arccos(LOSP·ZB),
@@ -527,7 +527,7 @@ def _targets_batch(c, TAPF, TAPM, TAPI):
 
 
 def sweep_approach(c: ApproachConstraints, TAPM_grid=None, TAPI_grid=None, dt: float = 1.0):
-    """Run Figure 21 over a (TAPM, TAPI) grid and pick a case (R-695 "Constraints"; spec §6).
+    """Run Figure 21 over a (TAPM, TAPI) grid and pick a case (R-695 "Constraints"; docs/equations.md#fig-21).
 
     Default grid: integer seconds, TAPM in [-120, -40], TAPI in [-260, TAPM - 20] for each TAPM.
     A given ``TAPI_grid`` is paired with every TAPM of ``TAPM_grid`` where TAPI < TAPM.
@@ -591,7 +591,7 @@ def sweep_approach(c: ApproachConstraints, TAPM_grid=None, TAPI_grid=None, dt: f
                          f"{c.mass_P64:g} kg (closest: {b['thrust_start'][j]:.1f} % at TAPM = {TAPM_a[j]:g}, "
                          f"TAPI = {TAPI_a[j]:g} s); widen the grid or revise mass_P64")
     # RECONSTRUCTED: R-695 leaves the pick to judgement ("one is picked that exhibits suitable attitude
-    # and thrust behavior"); this rule is spec §6's closed-loop-checked selection (V), ties ours.
+    # and thrust behavior"); this rule is the closed-loop-checked selection of docs/equations.md#fig-21, ties ours.
     miss = np.round(np.abs(b["T_visibility_end"][cand] - T_goal), 6)
     dthr = np.abs(b["thrust_start"][cand] - c.thrust_start_pct)
     # lexsort: last key is primary

@@ -1,5 +1,5 @@
 """ATT, the Powered-flight Attitude-maneuver Routine (R-695 Figure 15, Eqs 15.1-15.31; R-695 Eq 13
-gimbal matrix; spec control_and_radar.md §4).
+gimbal matrix; docs/equations.md#fig-15).
 
 Every 2 s ATT turns the unit thrust command UNFCP and the unit window command UNWCP (both platform
 coordinates) into gimbal-angle increments for the DAP, which applies 1/20 of them every 0.1 s:
@@ -14,7 +14,7 @@ reference attitude given by the reference gimbal angles θRB = (X_RB, Y_RB, Z_RB
 middle) = (CDUXD, CDUYD, CDUZD), CB the commanded body. Matrices ``CBP`` have rows XB, YB, ZB in
 platform coordinates (vB = CBP vP). Angles in radians, rates rad/s, accelerations m/s^2 (AFP) and
 rad/s^2 (alpha). FLAG ("rotation about XCB allowed") is an int 0/1. Equation numbers inside the
-lost figure are reconstructed to fit the report's prose (spec §4.1: content H, numbering M); the
+lost figure are reconstructed to fit the report's prose (content high, numbering medium); the
 content follows Klumpp's FINDCDUW of Luminary 099/210.
 """
 
@@ -31,7 +31,7 @@ from ..vec import axpy, cross, dot, limit, mxv, norm, rows, scale, unit, vec3
 DAP_FRACTION = 0.05
 #: s, ATT period Δt_ATT (15.30).
 DT_ATT = 2.0
-#: m/s^2. RECONSTRUCTED: "too small to form a unit vector" (spec §4.3) taken as below 1e-3 m/s^2,
+#: m/s^2. RECONSTRUCTED: "too small to form a unit vector" (docs/equations.md#fig-15) taken as below 1e-3 m/s^2,
 #: a fifth of one 1 cm/s PIPA quantum in 2 s; the LGC's UNIT only needs a nonzero vector.
 AFP_TINY = 1.0e-3
 
@@ -40,7 +40,7 @@ _TWOPI = 2.0 * math.pi
 
 @kernel
 def gimbal_matrix(X, Y, Z):
-    """CBP(X, Y, Z), the R-695 Eq 13 matrix of the gimbal angles (spec §4.2).
+    """CBP(X, Y, Z), the R-695 Eq 13 matrix of the gimbal angles (docs/equations.md#fig-15).
 
     X outer, Y inner, Z middle gimbal angle (rad). Rows are the body axes XB, YB, ZB in platform
     coordinates; equals Rx(X) Rz(Z) Ry(Y) of passive rotations. Also gives CRBP from θRB.

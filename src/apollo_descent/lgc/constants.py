@@ -7,8 +7,8 @@
 ``luminary116`` Apollo 12 (Luminary 116); ``luminary178`` Apollo 14 (Luminary 1D, no listing:
                 reconstructed from Luminary 210); ``luminary210`` Apollo 15-17 (Luminary 1E).
 
-Sources (see ../shared/spec): [R695] report text; [L099] Luminary 099 listing; [L210] Luminary 210;
-[PAD11] flown Apollo 11 erasable load (spec/reference_values.md §2); [NASSP] community pad loads.
+Sources (docs/equations.md#conventions): [R695] report text; [L099] Luminary 099 listing; [L210] Luminary 210;
+[PAD11] flown Apollo 11 erasable load (docs/equations.md#apollo11-load); [NASSP] community pad loads.
 Every field is a float so the set crosses into compiled code as a NamedTuple (boolean switches are
 0.0/1.0). SI units throughout; thrusts that R-695 gives in percent of rated thrust are in percent.
 """
@@ -100,7 +100,7 @@ class LGCConstants(NamedTuple):
     FLAGCRIT: float  # rad, |dG_Y| or |dG_Z| above which rotation about X is inhibited (15.22-15.23)
     DELERLIM: float  # rad, permitted lag-angle limit (15.31)
     XOVERRIDE_ALT: float  # m, X-axis override permitted above this altitude (30 000 ft)
-    # ---- landing-radar incorporation (SERVICER R12; spec control_and_radar.md §7) --------------------
+    # ---- landing-radar incorporation (SERVICER R12; docs/equations.md#r12) -----------------------------
     LR_READ_ALT: float  # m, LR reading enabled below this HCALC (50 000 ft)
     LR_VEL_SPEED: float  # m/s, velocity readings below this speed (2000 ft/s)
     LRHMAX: float  # m, altitude weight zero above this
@@ -199,14 +199,14 @@ _COMMON = dict(
 R695 = LGCConstants(
     LEADTIME=2.2,  # s [R695] "about 2.2 s"
     DAZ=1.0 * DEG, DEL=1.0 * DEG,  # [R695] 1 deg per click; [L210 AZEACH = ELEACH]
-    TENDBRAK=62.0,  # s: 2 - TBRF with TBRF = -60 s (spec guidance.md §7.1)
+    TENDBRAK=62.0,  # s: 2 - TBRF with TBRF = -60 s (docs/equations.md#sequencing)
     TENDAPPR=12.0,  # s: 2 - TAPF with TAPF = -10 s; [R695] P66 begins 10 s before the target point
-    DELTTFAP=-120.0,  # s: TAPI - TBRF for the typical set (spec guidance.md §7.1)
+    DELTTFAP=-120.0,  # s: TAPI - TBRF for the typical set (docs/equations.md#sequencing)
     REDES_UNTIL_P66=1.0,  # [R695] redesignation "can be continued until initiation of P66"
     P66_AUTO_HORIZONTAL=1.0,  # [R695] Fig 12; [L210] P66HZ
     P65_AUTO=0.0,
     LAGROD=0.35,  # s [R695] "effective transport lag (0.35 s)"; [L210] LAG/TAU = 0.23333
-    FMAX66=0.65 * F_RATED,  # N [R695] permitted region upper bound 65 % (spec §3.4 "literal")
+    FMAX66=0.65 * F_RATED,  # N [R695] permitted region upper bound 65 % (docs/equations.md#fig-13)
     FMIN66=0.11 * F_RATED,  # N [R695] 11 %
     HIGHCRIT=65.0,  # % [R695] 65 %
     # issue 18: R-695's "about 99 %" lies too close to the 93 % stop: a -8 % DECA scale error holds the engine
@@ -222,7 +222,7 @@ R695 = LGCConstants(
     **_COMMON,
 )
 
-#: Apollo 11: Luminary 099 and the flown erasable load (spec/reference_values.md §2).
+#: Apollo 11: Luminary 099 and the flown erasable load (docs/equations.md#apollo11-load).
 LUMINARY099 = LGCConstants(
     LEADTIME=2.24,  # s [PAD11] -2.24 s stored (LGC sign negative)
     DAZ=2.0 * DEG, DEL=0.5 * DEG,  # [L099 AZEACH/ELEACH] 2 deg azimuth, 0.5 deg elevation
@@ -248,25 +248,25 @@ LUMINARY099 = LGCConstants(
 
 #: Apollo 12: Luminary 116 and the flown Apollo 12 erasable load ([L116] virtualagc Luminary116 listing;
 #: [PAD12] ../shared/rope/padloads/apollo12-lgc-padload.txt decoded by ground/padload.py, cross-checked
-#: against spec/missions.md). The program is Luminary 099's with Apollo 12's pad words: P65 still follows
+#: against equations.md#missions). The program is Luminary 099's with Apollo 12's pad words: P65 still follows
 #: P64, no automatic P66 horizontal channel, no TAUHZ/terrain-model words in the load.
 LUMINARY116 = LUMINARY099._replace(
     LEADTIME=2.24,  # s [PAD12] LEADTIME word 77743 = -224 cs stored (LGC sign negative)
-    DELTTFAP=-90.0,  # s [PAD12] 75632 = -9000 cs; missions.md -90 s
+    DELTTFAP=-90.0,  # s [PAD12] 75632 = -9000 cs; equations.md#missions -90 s
     LAGROD=0.41333 * 1.5,  # s [PAD12] LAG/TAU 15164 01420 = 0.41333 times TAUROD 1.5 s (as Apollo 11)
     TAUVERT=8.0,  # s [PAD12] TAUVERT 01440 = 800 cs (Apollo 11: 10 s)
     TCGFAPPR=6.0,  # s [PAD12] TCGFAPPR 00113 = 75 x 8 cs (Apollo 11: 30 s)
     THROTLAG=0.20,  # s [L116 CONTROLLED_CONSTANTS] THROTLAG DEC +20 (cs)
     FSAT=100.0 * 3841.0 * PULSE_N / F_RATED,  # % = 103.1 [L116] FMAXODD DEC +3841
-    DELQFIX=60.94,  # m [PAD12] DELQFIX 00000 01717 = 975 x 2^-4 m; missions.md 60.9 m
-    LRVMAX=609.4,  # m/s [PAD12] LRVMAX 01414 = 780 x 2^-7 m/cs; missions.md 609.4 m/s
+    DELQFIX=60.94,  # m [PAD12] DELQFIX 00000 01717 = 975 x 2^-4 m; equations.md#missions 60.9 m
+    LRVMAX=609.4,  # m/s [PAD12] LRVMAX 01414 = 780 x 2^-7 m/cs; equations.md#missions 609.4 m/s
     LRALPHA=6.0 * DEG, LRBETA1=24.01 * DEG, LRALPHA2=6.0 * DEG, LRBETA2=0.0,  # [PAD12] 01042/04211/01042/0 (LM-6)
     # RECONSTRUCTED: not read in the L116 listing here, kept as L099 (same program line, 1969):
     # DAZ/DEL 2/0.5 deg, TREDES gate, ALT_TEST_DIV 8, VELTEST_BASE 7.5 ft/s, HLROFF 0 (L131 added it).
 )
 
 #: Apollo 15-17: Luminary 210 ("Luminary 1E") and the Apollo 15 erasable load ([L210] virtualagc
-#: Luminary210 listing; [PAD15] apollo15-lgc-padload.txt; missions.md). Mission words that differ
+#: Luminary210 listing; [PAD15] apollo15-lgc-padload.txt; equations.md#missions). Mission words that differ
 #: (DELTTFAP -70 s for Apollo 16/17, DELQFIX, MASS, terrain model) are pad inputs of the scenarios.
 LUMINARY210 = R695._replace(
     LEADTIME=2.24,  # s [PAD15] 77743 = -224 cs stored (LGC sign negative); [R695] "about 2.2 s"
@@ -285,8 +285,8 @@ LUMINARY210 = R695._replace(
     LOWCRIT=100.0 * 2124.0 * PULSE_N / F_RATED,  # % = 57.0 [PAD15] LOWCRIT 04114 = 2124 pulses
     FSAT=100.0 * 3841.0 * PULSE_N / F_RATED,  # % = 103.1 [L210 CONTROLLED_CONSTANTS] FMAXODD DEC +3841
     THROTLAG=0.08,  # s [L210] THROTLAG DEC +8 (cs), "+0.08 SECONDS"
-    DELQFIX=30.5,  # m [PAD15] 00000 00750 = 488 x 2^-4 m; missions.md 30.5 m
-    LRVMAX=761.7,  # m/s [PAD15] LRVMAX 01717 = 975 x 2^-7 m/cs; missions.md 761.7 m/s
+    DELQFIX=30.5,  # m [PAD15] 00000 00750 = 488 x 2^-4 m; equations.md#missions 30.5 m
+    LRVMAX=761.7,  # m/s [PAD15] LRVMAX 01717 = 975 x 2^-7 m/cs; equations.md#missions 761.7 m/s
     VELTEST_BASE=0.7620,  # m/s [PAD15] VELBIAS 00001 36331 (B6 m/cs) = 2.5 ft/s
     LRALPHA=6.0 * DEG, LRBETA1=24.0 * DEG, LRALPHA2=6.0 * DEG, LRBETA2=0.0,  # [L210] HBEAMNB/V*BEAMNB fixed
     HLROFF=15.24,  # m [L210] HLROFF: no LR updates below 50 ft
@@ -294,11 +294,11 @@ LUMINARY210 = R695._replace(
 
 #: Apollo 14: Luminary 178 ("Luminary 1D") and the flown Apollo 14 load. RECONSTRUCTED: no Luminary 178
 #: listing is available (../shared/rope/README.md); its erasable layout is Luminary 210's (the Apollo 14
-#: load decodes word for word with the 1E assignments, checked against missions.md), and the program
+#: load decodes word for word with the 1E assignments, checked against equations.md#missions), and the program
 #: constants are taken from Luminary 210, with the Apollo 14 pad words.
 LUMINARY178 = LUMINARY210._replace(
     DELTTFAP=-90.0,  # s [PAD14] 75632
-    DELQFIX=152.4,  # m [PAD14] 00000 04606 = 2438 x 2^-4 m; missions.md 152.4 m
+    DELQFIX=152.4,  # m [PAD14] 00000 04606 = 2438 x 2^-4 m; equations.md#missions 152.4 m
     LRVMAX=761.7,  # m/s [PAD14] 01717
 )
 

@@ -15,7 +15,7 @@ is meaningful only for targets from the ground program (full JTG and STG); the A
 load has JTG_Z only (then JTG = (0, 0, JTG_Z), STG = 0 are used).
 
 Sources: the R-695 text (exact Eqs 7, 9, 11, 12) and the Luminary listings for the figure's
-boxes, as reconstructed in ../shared/spec/guidance.md §3-4.
+boxes, as reconstructed in docs/equations.md#quartic and #fig-6.
 """
 
 from __future__ import annotations
@@ -35,7 +35,7 @@ ALARM_1406 = 1406  # Newton iteration for T did not converge
 
 
 # ---------------------------------------------------------------------------------------------
-# Polynomial building blocks (spec guidance.md §3, exact)
+# Polynomial building blocks (exact; docs/equations.md#quartic)
 # ---------------------------------------------------------------------------------------------
 
 

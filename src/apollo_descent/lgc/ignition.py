@@ -4,7 +4,7 @@ afterwards).
 
 About ten minutes before ignition, P63 finds GUIDTIME (the clock time of the first guidance pass,
 ZOOMTIME = 26 s after DPS ignition) and the ignition attitude (XB along UNFCP) by calling the
-guidance pass of Figure 6 as a subroutine on the extrapolated state. Spec: guidance.md §5.
+guidance pass of Figure 6 as a subroutine on the extrapolated state. See docs/equations.md#fig-11.
 """
 
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""Onboard navigation, inertial part (the LGC's SERVICER, every 2 s; spec control_and_radar.md §1).
+"""Onboard navigation, inertial part (the LGC's SERVICER, every 2 s; docs/equations.md#navigation).
 
 The state vector is advanced by the average-G method from the PIPA velocity increment measured
 over the pass, with gravity averaged between the old and new positions, and the mass estimate is
@@ -84,7 +84,7 @@ def mass_update(MASS, DV, DPSVEX):
 
 
 # ---------------------------------------------------------------------------------------------
-# Landing-radar incorporation (SERVICER R12; spec control_and_radar.md §7)
+# Landing-radar incorporation (SERVICER R12; docs/equations.md#r12)
 # ---------------------------------------------------------------------------------------------
 
 XI = math.radians(20.38)  # altimeter beam 20.38 deg from -XA toward -ZA [L099 HBEAMANT]
@@ -148,7 +148,7 @@ def lr_beams_nb(position2, K):
 
 @kernel
 def lr_altitude_update(RP, counts_low, HBEAM_NB, CBP, LAND_R, post_hg, use, terrain_dh, K):
-    """POSUPDAT (spec §7.3). counts_low: altimeter counts in low-scale units. Returns
+    """POSUPDAT (docs/equations.md#r12-altitude). counts_low: altimeter counts in low-scale units. Returns
     (RP, dH, accepted, W_H, h_meas). ``use``: incorporation permitted (V57 and above HLROFF)."""
     # (1) slant range
     S = K.HSCAL * counts_low
@@ -174,7 +174,7 @@ def lr_altitude_update(RP, counts_low, HBEAM_NB, CBP, LAND_R, post_hg, use, terr
 
 @kernel
 def lr_velocity_weight(axis, speed, terminal, K):
-    """Velocity-update weight (spec §7.4 step 6); the same per-axis values in every load known."""
+    """Velocity-update weight (docs/equations.md#r12-velocity); the same per-axis values in every load known."""
     if terminal:
         return K.LRWVFF
     if speed > K.LRVMAX:
@@ -186,7 +186,7 @@ def lr_velocity_weight(axis, speed, terminal, K):
 
 @kernel
 def lr_velocity_update(VP, VREL_U, VMEAS, axis, VBEAM_P, terminal, use, K):
-    """VELUPDAT (spec §7.4), one antenna axis. VMEAS: sum over five samples of (count - 12288);
+    """VELUPDAT (docs/equations.md#r12-velocity), one antenna axis. VMEAS: sum over five samples of (count - 12288);
     VREL_U: the surface-relative velocity at the mid-sampling time. Returns (VP, dV, accepted, W)."""
     if axis == 0:
         scal = K.VXSCAL
@@ -210,7 +210,7 @@ def lr_velocity_update(VP, VREL_U, VMEAS, axis, VBEAM_P, terminal, use, K):
 
 @kernel
 def terrain_model_dh(x, ABSC, SLOPE):
-    """L210 terrain model (spec §7.6): terrain elevation under the altimeter footprint relative to
+    """L210 terrain model (docs/equations.md#terrain): terrain elevation under the altimeter footprint relative to
     the site, added to Delta-H. x: footprint downrange (negative before the site); ABSC (ascending,
     negative, the last one nearest the site) and SLOPE (dh/dx) of the pad-loaded segments."""
     n = ABSC.shape[0]

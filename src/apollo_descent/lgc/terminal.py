@@ -1,11 +1,11 @@
 """Terminal descent: P66 horizontal (R-695 Figure 12, Eqs 12.1-12.6), P66 vertical ROD channel
 (Figure 13, Eqs 13.1-13.7) and, for Apollo 11 (Luminary 099), P65 automatic velocity nulling
-(spec control_and_radar.md §2, §3).
+(docs/equations.md#fig-12, #fig-13, #p65).
 
 P66 works in platform coordinates, taking XP as the local vertical near the landing site (R-695).
 SI units: m/s, m/s^2, kg, N. Memory (the previous horizontal command, the ROD reference VDG_X) is
 returned to the caller, never kept here. Equation numbers inside the lost figures are reconstructed
-to fit the report's prose (spec §2.4, §3.3; content H, numbering M).
+to fit the report's prose (content high, numbering medium).
 """
 
 from __future__ import annotations
@@ -73,7 +73,7 @@ def rod_pass(AFP_X, GP_X, dFA, MASS, CBP_XX, VP_X, VDG_X, NROD, K):
 
 @kernel
 def rod_code_form(ABSAF, ABSG, dF, MASS, COSTHETA, HDOT, VDG, NROD, K):
-    """The flown-code form of the ROD command ([L099/L210 RODCOMP], spec §3.3), for checking.
+    """The flown-code form of the ROD command ([L099/L210 RODCOMP], docs/equations.md#fig-13), for checking.
 
     AFC = [(VDG - HDOT)/τ + |g|]/cosθ + (LAG/τ)(|g|/cosθ - δF/m - |AF|), then the same click update
     (before the command) and thrust limits as Eqs 13.3, 13.6, 13.7. ABSAF = |AF| measured thrust
@@ -91,7 +91,7 @@ def rod_code_form(ABSAF, ABSG, dF, MASS, COSTHETA, HDOT, VDG, NROD, K):
 
 @kernel
 def p65_velocity_nulling(VG, K):
-    """P65 automatic velocity nulling, Apollo 11 (spec §2.7, [L099 P65VERT]).
+    """P65 automatic velocity nulling, Apollo 11 ([L099 P65VERT], docs/equations.md#p65).
 
     VG: velocity in guidance-frame coordinates, m/s. Returns the guidance-frame acceleration
     command ACG = (V2FG - VG)/TAUVERT with V2FG = (V2FG_X, 0, 0), m/s^2 (thrust acceleration is

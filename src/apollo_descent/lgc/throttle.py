@@ -1,4 +1,4 @@
-"""THROT, the Throttle Routine (R-695 Figure 18, Eqs 18.1-18.15; spec control_and_radar.md §5).
+"""THROT, the Throttle Routine (R-695 Figure 18, Eqs 18.1-18.15; docs/equations.md#fig-18).
 
 THROT turns the guidance thrust-acceleration command into a signed count of DECA pulses, keeps the
 thrust out of the forbidden band (HIGHCRIT, FMAX) by a four-policy hysteresis, and gives dead-beat
@@ -10,7 +10,7 @@ Units: thrusts in percent of rated thrust K.FRATED (the report's notation), acce
 mass kg, times s, the correction δFA also in newtons for the P66 ROD channel (Eq 13.1). The pulse
 count is a float (signed; + raises thrust). Memory carried between passes (FCOLD, δFA%, time of the
 last command) is returned to the caller, never kept here. The equation numbers inside the lost
-figure are reconstructed to fit the report's prose (spec §5.1, confidence M); the content follows
+figure are reconstructed to fit the report's prose (confidence medium); the content follows
 the flown THROTTLE routine of Luminary 099/210.
 """
 
@@ -122,7 +122,7 @@ def throt(AFC, AFP, MASS, dFApct_prev, FCOLD, t_SI, t, DT, t_last_cmd, K):
 
 @kernel
 def throttle_up_init(K):
-    """What the LGC does at throttle-up (GUIDTIME = TIG + 26 s; [L099/L210 FLATOUT], spec §5.4).
+    """What the LGC does at throttle-up (GUIDTIME = TIG + 26 s; [L099/L210 FLATOUT], docs/equations.md#sequencing).
 
     Returns ``(npulses, FCOLD, dFApct)``: FEXT worth of DECA pulses (4096, driving the DECA into
     saturation from minimum thrust), FCOLD = 0 % and δFA% = 0, so that the first guided THROT pass

@@ -1,4 +1,4 @@
-"""The LM landing radar at signal level (Electronics, 15 May 1967, seed 001; spec control_and_radar.md §6).
+"""The LM landing radar at signal level (Electronics, 15 May 1967; docs/equations.md#landing-radar).
 
 Modules (imported on use; this package imports nothing at load):
 

@@ -1,16 +1,16 @@
 """FM-CW altimeter at signal level: beat signal, range counting, range equation (Eq 2), sensitivity.
 
 Sources: [ELEC] main article Eq (2), R = c/(2S) [f_a - K(D1 + D2)], and the tester article's
-Eq (1), Delta f = f_T - f_R = m (2R/c) +- f_d; spec control_and_radar.md §6.3.
+Eq (1), Delta f = f_T - f_R = m (2R/c) +- f_d; docs/equations.md#landing-radar.
 
 The transmitted X-band phase is 96 times the modulator phase (the multiplier chain multiplies
 phase). A reflector at range R(t) = R0 - v t (v closing along the beam) returns it delayed by
 tau(t) = 2 R(t)/c, and the mixer output (the beat) has phase Phi_X(t) - Phi_X(t - tau(t)). During
 the downsweep its frequency is S tau + f_d (closing): the range term plus the altimeter beam's
 Doppler f_d = 2v/lambda_a, which the range data converter removes with K(D1 + D2) from velocity
-beams 1 and 2 (their bisector is the altimeter beam, spec §6.2):
+beams 1 and 2 (their bisector is the altimeter beam, docs/equations.md#landing-radar):
 
-    K = lambda_v / (2 lambda_a cos LAMBDA)                                  (spec §6.3, DERIV)
+    K = lambda_v / (2 lambda_a cos LAMBDA)                                  (equations.md#landing-radar, our derivation)
 
 The range processing uses only the downsweep, as the blanking signal marks it, less a guard at its
 start where the return still carries the previous flyback (RECONSTRUCTED: 100 us, more than the
@@ -34,7 +34,8 @@ import numpy as np
 from ..world.radar import LAMBDA_A, LAMBDA_BEAM, LAMBDA_V
 from .modulator import C_LIGHT, MULTIPLIER, Modulator, mode_for_range
 
-#: K of Eq (2): K (D1 + D2) is the altimeter-beam Doppler for the spec's beam geometry (spec §6.3).
+#: K of Eq (2): K (D1 + D2) is the altimeter-beam Doppler for the reconstructed beam geometry
+#: (docs/equations.md#landing-radar).
 K_DOPPLER = LAMBDA_V / (2.0 * LAMBDA_A * math.cos(LAMBDA_BEAM))
 RANGE_GUARD = 100e-6  # s, start of each downsweep not counted (RECONSTRUCTED, > 2 x 40 000 ft / c)
 CONVERTER_GATE = 0.080  # s, data-converter count time: 12.5 Hz per count, the LGC's 80 ms cycle [ELEC]

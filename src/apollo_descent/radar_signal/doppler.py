@@ -1,13 +1,13 @@
 """Doppler velocity sensor: three beams, per-beam Doppler, data converters, display axes, signals.
 
 Sources: [ELEC] main article (Eq 1, the primed display axes, the quadrature pairs, spurious
-returns) and spec control_and_radar.md §6.2. The geometry and the converters are those of
+returns) and docs/equations.md#landing-radar. The geometry and the converters are those of
 ``world/radar.py`` and ``lr_geometry.py`` (imported, not repeated):
 
     D_i = (2/lambda_v) V_A . b_i                                     (closing positive)
     Vxa = -lambda_v/(2 cos LAMBDA cos xi) (D1 + D3)/2                [ELEC] Eq (1)
-    Vya =  lambda_v/(4 sin LAMBDA) (D1 - D2)                         RECONSTRUCTED (spec §6.2)
-    Vza =  lambda_v/(4 cos LAMBDA sin xi) (D3 - D2)                  RECONSTRUCTED (spec §6.2)
+    Vya =  lambda_v/(4 sin LAMBDA) (D1 - D2)                         RECONSTRUCTED (equations.md#landing-radar)
+    Vza =  lambda_v/(4 cos LAMBDA sin xi) (D3 - D2)                  RECONSTRUCTED (equations.md#landing-radar)
 
 Display axes [ELEC]: rotated about Ya through zeta so that V'xa lies in the plane of beams 1 and 2;
 with the spec's layout zeta = xi = 20.38 deg and V'xa is along the altimeter beam (pointing away
@@ -33,7 +33,7 @@ from ..lr_geometry import beams_antenna
 from ..world.radar import LAMBDA_A, LAMBDA_BEAM, LAMBDA_V, XI, converter, dopplers, in_velocity_capability
 from .altimeter import K_DOPPLER
 
-ZETA = XI  # rad, display-axis rotation about Ya (spec §6.2: zeta = xi)
+ZETA = XI  # rad, display-axis rotation about Ya (docs/equations.md#landing-radar: zeta = xi)
 #: Two-way rms angular spread of a beam whose one-way half-power width is theta: theta / (4 sqrt(ln 2)).
 TWO_WAY_RMS_PER_HPBW = 1.0 / (4.0 * math.sqrt(math.log(2.0)))
 VELOCITY_BEAMWIDTH = (math.radians(3.7), math.radians(7.3))  # E, H plane [ELEC table]
@@ -61,7 +61,7 @@ def doppler_correction(D1, D2):
 
 
 def antenna_velocity(D) -> np.ndarray:
-    """The data converters: (Vxa, Vya, Vza) in m/s from D1, D2, D3 (Eq 1 and spec §6.2)."""
+    """The data converters: (Vxa, Vya, Vza) in m/s from D1, D2, D3 (Eq 1 and docs/equations.md#landing-radar)."""
     return np.asarray(converter(np.asarray(D, dtype=float), LAMBDA_BEAM, XI, LAMBDA_V))
 
 

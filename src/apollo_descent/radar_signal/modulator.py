@@ -1,7 +1,7 @@
 """The altimeter's frequency modulator: a 130 Hz sawtooth around 99.79 MHz, multiplied x96 to X band.
 
 Source: the side article "Digital tester okays Apollo's altimeter" (Andreone and Poirier,
-Electronics, 15 May 1967, seed 001 [ELEC]) and spec control_and_radar.md §6.1.
+Electronics, 15 May 1967 [ELEC]) and docs/equations.md#landing-radar.
 
 The modulator output falls linearly from f_H to f_L during the downsweep (duration T), flies back
 during the upsweep (duration t'), and repeats 130 times a second. A blanking signal, high during
@@ -24,15 +24,15 @@ of its numbers):
   The upsweep is the rest of the 1/130 s cycle: t' = 0.6923 ms (downsweep/upsweep ratio 10.11).
 * Mode 2 deviates +-41.6 kHz (83.2 kHz peak to peak), not 41.6 kHz peak to peak: only this gives the
   12 MHz/s slope and the factor 5 between the two modes that the LGC's range scales have (low-scale
-  count 1.079 ft, high scale x5; spec §6.5).
+  count 1.079 ft, high scale x5; docs/equations.md#landing-radar).
 * The characteristics table's "208 MHz and 42 MHz" are the modulator's +-208 kHz and +-41.6 kHz with
-  the unit misprinted (spec §6.1). At X band, after the x96 multiplication, they are +-19.97 MHz and
-  +-3.99 MHz, and the sweep rates S are 5.705 GHz/s and 1.141 GHz/s.
+  the unit misprinted (docs/equations.md#landing-radar). At X band, after the x96 multiplication, they
+  are +-19.97 MHz and +-3.99 MHz, and the sweep rates S are 5.705 GHz/s and 1.141 GHz/s.
 * ``MULTIPLIER`` = 96: 96 x 99.79 MHz = 9579.84 MHz, the table's 9.58 GHz altimeter frequency.
 
 A check that ties these together: with S = 96 x 416 kHz / 7 ms the beat is 2S/c = 38.06 Hz per metre,
 so the LGC's low-scale range count of 0.32888 m is 12.52 Hz, the same 12.5 Hz count (an 80 ms gate,
-the LGC's 80 ms sampling cycle) as the velocity channel (spec §6.2); the high scale is 5x coarser
+the LGC's 80 ms sampling cycle) as the velocity channel (docs/equations.md#landing-radar); the high scale is 5x coarser
 with a 5x lower S, the same 12.5 Hz again.
 
 Injected faults for the test set: ``slope_error`` scales the deviation with T fixed (a 1 % slope

@@ -1,7 +1,7 @@
 """The digital test set for the altimeter modulator, simulated count by count, and its error analysis.
 
 Source: "Digital tester okays Apollo's altimeter" (V. M. Andreone, J. H. Poirier, Electronics,
-15 May 1967, the side article of seed 001 [ELEC]).
+15 May 1967, the side article of the landing-radar article [ELEC]).
 
 What the test set does, as the article describes it:
 

@@ -31,7 +31,7 @@ figure{margin:1em 0;border:1px solid #eee;padding:6px}figcaption{font-size:.9em;
 figure svg{width:100%;height:auto}
 """
 
-# R-695's typical values (reference_values.md §1), for the side-by-side table
+# R-695's typical values (docs/equations.md#r695-typical), for the side-by-side table
 TYPICAL = {
     "P63 (braking) duration": ("514 s", None),
     "throttling before P64 (throttle recovery to P64)": ("~2 min", None),

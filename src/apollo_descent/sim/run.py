@@ -150,7 +150,7 @@ def _cross(a, b) -> np.ndarray:
 
 def initial_nav_errors(sc, R0, V0, S):
     """Onboard minus true state from the scenario's local-axis errors, as the state vector the
-    LGC carries at the nominal ignition time (spec control_and_radar.md §7.8 states its cases "at
+    LGC carries at the nominal ignition time (docs/equations.md#check-radar states its cases "at
     TIG"; ``navigation.errors_at = "p63"`` applies them at P63 keying instead). Altitude and
     altitude rate along the vertical, downrange as a rotation of the state about the orbit normal,
     crossrange and the horizontal rate errors along the local axes. Returns (dR, dV) at clock 0."""

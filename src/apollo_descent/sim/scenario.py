@@ -27,27 +27,28 @@ SCHEMA: dict[str, dict[str, tuple[str, object]]] = {
         "radius": ("length", 1735418.0),  # [PAD11] Apollo 11 RLS magnitude
         "crossrange": ("length", 0.0),  # site offset from the orbit plane, + = right of track
         "terrain": ("profile", []),  # [[downrange, height], ...], downrange negative before the site
-        # the pad RLS as latitude/longitude (SP-4029 sites in spec/missions.md). Recorded only: the flight
+        # the pad RLS as latitude/longitude (SP-4029 sites in docs/equations.md#missions). Recorded only: the flight
         # geometry is the site's own plane with the Moon spinning about the orbit normal (see issue 18).
         "latitude": ("angle", None),
         "longitude": ("angle", None),
     },
     "orbit": {
         "perilune_altitude": ("length", 15000.0),  # [R695] about 15 km
-        "apolune_altitude": ("length", 110000.0),  # spec guidance.md §9.2: 15 x 110 km
-        "perilune_before_site": ("angle", 15.0 * math.pi / 180.0),  # spec §9.2
+        "apolune_altitude": ("length", 110000.0),  # docs/equations.md#check-apollo11: 15 x 110 km
+        "perilune_before_site": ("angle", 15.0 * math.pi / 180.0),  # equations.md#check-apollo11
         "keyed_before_ignition": ("time", 600.0),  # [R695] P63 keyed about 10 min before ignition
         # TLAND minus the clock time at which the LM passes perilune on the coasting orbit ("nominal
         # ignition"); the LGC's ignition algorithm then picks its own TIG (about 14 s earlier for Apollo 11)
         "tland_after_ignition": ("time", 714.1),
-        # TLAND minus the TIG the LGC's ignition algorithm computes, as the loads were designed (spec §9.4:
-        # TIG = TLAND - 714.1 s). Given, it replaces tland_after_ignition: TLAND is placed so that the
-        # onboard ignition algorithm (with the scenario's onboard state) puts TIG this long before it.
+        # TLAND minus the TIG the LGC's ignition algorithm computes, as the loads were designed
+        # (docs/equations.md#check-apollo11: TIG = TLAND - 714.1 s). Given, it replaces tland_after_ignition:
+        # TLAND is placed so that the onboard ignition algorithm (with the scenario's onboard state) puts TIG
+        # this long before it.
         "tland_after_tig": ("time", None),
     },
     "vehicle": {
-        "mass": ("mass", 15100.0),  # spec §9.2: 15 100 kg at ignition
-        "propellant": ("mass", 8150.0),  # spec control_and_radar §7.8: usable DPS load 8 150 kg
+        "mass": ("mass", 15100.0),  # docs/equations.md#check-apollo11: 15 100 kg at ignition
+        "propellant": ("mass", 8150.0),  # docs/equations.md#check-radar: usable DPS load 8 150 kg
         "low_level_propellant": ("mass", 5.6 / 100.0 * 8150.0),  # low-level sensor, about 5.6 % of load
         "exhaust_velocity": ("speed", 2955.9),  # [L099 DPSVEX]
         "engine_lag": ("time", None),  # default: THROTLAG of the constant set (0.08 s / 0.2 s)
@@ -56,7 +57,7 @@ SCHEMA: dict[str, dict[str, tuple[str, object]]] = {
         "deca_saturation_pct": ("float", None),  # default: FSAT of the constant set
         "thrust_scale_error": ("fraction", 0.0),
         "deca_scale_error": ("fraction", 0.0),
-        "trim_offset": ("pair:angle", [0.3 * math.pi / 180.0, 0.5 * math.pi / 180.0]),  # spec §9.4
+        "trim_offset": ("pair:angle", [0.3 * math.pi / 180.0, 0.5 * math.pi / 180.0]),  # equations.md#check-apollo11
         "mass_estimate_error": ("mass", 0.0),
         # the onboard mass estimate at P63 keying (pad MASS); given, mass_estimate_error = it - mass
         "mass_estimate": ("mass", None),
@@ -109,7 +110,7 @@ SCHEMA: dict[str, dict[str, tuple[str, object]]] = {
     },
     "navigation": {
         # onboard (navigated) minus true state, in local vertical / along-track axes, at the nominal
-        # ignition time ("ignition", as spec control_and_radar.md §7.8) or at P63 keying ("p63")
+        # ignition time ("ignition", as docs/equations.md#check-radar) or at P63 keying ("p63")
         "errors_at": ("str", "ignition"),
         "initial_altitude_error": ("length", 0.0),
         "initial_downrange_error": ("length", 0.0),  # the true state rotated about the orbit normal
@@ -130,10 +131,10 @@ SCHEMA: dict[str, dict[str, tuple[str, object]]] = {
     },
     "radar": {
         "enabled": ("bool", True),
-        "velocity_noise": ("speed", 0.15),  # 1 sigma per beam (spec §7.8)
+        "velocity_noise": ("speed", 0.15),  # 1 sigma per beam (docs/equations.md#check-radar)
         "velocity_bias": ("speed", 0.0),  # along each beam
         "velocity_scale_error": ("fraction", 0.0),
-        "range_noise": ("fraction", 0.01),  # 1 sigma, fraction of the slant range (spec §7.8)
+        "range_noise": ("fraction", 0.01),  # 1 sigma, fraction of the slant range (docs/equations.md#check-radar)
         "range_bias": ("length", 0.0),
         "range_scale_error": ("fraction", 0.0),
         "acquisition_delay": ("time", 1.0),  # tracker search and lock after entering the window
@@ -153,8 +154,8 @@ SCHEMA: dict[str, dict[str, tuple[str, object]]] = {
         "seed": ("int", 0),  # noise seed of the flight
         "substep": ("time", 0.05),  # truth integration step (converged: 0.01 s changes propellant by ~1 kg)
         "history_interval": ("time", 0.2),
-        "computation_delay": ("time", 0.3),  # spec §9.4: 0.3 s from PIPA read to outputs
-        "rod_delay": ("time", 0.2),  # spec §9.4: 0.2 s in the ROD pass
+        "computation_delay": ("time", 0.3),  # docs/equations.md#check-apollo11: 0.3 s from PIPA read to outputs
+        "rod_delay": ("time", 0.2),  # docs/equations.md#check-apollo11: 0.2 s in the ROD pass
         "max_flight_time": ("time", 1100.0),
         "pipa_quantum": ("speed", 0.01),  # LM PIPA pulse 1 cm/s
     },
@@ -194,7 +195,7 @@ PAD_KEYS: dict[str, tuple[str, str]] = {
 
 TRIGGER_KEYS = {"time": "time", "after_p64": "time", "after_p66": "time", "altitude": "length"}
 
-# Apollo 11 flown targets and ignition inputs, spec guidance.md §8.1-8.2 [PAD11]
+# Apollo 11 flown targets and ignition inputs [PAD11], docs/equations.md#apollo11-load
 APOLLO11_TARGETS = {
     "braking_RTG": [52.375, 0.0, -3254.81],
     "braking_VTG": [-32.2712, 0.0, -0.31699],

@@ -1,5 +1,5 @@
 """TRUTH: the descent engine and its throttle, the DECA (R-695 "Throttle Routine";
-spec control_and_radar.md §5.6).
+docs/equations.md#deca-dps).
 
 The DECA accumulates throttle pulses from the LGC (12.53 N each, issued at 3200 pulses/s; a new
 command replaces the pulses not yet issued, as the LGC's THRUST counter does). The commanded thrust

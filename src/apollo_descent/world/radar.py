@@ -1,4 +1,4 @@
-"""TRUTH: the LM landing radar as a sensor (Electronics, May 1967; spec control_and_radar.md §6).
+"""TRUTH: the LM landing radar as a sensor (Electronics, May 1967; docs/equations.md#landing-radar).
 
 Three c-w Doppler velocity beams and one FM-CW altimeter beam, fixed in the antenna; the antenna
 sits on a pedestal under the descent stage and turns about the LM Y axis between position 1
@@ -24,10 +24,10 @@ from .moon import terrain_height
 
 LAMBDA_V = 0.028524  # m, velocity sensor wavelength (10.51 GHz) [ELEC]
 LAMBDA_A = 0.031294  # m, altimeter wavelength (9.58 GHz) [ELEC]
-XI = math.radians(20.38)  # beam 3 antenna angle; beams 1-2 bisector along the altimeter beam [spec §6.2]
-LAMBDA_BEAM = math.radians(13.98)  # beam 1 antenna angle (RECONSTRUCTED, spec §6.2: from the LSBs)
+XI = math.radians(20.38)  # beam 3 antenna angle; beams 1-2 bisector along the altimeter beam [L099 HBEAMANT]
+LAMBDA_BEAM = math.radians(13.98)  # beam 1 antenna angle (RECONSTRUCTED from the LSBs, docs/equations.md#landing-radar)
 VEL_BIAS_COUNT = 12288.0  # counts = zero velocity [L099 LVELBIAS]
-LSB_X = 0.196281  # m/s per count, X (count reversed) [spec §6.5]
+LSB_X = 0.196281  # m/s per count, X (count reversed) [NASSP lm_lr; equations.md#landing-radar]
 LSB_Y = 0.369410
 LSB_Z = 0.264203
 H_LSB_LOW = 0.32888  # m per count, low scale [L099 HSCAL 1.079 ft]
@@ -49,7 +49,7 @@ def dopplers(V_A, LAM, XI_, lam):
 def converter(D, LAM, XI_, lam):
     """Data converters: antenna-axis velocity from the three Dopplers.
 
-    Vxa is the article's Eq 1; Vya, Vza are RECONSTRUCTED (spec §6.2) for the symmetric layout.
+    Vxa is the article's Eq 1; Vya, Vza are RECONSTRUCTED (docs/equations.md#landing-radar) for the symmetric layout.
     """
     cL, sL, cx, sx = math.cos(LAM), math.sin(LAM), math.cos(XI_), math.sin(XI_)
     return (-lam / (2.0 * cL * cx) * (D[0] + D[2]) / 2.0,  # [ELEC] Eq (1)
@@ -153,7 +153,7 @@ def sample_altimeter(R, CBPI, M_NB_A, B, S, NORB, XS, HS, R_SITE, usable, RDR):
 
     The slant range is measured along the altimeter beam to the terrain; the range converter's
     K(D1 + D2) term removes the beam Doppler, so the output is the range with its errors
-    (spec §6.3). In the window for 10-40 000 ft slant range.
+    (docs/equations.md#landing-radar). In the window for 10-40 000 ft slant range.
     """
     hb = mxv(M_NB_A, (B[3, 0], B[3, 1], B[3, 2]))
     u = mtxv(CBPI, hb)  # the beam in platform axes
