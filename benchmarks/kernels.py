@@ -83,7 +83,8 @@ def p63_args():
 
 
 def p64_args():
-    """Start of the approach phase (spec §9.4): RG = (2333, 0, -8008) m, VG = (-43.4, 0, 156.8) m/s."""
+    """Start of the approach phase (docs/equations.md#check-apollo11): RG = (2333, 0, -8008) m,
+    VG = (-43.4, 0, 156.8) m/s."""
     RP = SITE + np.array([2333.0, 0.0, -8008.0])
     VP = np.cross(WMOONP, RP) + np.array([-43.4, 0.0, 156.8])
     GP = -MU * RP / np.linalg.norm(RP) ** 3

@@ -1,7 +1,7 @@
 """Luminary 099 at P63 keying, built from the apollo11 scenario (agc/descent.py, sim/agc_setup.py).
 
 Checked against independent numbers: the flown pad load's own words (decoded TLAND and RLS as in
-../shared/spec/reference_values.md), the orbit of the uplinked state vector computed here by
+docs/equations.md#apollo11-load), the orbit of the uplinked state vector computed here by
 Kepler's laws (V82), and the project's own ignition algorithm (lgc/ignition.py, R-695 Fig 11).
 The ropes are test data in ../shared/rope/ (never in the repository); the rope tests fail, not
 skip, whenever that folder exists.
@@ -73,7 +73,7 @@ def test_listing_addresses_agree_with_the_flown_pad_load_and_the_rope():
     from apollo_descent.agc.rope import load_padload, load_rope
 
     pad = load_padload(PAD)
-    # TLAND (2400) = 102:47:11.05 GET and |RLS| (2022) = 1 735 418 m: reference_values.md §2, §4
+    # TLAND (2400) = 102:47:11.05 GET and |RLS| (2022) = 1 735 418 m: docs/equations.md#apollo11-load
     assert dsc.pad_tland(pad) == pytest.approx(102 * 3600 + 47 * 60 + 11.05, abs=0.005)
     assert np.linalg.norm(dsc.pad_rls(pad)) == pytest.approx(1735418.0, abs=1.0)
     addresses = {a for a, _ in pad}

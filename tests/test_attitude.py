@@ -1,5 +1,5 @@
-"""ATT (R-695 Fig 15, Eqs 15.1-15.31; Eq 13 gimbal matrix; spec control_and_radar.md §4 and
-checklist §8 items 5-10)."""
+"""ATT (R-695 Fig 15, Eqs 15.1-15.31; Eq 13 gimbal matrix; docs/equations.md#fig-15 and
+its checks)."""
 
 from __future__ import annotations
 

@@ -1,6 +1,6 @@
-"""The closed-loop checklist (spec guidance.md §9.4, §7.1; control_and_radar.md §3, §5, §7.8) as tests.
+"""The closed-loop checklist (docs/equations.md#check-model) as tests.
 
-The reference numbers are what an independent model reached in closed loop (spec "checked in closed
+The reference numbers are what an independent model reached in closed loop (the equations page's "checked in closed
 loop" tables), or the report's own statements; none is read from the code. Tolerances are in
 physical units, each with its reason: one guidance pass is 2 s (event times), one ROD pass 1 s.
 Where our flights and the independent model disagree by more than that, the test states the
@@ -34,8 +34,8 @@ def policy_sequence(r):
 
 @pytest.fixture(scope="module")
 def a11_auto():
-    """spec §9.4: the Apollo 11 targets, perfect navigation, P66 (R-695 horizontal + ROD) from the
-    end of P64, ROD clicks -1, +1, -1 at 4, 12, 20 s; the R-695 set, and the Luminary 099 set with
+    """docs/equations.md#check-apollo11: the Apollo 11 targets, perfect navigation, P66 (R-695 horizontal
+    + ROD) from the end of P64, ROD clicks -1, +1, -1 at 4, 12, 20 s; the R-695 set, and the Luminary 099 set with
     its P65 replaced by the automatic P66."""
     base = ["radar.enabled=false", CLICKS_94]
     return {
@@ -45,7 +45,7 @@ def a11_auto():
     }
 
 
-#: spec guidance.md §9.4, R-695 set / L099 set: times after TIG (s), P66 start altitude and uprange
+#: docs/equations.md#check-apollo11, R-695 set / L099 set: times after TIG (s), P66 start altitude and uprange
 #: distance (m), touchdown vertical velocity (m/s), miss (m), propellant (kg), mass-estimate error (kg)
 SPEC_94 = {
     "r695": dict(recovery=398.0, p64=500.0, p66=658.0, p66_alt=45.5, p66_up=16.3, td=695.9, vv=-1.27,
@@ -65,7 +65,7 @@ def test_apollo11_targets_automatic_p66_with_rod_clicks(a11_auto, cset):
     assert "p65" not in names and "p66" in names
     assert [e["detail"] for e in r.events if e["name"] == "rod_click"] == [-1, 1, -1]
     # event times: within 2 passes (4 s) of the independent model (its 0.3 s computation delay and
-    # throttle-up ramp differ from ours); LEADTIME = 0 moves P66 6 s later (spec §9.2), so 3 s
+    # throttle-up ramp differ from ours); LEADTIME = 0 moves P66 6 s later (equations.md#check-apollo11), so 3 s
     # catches it
     assert abs(ev(r, "throttle_recovery")["t"] - tig - s["recovery"]) <= 4.0
     assert abs(ev(r, "p64")["t"] - tig - s["p64"]) <= 2.5
@@ -96,7 +96,8 @@ def test_apollo11_targets_automatic_p66_with_rod_clicks(a11_auto, cset):
 @pytest.mark.slow
 @pytest.mark.parametrize("cset", ["r695", "luminary099"])
 def test_throttle_policy_sequence(a11_auto, cset):
-    """spec §9.4: policy 1 at throttle-up, 4 at maximum thrust, one policy-3 pass at recovery, then 2."""
+    """docs/equations.md#check-apollo11: policy 1 at throttle-up, 4 at maximum thrust, one policy-3 pass
+    at recovery, then 2."""
     r = a11_auto[cset]
     assert policy_sequence(r) == [1, 4, 3, 2]
     h = r.history()
@@ -118,7 +119,7 @@ def test_throttle_policy_sequence_builtin(name):
 @pytest.mark.parametrize("name", ["apollo11", "r695"])
 def test_phase_ends_at_the_pinned_T(name):
     """P63 ends on the pass after the one that finds T > -TENDBRAK (62 s, PAD11 3423), P64 likewise
-    with TENDAPPR (12 s, PAD11 3424; spec guidance.md §4.3): the last pass of a phase has
+    with TENDAPPR (12 s, PAD11 3424; docs/equations.md#sequencing): the last pass of a phase has
     -62 < T <= -60 s (P63) and -12 < T <= -10 s (P64)."""
     r = api.fly(name, ["radar.enabled=false"])
     h = r.history()
@@ -144,7 +145,7 @@ def _rod_step(overrides=()):
 @pytest.mark.slow
 def test_rod_click_step_response_in_flight():
     """R-695 Fig 13: with the lag compensation the ROD loop has poles 0 and 1/3 and no overshoot
-    (spec control_and_radar.md §3.6). In flight (DECA, engine lag, 0.2 s sampling) the error
+    (docs/equations.md#fig-13). In flight (DECA, engine lag, 0.2 s sampling) the error
     shrinks by about 1/3 per second: 0.25-0.45 (a doubled time constant gives 2/3), and the
     response never exceeds the step by more than 2 % (no lag compensation: 8 % overshoot)."""
     resp, ratios = _rod_step()
@@ -184,12 +185,12 @@ def test_throttle_slew_rate_is_the_deca_rate():
 @pytest.mark.slow
 @pytest.mark.parametrize("name", ["apollo11", "r695"])
 def test_navigation_error_bounds(name):
-    """The built-in flights (radar on, 1 % range noise): spec control_and_radar.md §7.8 case a reaches
+    """The built-in flights (radar on, 1 % range noise): docs/equations.md#check-radar case a reaches
     -3 m at P64 start and 0 m at 100 m. Bounds are 3 sigma of the altitude update as a filter: the
     estimate of a constant altitude error from readings of noise sigma with weight W has
     sigma sqrt(W/(2 - W)); at 2.2 km (W = 0.30, sigma 22 m) 9.2 m, so 30 m at P64 start; at 100 m
     (W = 0.35, sigma 1 m) 0.46 m, so 1.5 m. The altitude rate is good to 0.3 m/s below 2 km
-    (spec §7.8: 0.02-0.21 m/s), and the touchdown miss stays below 25 m (12 flights of 6 seeds:
+    (equations.md#check-radar: 0.02-0.25 m/s), and the touchdown miss stays below 25 m (12 flights of 6 seeds:
     4-16 m; the radar does not observe horizontal position)."""
     r = api.fly(name)
     assert abs(r.info["nav_alt_err_at_p64_m"]) < 30.0
@@ -231,7 +232,7 @@ def test_radar_altitude_is_unbiased(name):
 
 @pytest.mark.slow
 def test_antenna_beta_error_gives_the_spec_rate_bias():
-    """spec control_and_radar.md §7.8, last variant: the antenna 0.5 deg off its pad value (beta)
+    """docs/equations.md#check-radar, last variant: the antenna 0.5 deg off its pad value (beta)
     biases the measured velocity by |V_rel| x 0.5 deg; the independent model's navigated altitude
     rate is +1.85 m/s off at P64 start. Within 0.3 m/s (the nominal bound of test_navigation_error_bounds)."""
     r = api.fly("apollo11", ["radar.beta_error=0.5 deg", "constants='r695'"])
@@ -260,7 +261,7 @@ def test_braking_design_terminal_state():
 
 
 def test_runs_draw_distinct_reproducible_inputs():
-    """Per-run seeds (DESIGN §4: reproducible whatever the number of workers): two runs of one
+    """Per-run seeds (reproducible whatever the number of workers): two runs of one
     campaign draw different inputs, the same run draws the same, and a run's flight-noise seed is
     not the first word of its input-drawing stream (the two streams are independent)."""
     from apollo_descent.campaign.dispersions import load_spec

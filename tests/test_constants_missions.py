@@ -2,7 +2,7 @@
 
 [L116]/[L210] the virtualagc Luminary116/Luminary210 listings (CONTROLLED_CONSTANTS.agc,
 ERASABLE_ASSIGNMENTS.agc); [PADnn] the flown Apollo nn erasable load as decoded by ground/padload.py
-and tabulated in ../shared/spec/missions.md; [R695] the report. Values pinned literally: a change
+and tabulated in docs/equations.md#missions; [R695] the report. Values pinned literally: a change
 must be deliberate.
 """
 
@@ -43,12 +43,12 @@ def test_luminary116_program_constants():
 def test_luminary116_pad_words():
     K = LUMINARY116
     assert K.LEADTIME == 2.24  # [PAD12] 77743 = -224 cs stored
-    assert K.DELTTFAP == -90.0  # [PAD12] 75632; missions.md -90 s
+    assert K.DELTTFAP == -90.0  # [PAD12] 75632; equations.md#missions -90 s
     assert K.LAGROD == pytest.approx(0.41333 * 1.5, abs=1e-6)  # [PAD12] LAG/TAU 0.41333, TAUROD 1.5 s
     assert K.TAUVERT == 8.0  # [PAD12] 01440 = 800 cs
     assert K.TCGFAPPR == 6.0  # [PAD12] 00113 x 8 cs
-    assert K.DELQFIX == 60.94  # [PAD12]; missions.md 60.9 m
-    assert K.LRVMAX == 609.4  # [PAD12]; missions.md 609.4 m/s
+    assert K.DELQFIX == 60.94  # [PAD12]; equations.md#missions 60.9 m
+    assert K.LRVMAX == 609.4  # [PAD12]; equations.md#missions 609.4 m/s
     assert K.LRBETA1 == pytest.approx(24.01 * DEG)  # [PAD12] 04211 (LM-6)
 
 
@@ -64,11 +64,11 @@ def test_luminary210_program_constants():
 
 def test_luminary210_pad_words():
     K = LUMINARY210
-    assert K.LEADTIME == 2.24 and K.TENDBRAK == 62.0 and K.TENDAPPR == 12.0  # [PAD15], missions.md
+    assert K.LEADTIME == 2.24 and K.TENDBRAK == 62.0 and K.TENDAPPR == 12.0  # [PAD15], equations.md#missions
     assert K.DELTTFAP == -90.0  # [PAD15] (Apollo 16/17: -70 s, scenario pad words)
     assert K.LAGROD == pytest.approx(0.35, abs=1e-4)  # [PAD15] LAG/TAU 0.23333 x 1.5 s = R-695's 0.35 s
-    assert K.TAUHZ == 5.0 and K.QHZ == 0.40002  # [PAD15] 07640, 14632; missions.md TAUHZ 5 s
-    assert K.DELQFIX == 30.5 and K.LRVMAX == 761.7  # [PAD15]; missions.md
+    assert K.TAUHZ == 5.0 and K.QHZ == 0.40002  # [PAD15] 07640, 14632; equations.md#missions TAUHZ 5 s
+    assert K.DELQFIX == 30.5 and K.LRVMAX == 761.7  # [PAD15]; equations.md#missions
     assert K.VELTEST_BASE == 0.762  # [PAD15] VELBIAS = 2.5 ft/s
     assert K.HIGHCRIT == pytest.approx(63.0, abs=0.05) and K.LOWCRIT == pytest.approx(57.0, abs=0.05)
     assert K.FMAX66 == 28023.8 and K.FMIN66 == 4359.3  # [PAD15] MAXFORCE/MINFORCE
@@ -77,7 +77,7 @@ def test_luminary210_pad_words():
 
 def test_luminary178_is_210_with_apollo14_words():
     # RECONSTRUCTED: no listing of 178; the Apollo 14 load decodes with the 1E assignments
-    assert LUMINARY178.DELQFIX == 152.4 and LUMINARY178.LRVMAX == 761.7  # [PAD14]; missions.md
+    assert LUMINARY178.DELQFIX == 152.4 and LUMINARY178.LRVMAX == 761.7  # [PAD14]; equations.md#missions
     same = [f for f in LUMINARY210._fields if f not in ("DELQFIX", "LRVMAX", "DELTTFAP")]
     assert all(getattr(LUMINARY178, f) == getattr(LUMINARY210, f) for f in same)
 

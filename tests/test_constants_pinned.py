@@ -1,9 +1,9 @@
 """Every value of every onboard constant set, written out here from its source (NOT read from the code).
 
-Sources (../shared/spec/reference_values.md, "RV"): [R695 ...] the R-695 text, section named
-(RV §1); [PAD11 addr] the flown Apollo 11 erasable load, octal address (RV §2); [L099 name] a
-Luminary 099 listing symbol (RV §4-5, CONTROLLED_CONSTANTS.agc, SERVICER.agc, THROTTLE_CONTROL_ROUTINES.agc);
-[L210 name] the Luminary 210 listing; [NASSP] community pad loads (RV §5.2, plausibility C);
+Sources (docs/equations.md#conventions): [R695 ...] the R-695 text, section named; [PAD11 addr] the flown
+Apollo 11 erasable load, octal address (docs/equations.md#apollo11-load); [L099 name] a Luminary 099 listing
+symbol (CONTROLLED_CONSTANTS.agc, SERVICER.agc, THROTTLE_CONTROL_ROUTINES.agc);
+[L210 name] the Luminary 210 listing; [NASSP] community pad loads (plausibility only);
 [RECON] a reconstruction choice documented in lgc/constants.py (value pinned so that it cannot drift).
 Values are given in the source's own units and converted here with exact factors.
 
@@ -39,7 +39,7 @@ COMMON = {
     "PRECROOT": (2.0 ** -7, "L099 PRECROOT = BIT8 (2^-7)"),
     "MAXROOTITER": (8.0, "L099 ROOTPSRS iteration cap"),
     "HORIZ_LIMIT": (1.0, "L099/L131/L210 AFCCALC2 horizontal-priority limiting on"),
-    "HIGHESTF": (43454.7, "L099 HIGHESTF (RV §4.1: FMAX comment 4.34546769E+4 N)"),
+    "HIGHESTF": (43454.7, "L099 HIGHESTF (listing comment FMAX 4.34546769E+4 N)"),
     "GAINBRAK": (1.0, "R695 frame erection K = 1 in P63; PAD11 2432 octal 37777 37777"),
     "GAINAPPR": (0.0, "R695 K = 0 in P64"),
     "TCGFBRAK": (30.0, "PAD11 2434: 30 s"),
@@ -88,8 +88,8 @@ COMMON = {
     "FLAGCRIT": (45.0 * DEG, "R695: Y/Z gimbal change > 45 deg inhibits X rotation"),
     "DELERLIM": (10.0 * DEG, "L210 comment: 10 deg"),
     "XOVERRIDE_ALT": (30000.0 * FT, "L099 SERVICER 30KFT"),
-    "LR_READ_ALT": (50000.0 * FT, "L099 ALTCRIT table 50KFT (RV §5.2)"),
-    "LR_VEL_SPEED": (2000.0 * FT, "L099 2KFT/SEC (RV §5.2)"),
+    "LR_READ_ALT": (50000.0 * FT, "L099 ALTCRIT table 50KFT"),
+    "LR_VEL_SPEED": (2000.0 * FT, "L099 2KFT/SEC"),
     "LRHMAX": (50000.0 * FT, "PAD11 3420: 15 240 m (50 000 ft)"),
     "LRWH": (0.35, "PAD11 3421"),
     "DELQFIX": (200.0 * FT, "PAD11 2520 / NASSP A11-13: 200 ft"),
@@ -98,11 +98,11 @@ COMMON = {
     "LRWVF": (0.20, "PAD11 2533-35"),
     "LRWVFF": (0.10, "PAD11 2536"),
     "HSCAL": (0.32888, "L099 HSCAL 1.079 ft/bit"),
-    "VXSCAL": (-0.196291, "L099 VXSCAL 0.644 ft/s/bit, sign reversed (RV §5.2)"),
+    "VXSCAL": (-0.196291, "L099 VXSCAL 0.644 ft/s/bit, sign reversed"),
     "VYSCAL": (0.369418, "L099 VYSCAL 1.212 ft/s/bit"),
     "VZSCAL": (0.264201, "L099 VZSCAL 0.8668 ft/s/bit"),
     "RPCRTIME": (62.0, "PAD11 3427: 62 s"),
-    "STILBAD": (2.0, "L099 SETPOS1: 2 readings (4 s, RV §5.2)"),
+    "STILBAD": (2.0, "L099 SETPOS1: 2 readings (4 s)"),
     "POS2_TIMEOUT": (22.0, "L099 POS2CHK, alarm 523"),
 }
 
@@ -113,7 +113,7 @@ PINS = {
         "LEADTIME": (2.2, "R695 Nomenclature: LEADTIME about 2.2 s"),
         "DAZ": (1.0 * DEG, "R695 Landing-Site Redesignation: 1 deg per click; L210 AZEACH"),
         "DEL": (1.0 * DEG, "R695 1 deg per click; L210 ELEACH"),
-        "DELTTFAP": (-120.0, "spec guidance.md §7.1: TAPI - TBRF for the typical set"),
+        "DELTTFAP": (-120.0, "equations.md#sequencing: TAPI - TBRF for the typical set"),
         "REDES_UNTIL_P66": (1.0, "R695: redesignation 'can be continued until initiation of P66'"),
         "P66_AUTO_HORIZONTAL": (1.0, "R695 Fig 12 automatic horizontal channel; L210 P66HZ"),
         "P65_AUTO": (0.0, "R695: P64 ends into P66"),
@@ -124,13 +124,13 @@ PINS = {
         "FSAT": (99.0, "R695 Throttle Routine: DECA saturation about 99 %"),
         "THROTLAG": (0.08, "R695 Throttle Routine: DPS thrust time constant 0.08 s"),
         "ALT_TEST_DIV": (4.0, "L210 DELQFIX + HCALC/4"),
-        "LRVMAX": (2500.0 * FT, "NASSP/pad loads A14-17: 2500 ft/s (RV §5.2)"),
+        "LRVMAX": (2500.0 * FT, "NASSP/pad loads A14-17: 2500 ft/s"),
         "VELTEST_BASE": (2.5 * FT, "L210 VELBIAS pad load 2.5 ft/s"),
-        "LRALPHA": (6.0 * DEG, "RV §5.2 NASSP/LM-6 nominal alpha 6 deg"),
-        "LRBETA1": (24.0 * DEG, "RV §5.2 antenna tilt 24 deg in position 1"),
-        "LRALPHA2": (6.0 * DEG, "RV §5.2 nominal alpha 6 deg"),
-        "LRBETA2": (0.0, "RV §5.2 0 deg in position 2"),
-        "HLROFF": (50.0 * FT, "L210 / RV §5.2 table 50FT: LR incorporation off below 50 ft"),
+        "LRALPHA": (6.0 * DEG, "NASSP/LM-6 nominal alpha 6 deg"),
+        "LRBETA1": (24.0 * DEG, "NASSP antenna tilt 24 deg in position 1"),
+        "LRALPHA2": (6.0 * DEG, "NASSP nominal alpha 6 deg"),
+        "LRBETA2": (0.0, "NASSP 0 deg in position 2"),
+        "HLROFF": (50.0 * FT, "L210 table 50FT: LR incorporation off below 50 ft"),
     },
     "luminary099": {
         **COMMON,
@@ -142,8 +142,8 @@ PINS = {
         "P66_AUTO_HORIZONTAL": (0.0, "L099: no automatic P66 horizontal channel (added for Apollo 13)"),
         "P65_AUTO": (1.0, "L099 P64 -> P65 automatic velocity nulling"),
         "LAGROD": (0.41333 * 1.5, "PAD11 2542 LAG/TAU = 0.41333 x TAUROD 1.5 s"),
-        "FMAX66": (28023.8, "PAD11/NASSP MAXFORCE (RV §2 raw octal 00013 06551)"),
-        "FMIN66": (4359.3, "PAD11/NASSP MINFORCE (RV §2 raw octal 00001 27631)"),
+        "FMAX66": (28023.8, "PAD11/NASSP MAXFORCE (raw octal 00013 06551)"),
+        "FMIN66": (4359.3, "PAD11/NASSP MINFORCE (raw octal 00001 27631)"),
         "HIGHCRIT": (pulses_pct(2348), "PAD11 2507: 2348 bits = 63.0 %"),
         "FSAT": (pulses_pct(3841), "L099 FMAXODD 3841 bits = 103 %"),
         "THROTLAG": (0.2, "L099 THROTLAG 'TAU (TH)' 0.2 s"),
@@ -164,11 +164,11 @@ PINS = {
 DERIVED = {
     "luminary116": ("luminary099", {
         "TCGFAPPR": (6.0, "PAD12 TCGFAPPR 00113 x 8 cs"),
-        "DELTTFAP": (-90.0, "PAD12 DELTTFAP; missions.md -90 s"),
+        "DELTTFAP": (-90.0, "PAD12 DELTTFAP; equations.md#missions -90 s"),
         "TAUVERT": (8.0, "PAD12 TAUVERT 01440 = 800 cs"),
         "LAGROD": (0.41333 * 1.5, "PAD12 LAG/TAU 0.41333 x TAUROD 1.5 s"),
-        "DELQFIX": (60.94, "PAD12 DELQFIX; missions.md 60.9 m"),
-        "LRVMAX": (609.4, "PAD12 LRVMAX; missions.md 609.4 m/s"),
+        "DELQFIX": (60.94, "PAD12 DELQFIX; equations.md#missions 60.9 m"),
+        "LRVMAX": (609.4, "PAD12 LRVMAX; equations.md#missions 609.4 m/s"),
         "LRALPHA": (6.0 * DEG, "PAD12 LRALPHA (LM-6)"),
         "LRBETA1": (24.01 * DEG, "PAD12 LRBETA1 04211 (LM-6)"),
         "LRALPHA2": (6.0 * DEG, "PAD12 LRALPHA2 (LM-6)"),
@@ -186,9 +186,9 @@ DERIVED = {
         "LAGROD": (0.23333 * 1.5, "PAD15 LAG/TAU 0.23333 x TAUROD 1.5 s"),
         "LOWCRIT": (pulses_pct(2124), "PAD15 LOWCRIT 2124 bits = 57.0 %"),
         "THROTLAG": (0.08, "L210 THROTLAG DEC +8 (+0.08 s)"),
-        "DELQFIX": (30.5, "PAD15 DELQFIX; missions.md 30.5 m"),
+        "DELQFIX": (30.5, "PAD15 DELQFIX; equations.md#missions 30.5 m"),
         "ALT_TEST_DIV": (4.0, "L210 SERVICER altitude reasonableness: DELQFIX + H/4"),
-        "LRVMAX": (761.7, "PAD15 LRVMAX; missions.md 761.7 m/s"),
+        "LRVMAX": (761.7, "PAD15 LRVMAX; equations.md#missions 761.7 m/s"),
         "VELTEST_BASE": (0.762, "PAD15 VELBIAS 2.5 ft/s"),
         "LRALPHA": (6.0 * DEG, "L210 radar beam angles in fixed memory: 6 deg"),
         "LRBETA1": (24.0 * DEG, "L210: 24 deg"),
@@ -197,7 +197,7 @@ DERIVED = {
         "HLROFF": (15.24, "L210 HLROFF 50 ft"),
     }),
     "luminary178": ("luminary210", {
-        "DELQFIX": (152.4, "PAD14 DELQFIX; missions.md 152.4 m (RECONSTRUCTED: no L178 listing, the load "
+        "DELQFIX": (152.4, "PAD14 DELQFIX; equations.md#missions 152.4 m (RECONSTRUCTED: no L178 listing, the load "
                            "decodes with the 1E assignments)"),
     }),
 }
@@ -223,7 +223,7 @@ def test_constant_matches_its_source(name, field):
 
 
 def test_decoded_throttle_points_in_percent():
-    """RV §2/§4.1 state the decoded percentages: 57.0 / 63.0 / 93.0 / 103 % of 46 706 N."""
+    """docs/equations.md#apollo11-load states the decoded percentages: 57.0 / 63.0 / 93.0 / 103 % of 46 706 N."""
     L = consts.CONSTANT_SETS["luminary099"]
     assert L.HIGHCRIT == pytest.approx(63.0, abs=0.05)
     assert L.FMAX == pytest.approx(93.0, abs=0.05)
@@ -232,7 +232,7 @@ def test_decoded_throttle_points_in_percent():
 
 
 def test_world_constants_match_their_sources():
-    """The Moon of world/moon.py (RV §4.3, Luminary 099 CONTROLLED_CONSTANTS)."""
+    """The Moon of world/moon.py (Luminary 099 CONTROLLED_CONSTANTS)."""
     from apollo_descent.world import moon
 
     assert moon.MU_MOON == pytest.approx(4.902778e12, rel=1e-12)  # MUM 4.9027780E8 m^3/cs^2

@@ -1,6 +1,6 @@
 """Property tests of ATT, THROT and the P66 channels (hypothesis).
 
-Each property is a statement of R-695 (spec control_and_radar.md §2-§5): ATT never commands the
+Each property is a statement of R-695 (docs/equations.md#fig-12 to #fig-18): ATT never commands the
 middle gimbal beyond 70 deg nor more than 20 deg per 2 s about any of its three orthogonal limiting
 axes; the commanded body frame is orthogonal with near-unit rows; THROT never leaves the thrust
 steady inside the forbidden band; the filter stays within its limits; the ROD code form equals the

@@ -1,15 +1,15 @@
 """Closed-loop flights of the built-in scenarios against R-695's typical values.
 
 Tolerances are stated in physical units with their reasons. `apollo11` flies the flown Apollo 11
-targets; the independent model of spec guidance.md §9.4 reached 2.27-2.33 km, 7.8-8.0 km, -43 m/s,
+targets; the independent check model (docs/equations.md#check-apollo11) reached 2.27-2.33 km, 7.8-8.0 km, -43 m/s,
 153-157 m/s at P64 start with them, against R-695's typical 2.2 km, 7.5 km, -44 m/s, 129 m/s.
 `r695` flies the targets the ground targeting program computes from the report's typical
 constraint set; their designed P64 initial state is RAPIG = (2150.6, 0, -7500) m, VAPIG =
-(-36.7, 0, 145.6) m/s (spec §6: the report's -44/129 m/s "does not come from this constraint set"),
+(-36.7, 0, 145.6) m/s (docs/equations.md#fig-21: the report's -44/129 m/s do not follow from this constraint set),
 and that is what its P64 start is checked against.
 
-The reference values are the independent model's closed-loop flights (spec guidance.md §7.1 for
-the r695 targets, §9.4 Luminary 099 column for the Apollo 11 targets), never the code's own
+The reference values are the independent model's closed-loop flights (docs/equations.md#check-targeting for
+the r695 targets, #check-apollo11 Luminary 099 column for the Apollo 11 targets), never the code's own
 numbers; R-695's typical values (514 s of P63, 129 m/s) belong to another trajectory and stay as
 comments. Event times are compared within one or two guidance passes (2 s each).
 """
@@ -27,12 +27,12 @@ pytestmark = pytest.mark.slow
 
 F_RATED = 46706.0
 #: P64 initial altitude, ground range, altitude rate, forward speed at the first P64 pass: the
-#: independent model (apollo11: spec §9.4 L099 column, RG = (2333, 0, -8008) m, VG = (-43.4, 0, 156.8)
-#: m/s at T = -171.6 s; r695: spec §7.1, RG = (2133, 0, -7410) m, VG = (-36.98, 0, 143.90) m/s at
+#: independent model (apollo11: equations.md#check-apollo11 L099 column, RG = (2333, 0, -8008) m, VG = (-43.4, 0, 156.8)
+#: m/s at T = -171.6 s; r695: #check-targeting, RG = (2133, 0, -7410) m, VG = (-36.98, 0, 143.90) m/s at
 #: T = -179.7 s, 0.6 % from the design RAPIG = (2150.6, 0, -7500) m)
 P64_START = {"apollo11": (2333.0, 8008.0, -43.4, 156.8), "r695": (2133.0, 7410.0, -36.98, 143.90)}
-#: time after ignition of throttle recovery and of P64 start (spec §9.4 L099 column: TIG + 398 s,
-#: TIG + 498 s; spec §7.1: TIG + 390 s, then 120 s of throttling)
+#: time after ignition of throttle recovery and of P64 start (#check-apollo11 L099 column: TIG + 398 s,
+#: TIG + 498 s; #check-targeting: TIG + 390 s, then 120 s of throttling)
 TIMES = {"apollo11": (398.0, 498.0), "r695": (390.0, 510.0)}
 
 
@@ -72,7 +72,7 @@ def test_braking_phase_typical_values(flights, name):
     # R-695: P63 typically 514 s; these targets: within 2 passes of the independent model
     assert abs(rec["t"] - tig - t_rec) <= 4.0
     assert abs(p64["t"] - tig - t_p64) <= 2.5
-    # the r695 targets are designed for the 57 % crossing at T = -180 s (TTHROT, spec §7.1: the
+    # the r695 targets are designed for the 57 % crossing at T = -180 s (TTHROT, equations.md#check-targeting: the
     # recovery pass at T = -179.1 s); within one pass
     if name == "r695":
         T_rec = h.T_s.values[np.argmin(np.abs(h.t.values - rec["t"]))]
@@ -82,12 +82,12 @@ def test_braking_phase_typical_values(flights, name):
     up = ev(r, "throttle_up")["t"]
     at_max = h[(h.t > up + 2.0) & (h.t < rec["t"] - 0.1)]
     assert abs(at_max.thrust_pct - 100.0 * 43437.0 / F_RATED).max() < 0.1
-    # "then about two minutes of throttling": r695 120 s by design; apollo11 spec §9.4: 100 s
+    # "then about two minutes of throttling": r695 120 s by design; apollo11 equations.md#check-apollo11: 100 s
     assert abs(p64["t"] - rec["t"] - (120.0 if name == "r695" else 100.0)) < 4.5  # 2 passes
-    # thrust at P63 terminus: spec §7.1 57.4 % on the last pass (terminal thrust 57 %), within 1 %
+    # thrust at P63 terminus: equations.md#check-targeting 57.4 % on the last pass (terminal thrust 57 %), within 1 %
     p63 = h[h.phase == 63]
     assert abs(p63.thrust_pct.iloc[-1] - 57.4) < 1.0
-    # the forbidden band 65-93 % is crossed only in transit (spec §9.4: 0.96 s / 1.63 s, one DAP
+    # the forbidden band 65-93 % is crossed only in transit (equations.md#check-apollo11: 0.96 s / 1.63 s, one DAP
     # step either way per transit)
     assert r.info["time_in_forbidden_band_s"] < 2.5
 
@@ -122,8 +122,8 @@ def test_approach_phase_typical_values(flights, name):
 def test_terminal_phase_entry(flights, name, program):
     r = flights[name]
     term = ev(r, program)
-    # R-695: P66 at ~30 m and ~11 m range; the independent model: r695 31.0 m, 12.9 m (spec §7.1),
-    # apollo11 45.0 m, 15.2 m (spec §9.4). Within 4 m of altitude (the radar's 3-sigma knowledge at
+    # R-695: P66 at ~30 m and ~11 m range; the independent model: r695 31.0 m, 12.9 m (#check-targeting),
+    # apollo11 45.0 m, 15.2 m (#check-apollo11). Within 4 m of altitude (the radar's 3-sigma knowledge at
     # 30-50 m is 1 m, plus the pass phase at -1 m/s) and 8 m of range (radar horizontal-velocity
     # noise carried through P64)
     alt, rng = {"r695": (31.0, 12.9), "apollo11": (45.0, 15.2)}[name]
@@ -147,22 +147,22 @@ def test_mass_bookkeeping_closes(flights, name):
     ok = h.thrust_pct.notna()
     burned = np.trapezoid(h.thrust_pct[ok] * F_RATED / 100.0, h.t[ok]) / vex
     assert abs(burned - r.propellant_used_kg) < 2.0
-    # R-695: more than 6600 kg consumed; the independent model 7520-7537 kg (spec §9.4, §7.8)
+    # R-695: more than 6600 kg consumed; the independent model 7520-7537 kg (equations.md#check-apollo11, #check-radar)
     assert r.propellant_used_kg > 6600.0
     assert abs(r.propellant_used_kg - 7530.0) < 50.0
     assert r.touchdown["propellant_remaining_kg"] > 0.0
-    # the LGC's mass estimate from measured velocity changes: spec +2 / -5 kg, within 8 kg
+    # the LGC's mass estimate from measured velocity changes: check model +2 / -5 kg, within 8 kg
     assert abs(r.info["mass_estimate_final_kg"] - r.info["mass_final_kg"]) < 8.0
 
 
 @pytest.mark.parametrize("name", ["apollo11", "r695"])
 def test_ignition_algorithm(flights, name):
     r = flights[name]
-    # converges in 3 outer iterations (spec §7.1, §9.2); the first P63 pass commands only a small
-    # attitude change (R-695: typically 2 mrad; spec §9.4 0.8 mrad), below 3 mrad
+    # converges in 3 outer iterations (equations.md#check-apollo11); the first P63 pass commands only a small
+    # attitude change (R-695: typically 2 mrad; equations.md#check-apollo11 0.8 mrad), below 3 mrad
     assert r.info["ignition_iterations"] == 3
     assert r.info["first_pass_attitude_change_rad"] < 3e-3
-    # ignition slant range: spec §9.4 479 km (R-695 typical 492 km), within 10 km (= 6 s of orbit)
+    # ignition slant range: equations.md#check-apollo11 479 km (R-695 typical 492 km), within 10 km (= 6 s of orbit)
     assert abs(r.info["slant_range_at_ignition_m"] - 479e3) < 10e3
 
 
@@ -260,7 +260,7 @@ def test_rod_click_changes_rate():
     ],
 )
 def test_robust_landing_variants(overrides):
-    """spec guidance.md §9.4: the same landing (within 0.1 m/s and ~1 m) with the site 5 km right or
+    """docs/equations.md#check-apollo11: the same landing (within 0.1 m/s and ~1 m) with the site 5 km right or
     10 km left of the orbit plane, a windows-down ignition attitude, a 1 deg trim offset, +/-8 %
     DECA scale error, 0.6 s computation delay, or no horizontal limiting. Perfect navigation, as
     there (the radar off: its noise alone moves the touchdown point by metres)."""
@@ -274,7 +274,7 @@ def test_robust_landing_variants(overrides):
 
 
 def test_mass_estimate_and_exhaust_velocity_error_cost():
-    """spec §9.4: +300 kg initial mass-estimate error with a 2 % low true exhaust velocity costs
+    """docs/equations.md#check-apollo11: +300 kg initial mass-estimate error with a 2 % low true exhaust velocity costs
     113 kg more propellant and moves throttle recovery 4 s earlier (independent model)."""
     base = api.fly("r695", ["radar.enabled=false"])
     r = api.fly("r695", ["radar.enabled=false", "vehicle.mass_estimate_error=300",

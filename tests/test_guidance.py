@@ -1,9 +1,9 @@
 """R-695 Figure 6, the P63/P64 guidance pass (lgc/guidance.py), against independent calculations.
 
 Every check here recomputes the quantity its own way, in plain numpy: the quartic through the
-target state evaluated with the state-transition matrix Phi of spec guidance.md §3 (not Eq 9's
+target state evaluated with the state-transition matrix Phi of docs/equations.md#quartic (not Eq 9's
 closed form), cubic roots from ``np.roots``, frames from ``np.cross``/``@``, rotations by Rodrigues'
-formula. Spec guidance.md §9.3 items 1-6 are marked ``§9.3.n`` below.
+formula. The unit checks of docs/equations.md#check-apollo11 are marked ``unit check n`` below.
 
 Geometry of the worked examples: platform frame with XP up through the site, the site at
 (R, 0, 0), R = 1 735 418 m (Apollo 11), the LM approaching along +ZP, YP to the right.
@@ -38,13 +38,13 @@ from apollo_descent.lgc.guidance import (
 )
 
 DEG = math.pi / 180.0
-R_SITE = 1735418.0  # m, |RLS| of Apollo 11 (spec §8.2)
-OMEGA = 2.66169947e-6  # rad/s, lunar sidereal rate (spec §2)
-WMOONP = np.array([0.0, OMEGA, 0.0])  # spec §1: LM flies westward, the surface moves toward -Z
+R_SITE = 1735418.0  # m, |RLS| of Apollo 11 (docs/equations.md#apollo11-load)
+OMEGA = 2.66169947e-6  # rad/s, lunar sidereal rate (docs/equations.md#constants)
+WMOONP = np.array([0.0, OMEGA, 0.0])  # docs/equations.md#conventions: LM flies westward, surface toward -Z
 MU = 4.902778e12  # m^3/s^2
 SITE = np.array([R_SITE, 0.0, 0.0])
 
-# Apollo 11 targets, rows RTG, VTG, ATG, JTG (spec §8.1)
+# Apollo 11 targets, rows RTG, VTG, ATG, JTG (docs/equations.md#apollo11-load)
 TG_BRAKING = np.array([
     [52.375, 0.0, -3254.81],
     [-32.2712, 0.0, -0.31699],
@@ -67,7 +67,7 @@ SETTINGS = settings(max_examples=150, deadline=None)
 
 
 def phi(d):
-    """State-transition matrix of a quartic, X(T1) = Phi(T1 - T0) X(T0) (spec §3)."""
+    """State-transition matrix of a quartic, X(T1) = Phi(T1 - T0) X(T0) (docs/equations.md#quartic)."""
     return np.array([
         [1.0, d, d * d / 2.0, d ** 3 / 6.0, d ** 4 / 24.0],
         [0.0, 1.0, d, d * d / 2.0, d ** 3 / 6.0],
@@ -137,7 +137,7 @@ def body_pitched_back(pitch):
 
 
 def ref_newton(T, JZ, AZ, VZ, RZ, RGZ, VGZ, prec=1.0 / 128.0, maxit=8):
-    """Newton on Eq 12 with the LGC's step criterion, written from spec §4.2 6.12-6.13."""
+    """Newton on Eq 12 with the LGC's step criterion, written from docs/equations.md#fig-6 6.12-6.13."""
     tol = prec * abs(T)
     for n in range(1, maxit + 1):
         f = JZ * T ** 3 + 6 * AZ * T ** 2 + (18 * VZ + 6 * VGZ) * T + 24 * (RZ - RGZ)
@@ -152,7 +152,7 @@ def ref_newton(T, JZ, AZ, VZ, RZ, RGZ, VGZ, prec=1.0 / 128.0, maxit=8):
 
 
 def ref_redesignate(LP, RP, CBP, dAZ, dEL, deprcrit=-0.02):
-    """6.2-6.7 as spec §4.2 writes them (the LGC's additive small-angle form)."""
+    """6.2-6.7 as docs/equations.md#redesignation writes them (the LGC's additive small-angle form)."""
     u = unit(LP - RP)
     YB = CBP[1]
     up = u + dAZ * YB + dEL * np.cross(YB, u)
@@ -181,7 +181,7 @@ def ref_redesignate_rotation(LP, RP, CBP, n_az, n_el, delta):
 
 #: the constants Figure 6 uses, written out from their sources (NOT read from lgc/constants.py, so that a
 #: changed constant fails the comparison below): [R695] report text, [PAD11 addr] the flown Apollo 11 load,
-#: [L099] the Luminary 099 listing (spec reference_values.md §1-2)
+#: [L099] the Luminary 099 listing (docs/equations.md#apollo11-load)
 REF_CONSTANTS = {
     "r695": dict(LEADTIME=2.2,  # s [R695] "about 2.2 s"
                  PRECROOT=2.0 ** -7, MAXROOTITER=8,  # [L099 PRECROOT = BIT8, ROOTPSRS]
@@ -195,7 +195,7 @@ REF_CONSTANTS["luminary099"] = dict(REF_CONSTANTS["r695"], LEADTIME=2.24)  # s [
 
 
 def ref_pass(t, RP, VP, GP, CBP, MASS, dAZ, dEL, phase, TG, LP, tOLD, T, CGP, W, set_name):
-    """Figure 6 rebuilt from spec §4.2 with numpy operations (no code of the package), with the
+    """Figure 6 rebuilt from docs/equations.md#fig-6 with numpy operations (no code of the package), with the
     literal constants REF_CONSTANTS[set_name]."""
     K = type("RefK", (), REF_CONSTANTS[set_name])
     dt = t - tOLD
@@ -250,7 +250,7 @@ angles = st.tuples(fl(-math.pi, math.pi), fl(-1.5, 1.5), fl(-math.pi, math.pi))
 
 
 # ---------------------------------------------------------------------------------------------
-# Eq 9, Eq 11 (guidance equation), Eq 12 — §9.3.1
+# Eq 9, Eq 11 (guidance equation), Eq 12 — unit check 1
 # ---------------------------------------------------------------------------------------------
 
 
@@ -331,10 +331,10 @@ def test_eq12_is_the_z_row_of_eq9_and_fp_its_derivative(T, JZ, AZ, VZ, RZ, RGZ, 
 
 
 # ---------------------------------------------------------------------------------------------
-# 6.12-6.13 Newton solution for T — §9.3.2
+# 6.12-6.13 Newton solution for T — unit check 2
 # ---------------------------------------------------------------------------------------------
 
-RG_P64START = np.array([2300.0, 0.0, -8000.0])  # m, near the Apollo 11 P63/P64 switch (spec §9.2)
+RG_P64START = np.array([2300.0, 0.0, -8000.0])  # m, near the Apollo 11 P63/P64 switch (equations.md#check-apollo11)
 VG_P64START = np.array([-43.0, 0.0, 156.0])  # m/s
 
 
@@ -393,7 +393,7 @@ def test_solve_T_approach_from_minus170_is_within_1e_6():
 @settings(max_examples=150, deadline=None)
 @given(T0=fl(-700.0, -5.0), dRZ=fl(-5e5, -100.0), VGZ=fl(0.0, 1700.0))
 def test_solve_T_is_the_lgc_newton_iteration(T0, dRZ, VGZ):
-    """Same iterates, same stop and same iteration count as spec 6.12-6.13 written out."""
+    """Same iterates, same stop and same iteration count as 6.12-6.13 written out (docs/equations.md#fig-6)."""
     RGZ = TG_BRAKING[0, 2] + dRZ
     T, ok, n = solve_T(T0, TG_BRAKING, RGZ, VGZ, 1.0 / 128.0, 8.0)
     Tr, okr, nr = ref_newton(T0, TG_BRAKING[3, 2], TG_BRAKING[2, 2], TG_BRAKING[1, 2],
@@ -439,7 +439,7 @@ def test_guidance_pass_raises_1406_and_skips_steering():
 
 
 # ---------------------------------------------------------------------------------------------
-# 6.22-6.24 guidance frame — §9.3.3
+# 6.22-6.24 guidance frame — unit check 3
 # ---------------------------------------------------------------------------------------------
 
 frame_inputs = dict(
@@ -505,7 +505,7 @@ def test_frame_with_K0_puts_ZG_in_the_vertical_plane_of_the_line_of_sight(site_a
 
 
 # ---------------------------------------------------------------------------------------------
-# 6.1 landing-site update — §9.3.4
+# 6.1 landing-site update — unit check 4
 # ---------------------------------------------------------------------------------------------
 
 
@@ -540,10 +540,10 @@ def test_site_moves_2_8_km_in_600_s_toward_minus_Z():
 
 
 # ---------------------------------------------------------------------------------------------
-# 6.2-6.7 redesignation and 6.8 LPD angle — §9.3.5
+# 6.2-6.7 redesignation and 6.8 LPD angle — unit check 5
 # ---------------------------------------------------------------------------------------------
 
-# worked example of spec §4.2: LM 1429 m above and 4797 m uprange, XB 32 deg back from vertical
+# worked example of docs/equations.md#check-apollo11: LM 1429 m above and 4797 m uprange, XB 32 deg back from vertical
 RP_WORKED = np.array([R_SITE + 1429.0, 0.0, -4797.0])
 CBP_WORKED = body_pitched_back(32.0 * DEG)
 
@@ -654,7 +654,7 @@ def test_clamp_guarantee_holds_only_below_2R_times_0p02_squared():
     landing site beyond the horizon". The clamped site lies at >= h/0.02 = 50 h of XP-level
     distance, which is inside the horizon distance sqrt(2 R h) only for h < 2 R 0.02^2 = 1388 m.
     In the worked-example geometry (1429 m up) a 20-count elevation redesignation puts the site
-    71 km downrange, just beyond the 70.6 km horizon. The code is faithful to the spec/LGC rule."""
+    71 km downrange, just beyond the 70.6 km horizon. The code is faithful to the LGC rule."""
     assert 2.0 * R_SITE * 0.02 ** 2 == pytest.approx(1388.3, abs=0.1)
     LP = redesignate(SITE, RP_WORKED, CBP_WORKED, 0.0, 20.0 * DEG, -0.02)
     assert (LP - SITE)[2] == pytest.approx(70741.0, abs=5.0)
@@ -748,7 +748,7 @@ def test_thrust_command_properties(ACG, GP, ang, MASS, limit):
 
 
 # ---------------------------------------------------------------------------------------------
-# 6.19-6.21 window command — §9.3.6
+# 6.19-6.21 window command — unit check 6
 # ---------------------------------------------------------------------------------------------
 
 

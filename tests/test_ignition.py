@@ -2,8 +2,8 @@
 
 Kepler extrapolation is checked against an independent solution of Kepler's equation in
 classical elements, the precision integration against Kepler and against its own convergence
-order; the ignition algorithm with the Apollo 11 data (spec guidance.md §5, §8.1-8.2) in the test
-geometry of spec §1/§9.2: orbit in the XP-ZP plane, 15 x 110 km, perilune 15 deg before the site,
+order; the ignition algorithm with the Apollo 11 data (docs/equations.md#fig-11, #apollo11-load) in the test
+geometry of docs/equations.md#check-apollo11: orbit in the XP-ZP plane, 15 x 110 km, perilune 15 deg before the site,
 the LM at perilune at TLAND - 714 s, its state given 600 s before that, WMOONP = (0, +omega, 0).
 """
 
@@ -28,7 +28,7 @@ from apollo_descent.lgc.ignition import (
     precision_integrate,
 )
 
-MU = 4.902778e12  # m^3/s^2, lunar GM (spec §2)
+MU = 4.902778e12  # m^3/s^2, lunar GM (docs/equations.md#constants)
 R_SITE = 1735418.0  # m
 OMEGA = 2.66169947e-6  # rad/s
 WMOONP = np.array([0.0, OMEGA, 0.0])
@@ -41,7 +41,7 @@ V_PERI = math.sqrt(MU * (2.0 / R_PERI - 1.0 / A_ORBIT))
 R0 = R_PERI * np.array([math.cos(15 * DEG), 0.0, -math.sin(15 * DEG)])  # perilune, 15 deg uprange
 V0 = V_PERI * np.array([math.sin(15 * DEG), 0.0, math.cos(15 * DEG)])
 
-TLAND = 370031.0  # s GET, Apollo 11 (spec §8.2)
+TLAND = 370031.0  # s GET, Apollo 11 (docs/equations.md#apollo11-load)
 T_PERI = TLAND - 714.0
 T_SV = T_PERI - 600.0
 LP_TLAND = np.array([R_SITE, 0.0, 0.0])
@@ -209,7 +209,7 @@ def test_apollo11_ignition_converges_in_three_iterations(apollo11):
     GUIDTIME, UNFCP, LP, tOLD, T, CGP, RP, VP, RG, VG, iterations, alarm = apollo11
     assert alarm == 0
     assert iterations == 3
-    assert T == pytest.approx(-590.0, abs=5.0)  # spec §5 [V], §8.3
+    assert T == pytest.approx(-590.0, abs=5.0)  # docs/equations.md#check-apollo11
     assert np.linalg.norm(LP - RP) == pytest.approx(439e3, abs=3e3)  # slant range at GUIDTIME
     # GUIDTIME of each outer iteration from runs capped at 1, 2, 3 iterations
     K = LUMINARY099
@@ -233,7 +233,7 @@ def test_apollo11_ignition_converges_in_three_iterations(apollo11):
 
 def test_apollo11_ignition_attitude_and_memory(apollo11):
     GUIDTIME, UNFCP, LP, tOLD, T, CGP, RP, VP, RG, VG, iterations, alarm = apollo11
-    # thrust along -velocity, ~92 deg from the local vertical (spec §9.4: 92 deg at throttle-up)
+    # thrust along -velocity, ~92 deg from the local vertical (docs/equations.md#check-apollo11: 92 deg at throttle-up)
     assert np.linalg.norm(UNFCP) == pytest.approx(1.0, abs=1e-14)
     assert UNFCP @ VP / np.linalg.norm(VP) < -0.99
     pitch = math.degrees(math.acos(UNFCP @ RP / np.linalg.norm(RP)))

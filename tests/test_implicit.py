@@ -1,7 +1,7 @@
 """The implicit guidance equation (R-695 Eqs 1-6) and the alternate criterion for T (the quartic after
 Eq 12), lgc/guidance.py, against independent calculations.
 
-Independent references: the reference quartic by the state-transition matrix Phi (spec guidance.md §3),
+Independent references: the reference quartic by the state-transition matrix Phi (docs/equations.md#quartic),
 Eq 2 written term by term from the report, the deviation dynamics integrated numerically
 (scipy solve_ivp), quartic roots from ``np.roots``.
 """

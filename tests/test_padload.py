@@ -1,7 +1,7 @@
 """The pad-load importer (ground/padload.py) and the [pad] scenario words (issue 18).
 
 Decoded values are checked against the documents' own statements: the Apollo 11 load as tabulated
-in ../shared/spec/reference_values.md §2 and the Apollo 12-17 table of ../shared/spec/missions.md,
+in docs/equations.md#apollo11-load and the Apollo 12-17 table of docs/equations.md#missions,
 plus R-695 Eq 12's own relations between the starred terms. The loads are read from
 ../shared/rope/padloads/ (or $APOLLO_DESCENT_ROPE/padloads): when that folder exists these tests
 run (and fail if the loads do not decode); only without it are they skipped.
@@ -73,7 +73,7 @@ def test_apollo11_load_against_reference_values():
     assert (lat, lon) == pytest.approx((0.691395, 23.71689), abs=2e-6) and r == pytest.approx(1735418, abs=1)
 
 
-# spec/missions.md, column by column: (value, tolerance of its printed digits)
+# docs/equations.md#missions, column by column: (value, tolerance of its printed digits)
 MISSIONS = {
     "apollo12": dict(RBRFGX=-1085.69, RBRFGZ=-4177.50, VBRFGX=-56.968, VBRFGZ=-30.095, ABRFGX=-0.13724,
                      ABRFGZ=-2.90020, JBRFG=-0.004494, RAPFGX=25.25, RAPFGZ=-6.125, VAPFGX=-0.0973,
@@ -100,7 +100,7 @@ NAME = {"JBRFG": "JBRFG*", "JAPFG": "JAPFG*", "LAG": "LAG/TAU"}
 
 
 def _digits_tol(x: float) -> float:
-    """Half a unit of the last printed digit of x (as written in missions.md), at least 1e-9."""
+    """Half a unit of the last printed digit of x (as written in equations.md#missions), at least 1e-9."""
     s = repr(float(x)).rstrip("0").rstrip(".")
     dec = len(s.split(".")[1]) if "." in s else 0
     return 0.5 * 10.0 ** -dec + 1e-9
@@ -122,7 +122,7 @@ def test_mission_loads_against_missions_md(mission):
             assert val == pytest.approx(want, abs=_digits_tol(want)), (key, val, want)
 
 
-TERRAIN = {  # missions.md: ABSC0..4 (ft), SLOPE0..4
+TERRAIN = {  # docs/equations.md#missions: ABSC0..4 (ft), SLOPE0..4
     "apollo14": ([-238000, -57000, -49000, -11200, -5000], [-0.01105, -0.1088, 0.03704, -0.07903, -0.012]),
     "apollo15": ([-593000, -196000, -106000, -89400, -29200], [0.020968, 0, 0.186747, -0.214784, 0.0113014]),
     "apollo16": ([-692000, -524000, -234000, -164000, -100000], [0.09821, -0.00517, -0.06429, 0.015625, 0]),
@@ -132,7 +132,7 @@ TERRAIN = {  # missions.md: ABSC0..4 (ft), SLOPE0..4
 
 @pytest.mark.parametrize("mission", sorted(TERRAIN))
 def test_terrain_model_words(mission):
-    """ABSC at B18 m (16 m per bit), SLOPE at B6 (2^-8 per bit): within half a bit of missions.md's values."""
+    """ABSC at B18 m (16 m per bit), SLOPE at B6 (2^-8 per bit): within half a bit of equations.md#missions."""
     d = _load(mission)
     absc, slope = TERRAIN[mission]
     for i in range(5):
@@ -142,7 +142,7 @@ def test_terrain_model_words(mission):
 
 @pytest.mark.parametrize("mission", ["apollo11", *sorted(MISSIONS)])
 def test_starred_terms_are_eq12_coefficients(mission):
-    """R-695 Eq 12 (independent of missions.md): VBRFG* = 18 VBRFG_Z, ABRFG* = 6 ABRFG_Z (and for P64)."""
+    """R-695 Eq 12 (independent of the missions table): VBRFG* = 18 VBRFG_Z, ABRFG* = 6 ABRFG_Z (and for P64)."""
     d = _load(mission)
     for ph in ("BR", "AP"):
         # VBRFG* is stored at B13 m/cs: 2^-15 m/cs = 0.003 m/s per bit

@@ -1,7 +1,7 @@
 """report/plots.py on hand-built flights (no closed loop needed).
 
 ``fake_result`` builds a Result whose histories have the shapes and magnitudes of an Apollo 11
-descent (spec/guidance.md §9.4): P63 from 15 km and 468 km uprange, throttle recovery at
+descent (docs/equations.md#check-apollo11): P63 from 15 km and 468 km uprange, throttle recovery at
 TIG + 398 s, P64 at TIG + 500 s from 2.3 km, P66 at TIG + 658 s, touchdown at TIG + 696 s.
 """
 

@@ -1,4 +1,4 @@
-"""Landing radar (Electronics 1967) and its use by the LGC navigation (spec control_and_radar.md §6-7)."""
+"""Landing radar (Electronics 1967) and its use by the LGC navigation (docs/equations.md#landing-radar, #r12)."""
 
 from __future__ import annotations
 
@@ -26,7 +26,7 @@ from apollo_descent.world.radar import (
     velocity_counts,
 )
 
-# spec §6.4 table (L210 CONTROLLED_CONSTANTS), NB axes
+# the table of docs/equations.md#landing-radar (L210 CONTROLLED_CONSTANTS), NB axes
 POS1 = {"HBEAM": (-0.7147169, -0.0731087, -0.6955824), "VX": (0.9135455, 0.0425156, 0.4045085),
         "VY": (0.0, 0.9945219, -0.1045285), "VZ": (-0.4067366, 0.0954915, 0.9085410)}
 POS2 = {"HBEAM": (-0.9374036, -0.0364015, -0.3463371), "VX": (1.0, 0.0, 0.0),
@@ -41,17 +41,17 @@ def test_beam_vectors_match_spec_table(pos2, table):
 
 
 def test_altimeter_beam_bisects_beams_1_and_2():
-    """xi = 20.38 deg puts the bisector of beams 1, 2 along the altimeter beam (spec §6.2), which is what
-    lets K(D1 + D2) cancel the altimeter Doppler."""
+    """xi = 20.38 deg puts the bisector of beams 1, 2 along the altimeter beam (equations.md#landing-radar), which
+    is what lets K(D1 + D2) cancel the altimeter Doppler."""
     B = beams_antenna(LAMBDA_BEAM, XI)
     bis = (B[0] + B[1]) / np.linalg.norm(B[0] + B[1])
     assert np.allclose(bis, B[3], atol=1e-12)
-    # LSB_X / LSB_Z = 2 tan(xi) (spec §6.2 evidence)
+    # LSB_X / LSB_Z = 2 tan(xi) (the evidence of docs/equations.md#landing-radar)
     assert 0.643966 / 0.866807 == pytest.approx(2 * math.tan(XI), rel=2e-4)
 
 
 def test_converter_recovers_antenna_velocity():
-    V_A = np.array([-362.0, 16.0, 311.0])  # spec §6.4: (-1190, -55, 1020) ft/s order of magnitude
+    V_A = np.array([-362.0, 16.0, 311.0])  # equations.md#landing-radar: (-1190, -55, 1020) ft/s
     D = dopplers(V_A, LAMBDA_BEAM, XI, LAMBDA_V)
     assert np.allclose(converter(D, LAMBDA_BEAM, XI, LAMBDA_V), V_A, atol=1e-9)
     # Eq (1) of the article, written out
@@ -60,7 +60,7 @@ def test_converter_recovers_antenna_velocity():
 
 
 def test_counts_and_signed_scales():
-    """The X count is reversed; the LGC's negative VXSCAL undoes it (spec §6.5)."""
+    """The X count is reversed; the LGC's negative VXSCAL undoes it (docs/equations.md#r12-velocity)."""
     V_A = np.array([-50.0, 10.0, 120.0])
     c = np.asarray(velocity_counts(V_A)) - 12288.0
     assert c[0] > 0 and c[1] > 0 and c[2] > 0

@@ -1,6 +1,6 @@
 """Closed-loop navigation with the landing radar (issue: the LM measures the Moon).
 
-Case b of spec control_and_radar.md §7.8: navigated minus true state at ignition of +/-1500 m
+Case b of docs/equations.md#check-radar: navigated minus true state at ignition of +/-1500 m
 altitude, +2 km downrange, +/-1 m/s altitude rate, +/-100 ug PIPA bias on each axis, +100 ppm scale
 factor. Case c: the same with radar incorporation inhibited (V58).
 """
@@ -34,13 +34,13 @@ def test_radar_brings_navigation_to_the_metre_level(scenario, sign, seed):
     assert abs(r.info["nav_alt_err_at_p64_m"]) < 30.0
     assert abs(r.info["nav_alt_err_at_100m_m"]) < 3.0
     # the radar does not observe horizontal position: the 2 km along-track error stays a miss
-    # (spec §7.8: 1.6-2.3 km, short of the site)
+    # (docs/equations.md#check-radar: 1.6-2.3 km, short of the site)
     assert 1000.0 < td["miss_distance_m"] < 3500.0
     names = [e["name"] for e in r.events]
     for n in ("lr_altitude_data_good", "lr_altitude_update", "lr_velocity_update", "high_gate",
               "antenna_position_2"):
         assert n in names
-    # no valid reading is rejected after high gate with 1 % range noise (spec §7.3)
+    # no valid reading is rejected after high gate with 1 % range noise (docs/equations.md#check-radar)
     assert r.info["lr_altitude_rejected"] == 0
 
 
@@ -84,7 +84,7 @@ def test_terrain_model_removes_the_terrain_bias():
     terrain = "site.terrain=[['-12 km', '-156 m'], ['-8 km', '-120 m'], ['-4 km', '-60 m'], ['-1 km', '-20 m'], [0, 0]]"
     without = api.fly("r695", [terrain])
     withm = api.fly("r695", [terrain, "navigation.terrain_model=true"])
-    # spec §7.6: +75 m at P64 start without the model, +2 m with it (their profile)
+    # docs/equations.md#terrain: +75 m at P64 start without the model, +2 m with it (their profile)
     assert without.info["nav_alt_err_at_p64_m"] > 50.0
     assert abs(withm.info["nav_alt_err_at_p64_m"]) < 30.0
     assert withm.outcome == "landed" and without.outcome == "landed"

@@ -102,7 +102,7 @@ def test_beat_frequency_is_m_2R_over_c_plus_doppler():
 
 def test_k_correction_removes_the_doppler_term():
     assert K_DOPPLER == pytest.approx(LAMBDA_V / (2 * LAMBDA_A * math.cos(LAMBDA_BEAM)))
-    assert K_DOPPLER == pytest.approx(0.46965, abs=1e-5)  # spec §6.3: about 0.470
+    assert K_DOPPLER == pytest.approx(0.46965, abs=1e-5)  # docs/equations.md#landing-radar: about 0.470
     V_A = np.array([-40.0, 8.0, 90.0])
     D = doppler.beam_dopplers(V_A)
     fd = doppler.altimeter_doppler(V_A)

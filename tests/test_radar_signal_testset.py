@@ -105,8 +105,8 @@ def noise():
 
 
 def test_measurement_noise_from_signal_model(noise):
-    assert 0.001 < noise["range_noise_fraction"] < 0.03  # the spec suggests about 1 %
-    assert 0.05 < noise["velocity_noise_mps"] < 1.0  # the spec suggests 0.1-0.3 m/s per beam
+    assert 0.001 < noise["range_noise_fraction"] < 0.03  # equations.md#landing-radar: about 1 %
+    assert 0.05 < noise["velocity_noise_mps"] < 1.0  # equations.md#landing-radar: 0.1-0.3 m/s
     assert abs(noise["range_bias_fraction"]) < 0.02
     assert len(noise["velocity_noise_per_beam_mps"]) == 3 and noise["n_range_readings"] >= 10
     assert noise["conditions"]["altimeter_mode"] == 2

@@ -34,7 +34,7 @@ def test_converges_in_few_simulations(typical):
     last = iters[-1]
     assert max(last.e) < 3e-3
     assert abs(last.TTHROTA - -180.0) < 1.0
-    # e1-e3 fall geometrically (spec §7.1: about x0.5 per simulation)
+    # e1-e3 fall geometrically (docs/equations.md#check-targeting: about x0.5 per simulation)
     assert max(iters[-1].e) < 0.25 * max(iters[0].e)
 
 
@@ -48,7 +48,7 @@ def test_achieved_jerk_agrees_to_seven_digits(typical):
 def test_targets_close_to_the_spec_check_model(typical):
     res, _ = typical
     X = res.XBRTG
-    # spec guidance.md §7.1 (theta_PBRF = 60 deg): RBRTG = (-244.1, 0, -3715.7) m, VBRTG = (-44.553, 0,
+    # docs/equations.md#check-targeting (theta_PBRF = 60 deg): RBRTG = (-244.1, 0, -3715.7) m, VBRTG = (-44.553, 0,
     # -21.956) m/s, ABRTG = (-0.2291, 0, -2.9210) m/s^2, JBRTG_Z = -0.004498 m/s^3
     assert X[0, 0] == pytest.approx(-244.1, abs=15.0)
     assert X[0, 2] == pytest.approx(-3715.7, abs=30.0)
@@ -110,7 +110,7 @@ def test_builtin_r695_scenario_flies_these_targets(typical):
 def test_apollo11_like_targets_have_apollo11_character():
     """Terminal pitch 55 deg (where Apollo 11 ended P63): the braking targets have the flown ones'
     signs and, but for RBRTG_X, magnitudes within 30 %. RBRTG_X (the target point's altitude, 52 m
-    flown) is a small difference of large terms that crosses zero near 58 deg (spec §7); it is
+    flown) is a small difference of large terms that crosses zero near 58 deg (equations.md#check-targeting); it is
     checked in metres instead: within 10 % of |RBRTG|."""
     res = api.target("apollo11", fit_coefficients=False)
     assert res.converged

@@ -1,4 +1,4 @@
-"""Approach-phase targeting (R-695 Fig 21) and the (TAPM, TAPI) sweep: spec/guidance.md §3, §6, §9.3."""
+"""Approach-phase targeting (R-695 Fig 21) and the (TAPM, TAPI) sweep: docs/equations.md#quartic, #fig-21."""
 
 from __future__ import annotations
 
@@ -32,7 +32,7 @@ def sweep():
 
 
 def _check_constraints(c, t, rtol):
-    """§9.3 item 7: Φ(TAPM)·XAPTG = (RAPMG, VAPMG); Φ(TAPI)·XAPTG gives RAPIG; P66 compatibility at TAPF."""
+    """Φ(TAPM)·XAPTG = (RAPMG, VAPMG); Φ(TAPI)·XAPTG gives RAPIG; P66 compatibility at TAPF."""
     scale_r = np.abs(c.RAPIG).max()
     scale_v = np.abs(c.VAPMG).max()
     XM = phi(t.TAPM) @ t.XAPTG
@@ -50,7 +50,7 @@ def _check_constraints(c, t, rtol):
     assert np.all(t.XAPTG[:, 1] == 0.0) and np.all(t.XAPIG[:, 1] == 0.0)  # (21.3) planar
 
 
-# ---- Φ (spec §3) ------------------------------------------------------------------------------
+# ---- Φ (docs/equations.md#quartic) --------------------------------------------------------------
 def test_phi_is_exp_alpha_dt():
     alpha = np.diag(np.ones(4), 1)
     for d in (-170.0, -3.5, 0.0, 2.0, 60.0):
@@ -87,7 +87,7 @@ def test_from_dict_units():
     assert ApproachConstraints.from_dict({}) == C
 
 
-# ---- Figure 21: the formula example of spec §6 ------------------------------------------------------
+# ---- Figure 21: the formula example of docs/equations.md#check-targeting ---------------------------
 def test_formula_example():
     t = approach_targets(C, -10.0, -60.0, -170.0)
     _check_constraints(C, t, 1e-12)
@@ -105,7 +105,7 @@ def test_formula_example():
     assert abs(e.thrust_start_pct - C.thrust_start_pct) > C.thrust_start_tol_pct
 
 
-# ---- the sweep result of spec §6 ----------------------------------------------------------------
+# ---- the sweep result of docs/equations.md#check-targeting ----------------------------------------
 def test_sweep_pick(sweep):
     (TAPM, TAPI, t, e), table = sweep
     assert (TAPM, TAPI) == (-73.0, -180.0)
@@ -136,7 +136,7 @@ def test_sweep_pick(sweep):
 
 
 def test_sweep_table_trends(sweep):
-    """On the 57 % curve, earlier (TAPM, TAPI) pairs lose visibility earlier, later ones later (spec §6)."""
+    """On the 57 % curve, earlier (TAPM, TAPI) pairs lose visibility earlier, later ones later (equations.md#fig-21)."""
     _, table = sweep
     on_curve = [r for r in table if r["acceptable"] and r["start_thrust_ok"]]
     by_tapm = {}

@@ -1,5 +1,5 @@
-"""P66 horizontal (Fig 12), P66 ROD (Fig 13) and P65 (spec control_and_radar.md §2, §3; checklist §8
-items 1-4)."""
+"""P66 horizontal (Fig 12), P66 ROD (Fig 13) and P65 (docs/equations.md#fig-12, #fig-13,
+#p65)."""
 
 from __future__ import annotations
 
@@ -13,12 +13,12 @@ from apollo_descent.lgc.terminal import p65_velocity_nulling, p66_horizontal, ro
 
 DEG = math.pi / 180.0
 G = 1.62292  # m/s^2, lunar gravity magnitude used by the plant
-MASS = 7300.0  # kg, hover mass at P66 (spec §3.6)
+MASS = 7300.0  # kg, hover mass at P66 (docs/equations.md#fig-13)
 CLICK = 0.3048  # m/s
 
 
 def simulate_rod(K, clicks, L_plant, T=1.0, cos_theta=1.0, v0=0.0):
-    """The discrete ROD loop of spec §3.6 with rod_pass as the controller and an ideal plant.
+    """The discrete ROD loop of docs/equations.md#fig-13 with rod_pass as the controller and an ideal plant.
 
     Plant: the total vertical acceleration a_k commanded at sample k acts from t_k + L to
     t_{k+1} + L, so v_{k+1} = v_k + L a_{k-1} + (T - L) a_k. The controller sees the interval
@@ -163,7 +163,7 @@ def test_p66_steady_gain():
 
 
 def test_p66_discrete_decay():
-    """Spec §2.6 model: realised acceleration over a 2 s pass = mean of old and new commands."""
+    """The model of docs/equations.md#fig-12: realised acceleration over a 2 s pass = mean of old and new commands."""
     K = R695
     V = np.array([-1.0, 1.0, 1.0])
     AFCP = np.array([G, 0.0, 0.0])
@@ -181,7 +181,7 @@ def test_p66_discrete_decay():
     assert 0.2 + math.sqrt(0.24) == pytest.approx(0.690, abs=5e-4)
 
 
-# ---- P65 (spec §2.7) ----------------------------------------------------------------------------
+# ---- P65 (docs/equations.md#p65) -------------------------------------------------------------------
 
 
 def test_p65_velocity_nulling():

@@ -1,6 +1,6 @@
-"""THROT (R-695 Fig 18, Eqs 18.1-18.15; spec control_and_radar.md §5, checklist §8 items 11-13).
+"""THROT (R-695 Fig 18, Eqs 18.1-18.15; docs/equations.md#fig-18).
 
-The closed-loop checks use a small DECA/DPS plant written here (spec §5.6: DECA counter integrating
+The closed-loop checks use a small DECA/DPS plant written here (docs/equations.md#deca-dps: DECA counter integrating
 pulses at 3200/s, clamped at the saturation count; thrust = min(floor + counter, FMAX) through a
 first-order lag), so they do not depend on the simulator's world/engine module.
 """
@@ -20,11 +20,11 @@ from apollo_descent.lgc.throttle import (
     throttle_up_init,
 )
 
-FLOOR = 11.0  # %, DPS thrust at DECA count 0 (manual-throttle floor), spec §1
+FLOOR = 11.0  # %, DPS thrust at DECA count 0 (manual-throttle floor), docs/equations.md#deca-dps
 
 
 class DecaDps:
-    """Test plant in percent of rated thrust: DECA counter + DPS first-order lag (spec §5.6).
+    """Test plant in percent of rated thrust: DECA counter + DPS first-order lag (docs/equations.md#deca-dps).
 
     The lag is integrated exactly for a piecewise-linear input (first-order hold), so interval
     averages are exact to the step size's effect on the ramp ends only.
@@ -271,7 +271,7 @@ def test_hysteresis_sequence_from_throttle_up(K):
 
 
 def test_policy_three_fa_error_after_recovery():
-    """Spec §5.6: LAG ignores FCAUG, so the first pass after recovery overestimates the thrust
+    """docs/equations.md#fig-18: LAG ignores FCAUG, so the first pass after recovery overestimates the thrust
     (by ~1 % with FSAT = 99 %) and the following passes correct it."""
     K = R695
     eng = DecaDps(K, 93.0)

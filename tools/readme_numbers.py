@@ -60,12 +60,12 @@ def typical() -> str:
     """The Typical results table: apollo11 and r695 flown, beside R-695's typical values."""
     a, b = _typical_column(_fly("apollo11")), _typical_column(_fly("r695"))
     rows = [("ignition-algorithm iterations", "iterations", "3"),
-            ("slant range at ignition", "slant", "492 km (R-695) / 479 km (spec check model)"),
+            ("slant range at ignition", "slant", "492 km (R-695) / 479 km (check model)"),
             ("throttle recovery", "recovery", "about 2 min before P64"),
             ("P63 (braking) duration", "p63", "514 s"),
             ("P64 start: altitude, range, altitude rate, speed", "p64", "2.2 km, 7.5 km, -44 m/s, 129 m/s"),
             ("terminal phase entered", "terminal", "P66 at about 30 m"),
-            ("touchdown vertical / horizontal velocity", "touchdown", "-1.3 / 0.02 m/s (spec, with ROD clicks)"),
+            ("touchdown vertical / horizontal velocity", "touchdown", "-1.3 / 0.02 m/s (check model, with ROD clicks)"),
             ("propellant used", "propellant", "> 6600 kg"),
             ("propellant left at touchdown", "left", "")]
     lines = ["| | `apollo11` (Luminary 099 constants) | `r695` (R-695 constants) | R-695 typical |",
