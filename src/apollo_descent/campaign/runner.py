@@ -115,7 +115,19 @@ def fly_run(scenario_raw, scenario_source, spec_raw, seed, run_id) -> dict:
     return row
 
 
-def run_batch(job) -> list[dict]:
+def run_batch(job):
+    """Fly a batch (scenario, source, spec, seed, run ids) in one compiled call (campaign/batch.py) and
+    return its rows as a pyarrow Table, the rows :func:`fly_run` gives, bit for bit."""
+    from .batch import fly_batch
+
+    scenario_raw, scenario_source, spec_raw, seed, run_ids = job
+    with _one_blas_thread():
+        return fly_batch(scenario_raw, scenario_source, spec_raw, seed, run_ids, CAMPAIGN_HISTORY_INTERVAL)
+
+
+def run_batch_per_run(job) -> list[dict]:
+    """The same batch flown one run at a time through :func:`fly_run` (a scenario built and a Result made
+    for every run): the reference the compiled batches are tested against."""
     scenario_raw, scenario_source, spec_raw, seed, run_ids = job
     with _one_blas_thread():
         return [fly_run(scenario_raw, scenario_source, spec_raw, seed, i) for i in run_ids]
@@ -135,7 +147,7 @@ def run_and_write_batch(job, outdir) -> int:
     parent process then only counts, and keeps off the cores the flights need)."""
     rows = run_batch(job)
     write_batch(Path(outdir), rows)
-    return len(rows)
+    return rows.num_rows
 
 
 # ---------------------------------------------------------------------------------------------
@@ -154,22 +166,31 @@ def finished_ids(outdir: Path) -> set[int]:
     return ids
 
 
-def write_batch(outdir: Path, rows: list[dict]) -> Path:
-    """Write one finished batch atomically (temporary file, then rename), rows in run-id order.
-
-    Written with pyarrow directly (a tenth of the time of a pandas round trip: the parent process
-    writes while the workers fly, so this is taken from the flights)."""
+def rows_table(rows: list[dict]):
+    """A pyarrow Table of row dicts (the per-run path's rows), in run-id order, columns in the order they
+    first appear."""
     import pyarrow as pa
-    import pyarrow.parquet as pq
 
-    d = Path(outdir) / RUNS
-    d.mkdir(parents=True, exist_ok=True)
     rows = sorted(rows, key=lambda r: r["run_id"])
     names: dict[str, None] = {}
     for r in rows:
         names.update(dict.fromkeys(r))
-    table = pa.table({k: [r.get(k) for r in rows] for k in names})
-    path = d / f"part-{rows[0]['run_id']:06d}-{rows[-1]['run_id']:06d}.parquet"
+    return pa.table({k: [r.get(k) for r in rows] for k in names})
+
+
+def write_batch(outdir: Path, rows) -> Path:
+    """Write one finished batch atomically (temporary file, then rename), rows in run-id order: a pyarrow
+    Table (:func:`run_batch`) or a list of row dicts (:func:`fly_run`).
+
+    Written with pyarrow directly (a tenth of the time of a pandas round trip: the parent process
+    writes while the workers fly, so this is taken from the flights)."""
+    import pyarrow.parquet as pq
+
+    d = Path(outdir) / RUNS
+    d.mkdir(parents=True, exist_ok=True)
+    table = rows if not isinstance(rows, list) else rows_table(rows)
+    ids = table.column("run_id").to_pylist()
+    path = d / f"part-{ids[0]:06d}-{ids[-1]:06d}.parquet"
     tmp = path.with_suffix(".parquet.tmp")
     pq.write_table(table, tmp)
     os.replace(tmp, path)
@@ -393,13 +414,13 @@ def _execute(jobs, workers, scheduler, outdir, started):
         started["t"] = time.perf_counter()  # the workers compile or load on their side
         for rows in _execute_dask(jobs, scheduler):  # remote workers: the rows come back here
             write_batch(outdir, rows)
-            yield len(rows)
+            yield rows.num_rows
         return
     workers = workers or os.cpu_count() or 1
-    # one flight in this process first (not recorded): compiles (or loads) the flight software
-    # once, before the workers fork and would each compile it
+    # one flight in this process first (not recorded): compiles (or loads) the flight software and the
+    # batch kernel once, before the workers fork and would each compile it
     scenario_raw, scenario_source, spec_raw, seed, ids = jobs[0]
-    fly_run(scenario_raw, scenario_source, spec_raw, seed, ids[0])
+    run_batch((scenario_raw, scenario_source, spec_raw, seed, ids[:1]))
     started["t"] = time.perf_counter()
     if workers == 1:
         for job in jobs:

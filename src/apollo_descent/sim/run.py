@@ -235,13 +235,11 @@ def terrain_pad_load(xs, hs):
     return absc, slope
 
 
-def fly_scenario(sc, dr0=None, dv0=None, guidance_log: bool = False) -> Result:
-    """Fly ``sc`` once. ``dr0``/``dv0``: onboard (navigated minus true) state errors at P63 keying.
-
-    ``guidance_log``: also keep one row per P63/P64 guidance pass in ``Result.info["guidance_passes"]``
-    (a dict of lists named by :data:`GUIDANCE_LOG_NAMES`: onboard T, RG, VG and their deviation from
-    the reference quartic), for studies of the guidance equation.
-    """
+def flight_inputs(sc, dr0=None, dv0=None):
+    """The compiled loop's inputs of ``sc`` (everything :func:`fly_scenario` hands to ``fly_kernel`` but
+    the output arrays and the computer's fresh memory): (K, P, RDR, PAD, FL, CREW, TERR) and the
+    number of history rows to allocate. ``dr0``/``dv0`` as for :func:`fly_scenario`. Campaign batches
+    (campaign/batch.py) stack these along a run axis."""
     R0, V0, S, TLAND = initial_state(sc)
     P = plant_params(sc)
     TGB, TGA, IGN = target_arrays(sc)
@@ -258,16 +256,27 @@ def fly_scenario(sc, dr0=None, dv0=None, guidance_log: bool = False) -> Result:
     RDR = radar_params(sc)
     drop = np.array(sc.values["radar"]["dropouts"], dtype=float).reshape(-1, 2)
     nh_max = int((P.T_MAX + 120.0) / P.DT_HIST) + 16
+    return (sc.K, P, RDR, L.PadLoad(TGB, TGA, IGN, absc, slope),
+            L.Start(float(TLAND), S, R0, V0, dr0, dv0, imu_errors(sc), drop), L.Crew(red, rod, take, lrcmd),
+            L.Terrain(xs, hs)), nh_max
+
+
+def fly_scenario(sc, dr0=None, dv0=None, guidance_log: bool = False) -> Result:
+    """Fly ``sc`` once. ``dr0``/``dv0``: onboard (navigated minus true) state errors at P63 keying.
+
+    ``guidance_log``: also keep one row per P63/P64 guidance pass in ``Result.info["guidance_passes"]``
+    (a dict of lists named by :data:`GUIDANCE_LOG_NAMES`: onboard T, RG, VG and their deviation from
+    the reference quartic), for studies of the guidance equation.
+    """
+    (K, P, RDR, PAD, FL, CREW, TERR), nh_max = flight_inputs(sc, dr0, dv0)
     HIST = np.full((nh_max, O.H_NCOL), np.nan)
     EV = np.full((256, O.EV_NCOL), np.nan)
     AL = np.full((64, 2), np.nan)
     INFO = np.full(O.I_N, np.nan)
     GL = np.full((int(P.T_MAX / 2.0) + 64 if guidance_log else 0, O.G_NCOL), np.nan)
     jit.before_flight()
-    nh, nev, nal, ngl = L.fly_kernel(
-        sc.K, P, RDR, L.PadLoad(TGB, TGA, IGN, absc, slope),
-        L.Start(float(TLAND), S, R0, V0, dr0, dv0, imu_errors(sc), drop), L.Crew(red, rod, take, lrcmd),
-        L.Terrain(xs, hs), L.Recording(HIST, EV, AL, INFO, GL), new_io(), new_state())
+    nh, nev, nal, ngl = L.fly_kernel(K, P, RDR, PAD, FL, CREW, TERR, L.Recording(HIST, EV, AL, INFO, GL), new_io(),
+                                     new_state())
     result = build_result(sc, HIST[:nh], EV[:nev], AL[:nal], INFO)
     if guidance_log:
         result.info["guidance_passes"] = {name: [float(x) for x in GL[:ngl, i]]

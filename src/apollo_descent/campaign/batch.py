@@ -1,0 +1,312 @@
+"""Campaign runs in compiled batches: a batch of dispersed runs packed into arrays and flown in one
+compiled call, its campaign rows written from the output arrays.
+
+A batch goes through four steps:
+
+1. **Draw.** Each run draws its inputs from its own generator (``run_seeds``: the i-th child of the
+   master seed), item after item of the spec, exactly as :func:`apollo_descent.campaign.runner.fly_run`
+   does: the generator streams are per run, so these draws stay one generator per run.
+2. **Scenario values.** The drawn numbers are written into a copy of the base scenario's validated
+   values and checked with the scenario's own range checks (``sim.scenario._check_physics``), instead
+   of validating the whole raw table again for every run. Where a dispersed key feeds a value that the
+   scenario derives from others (the mass estimate from a pad MASS word, a choice of a flag or a
+   string, the targets' jerk consistency), a run takes the full :func:`build_scenario` instead: the
+   result is the same, only slower.
+3. **Pack.** :func:`apollo_descent.sim.run.flight_inputs` gives each run's loop inputs (the very
+   packing of a single flight); the per-run ones are stacked along a run axis (plant and radar
+   parameters as rows of a matrix, the start state, IMU errors, targets), the ones all runs share
+   (constants, crew script, terrain, dropouts) are passed once.
+4. **Fly and tabulate.** :func:`fly_many` flies every run of the stack through the loop's own
+   ``fly_kernel`` in one compiled call; :func:`rows_from_arrays` computes the campaign columns of all
+   runs at once from the INFO, event and alarm arrays (the columns of
+   :func:`apollo_descent.sim.outputs.result_row`, the same numbers: a test compares them with the
+   per-run path bit for bit).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..jit import NOJIT, kernel
+from ..lgc.interface import new_io
+from ..lgc.memory import new_state
+from ..sim import loop as L  # noqa: N812
+from ..sim import outputs as O  # noqa: N812
+from ..sim.outputs import CAMPAIGN_EVENT_COLUMNS, EVENTS
+from ..sim.run import CRASH_HORIZONTAL, CRASH_TILT, CRASH_VERTICAL, GEAR_HORIZONTAL, GEAR_TILT, GEAR_VERTICAL
+
+if NOJIT:
+    def to_fixed_tuple(a, n):
+        return tuple(a[:n])
+
+    def prange(n):
+        return range(n)
+else:
+    from numba import prange
+    from numba.np.unsafe.ndarray import to_fixed_tuple
+
+N_PLANT = len(L.PlantParams._fields)
+N_RADAR = len(L.RadarParams._fields)
+#: the events' rows in a flight's EV array (sim/outputs.py EV_NCOL columns), and its alarms'
+N_EV, N_AL = 256, 64
+
+_new_io = kernel(new_io)  # the flight computer's fresh boundary and memory, made inside the compiled batch
+_new_state = kernel(new_state)
+
+
+def _fly_many(K, PARR, RARR, TGB, TGA, IGN, ABSC, SLOPE, START, CREW, TERR, NH, HIST, EV, AL, INFO, GL, COUNTS):
+    """Fly runs 0..n-1 of a stack, each through ``sim.loop.fly_kernel`` with its own fresh computer.
+
+    PARR (n, N_PLANT), RARR (n, N_RADAR): PlantParams and RadarParams as rows; TGB, TGA (n, 5, 3), IGN (n, 6);
+    START = (TLAND (n,), S_TLAND, R0, V0, DR0, DV0 (n, 3), IMUERR (n, 10), DROP (m, 2) shared); NH (n,) the
+    history rows each run may fill of HIST (n, rows, H_NCOL); EV (n, N_EV, EV_NCOL), AL (n, N_AL, 2),
+    INFO (n, I_N), GL (n, 0, G_NCOL); COUNTS (n, 4) gets (history rows, events, alarms, passes)."""
+    TLAND, S, R0, V0, DR0, DV0, IMU, DROP = START
+    for r in prange(PARR.shape[0]):
+        P = L.PlantParams(*to_fixed_tuple(PARR[r], N_PLANT))
+        RDR = L.RadarParams(*to_fixed_tuple(RARR[r], N_RADAR))
+        PAD = L.PadLoad(TGB[r], TGA[r], IGN[r], ABSC, SLOPE)
+        FL = L.Start(TLAND[r], S[r], R0[r], V0[r], DR0[r], DV0[r], IMU[r], DROP)
+        REC = L.Recording(HIST[r, :NH[r]], EV[r], AL[r], INFO[r], GL[r])
+        nh, nev, nal, ngl = L.fly_kernel(K, P, RDR, PAD, FL, CREW, TERR, REC, _new_io(), _new_state())
+        COUNTS[r, 0] = nh
+        COUNTS[r, 1] = nev
+        COUNTS[r, 2] = nal
+        COUNTS[r, 3] = ngl
+
+
+#: one core (campaign workers are processes); the same source with numba's threads over the runs
+fly_many = kernel(_fly_many)
+fly_many_parallel = _fly_many if NOJIT else kernel(parallel=True)(_fly_many)
+
+
+class Stack:
+    """The per-run loop inputs of a batch, stacked along a run axis (see :func:`fly_many`)."""
+
+    def __init__(self, inputs: list):
+        """``inputs``: one ``((K, P, RDR, PAD, FL, CREW, TERR), nh_max)`` per run (sim.run.flight_inputs),
+        all with the same shared inputs (:func:`shared_key`)."""
+        (K, _, _, PAD, FL, CREW, TERR), _ = inputs[0]
+        self.K, self.CREW, self.TERR, self.ABSC, self.SLOPE, self.DROP = K, CREW, TERR, PAD.ABSC, PAD.SLOPE, FL.DROP
+        n = len(inputs)
+        self.n = n
+        self.PARR = np.array([x[0][1] for x in inputs], dtype=float).reshape(n, N_PLANT)
+        self.RARR = np.array([x[0][2] for x in inputs], dtype=float).reshape(n, N_RADAR)
+        self.TGB = np.array([x[0][3].TGB for x in inputs], dtype=float)
+        self.TGA = np.array([x[0][3].TGA for x in inputs], dtype=float)
+        self.IGN = np.array([x[0][3].IGN for x in inputs], dtype=float)
+        fl = [x[0][4] for x in inputs]
+        self.START = (np.array([f.TLAND for f in fl], dtype=float), *(np.array([getattr(f, k) for f in fl], dtype=float)
+                      for k in ("S_TLAND", "R0", "V0", "DR0", "DV0", "IMUERR")), self.DROP)
+        self.NH = np.array([x[1] for x in inputs], dtype=np.int64)
+
+    def fly(self, parallel: bool = False):
+        """Fly the stack; returns (HIST, EV, AL, INFO, COUNTS)."""
+        n = self.n
+        HIST = np.full((n, int(self.NH.max()), O.H_NCOL), np.nan)
+        EV = np.full((n, N_EV, O.EV_NCOL), np.nan)
+        AL = np.full((n, N_AL, 2), np.nan)
+        INFO = np.full((n, O.I_N), np.nan)
+        GL = np.full((n, 0, O.G_NCOL), np.nan)
+        COUNTS = np.zeros((n, 4), dtype=np.int64)
+        fn = fly_many_parallel if parallel else fly_many
+        fn(self.K, self.PARR, self.RARR, self.TGB, self.TGA, self.IGN, self.ABSC, self.SLOPE, self.START, self.CREW,
+           self.TERR, self.NH, HIST, EV, AL, INFO, GL, COUNTS)
+        return HIST, EV, AL, INFO, COUNTS
+
+
+def shared_key(inp) -> tuple:
+    """What the runs of one stack must have in common (the inputs :class:`Stack` passes once)."""
+    (K, _, _, PAD, FL, CREW, TERR), _ = inp
+    arrays = (PAD.ABSC, PAD.SLOPE, FL.DROP, *CREW, *TERR)
+    return (tuple(K), *((a.shape, a.tobytes()) for a in arrays))
+
+
+# ---------------------------------------------------------------------------------------------
+# the campaign columns from the output arrays (sim/outputs.py result_row, for all runs at once)
+# ---------------------------------------------------------------------------------------------
+_CODE = {name: i for i, name in enumerate(EVENTS)}
+
+
+def _alarm_code(c: int) -> str:
+    """A program alarm's name as a Result writes it (sim/run.py build_result): 1401 octal for 401."""
+    return f"{c:05o}" if c == 401 else f"{c}"
+
+
+def outcomes(INFO) -> np.ndarray:
+    """The outcome name of each run (sim/run.py build_result), from INFO (n, I_N)."""
+    out = INFO[:, O.I_OUTCOME]
+    vv, vh, tilt = np.abs(INFO[:, O.I_VV]), INFO[:, O.I_VH], INFO[:, O.I_TILT]
+    with np.errstate(invalid="ignore"):
+        crashed = (vv > CRASH_VERTICAL) | (vh > CRASH_HORIZONTAL) | (tilt > CRASH_TILT)
+        hard = (vv > GEAR_VERTICAL) | (vh > GEAR_HORIZONTAL) | (tilt > GEAR_TILT)
+    landed = np.where(crashed, "crashed", np.where(hard, "hard_landing", "landed"))
+    return np.where(out == O.OUT_LANDED, landed, np.where(out == O.OUT_PROP, "out_of_propellant", "aborted"))
+
+
+def rows_from_arrays(EV, AL, INFO, COUNTS) -> dict:
+    """The outcome columns of :func:`apollo_descent.sim.outputs.result_row` for a stack of flights:
+    {column: array or list (n,)}, in result_row's order."""
+    n = INFO.shape[0]
+    outcome = outcomes(INFO)
+    nev, nal = COUNTS[:, 1], COUNTS[:, 2]
+    valid = np.arange(EV.shape[1])[None, :] < nev[:, None]
+    code = np.where(valid, EV[:, :, 0], -1.0)
+    t_ev = EV[:, :, 1]
+    renamed = np.isin(outcome, ("crashed", "out_of_propellant"))  # their touchdown is named impact
+
+    def first_t(name):
+        """The time of each run's first event called ``name`` (a Result sorts its events by time)."""
+        if name == "touchdown":
+            match = (code == _CODE["touchdown"]) & ~renamed[:, None]
+        elif name == "impact":
+            match = (code == _CODE["impact"]) | ((code == _CODE["touchdown"]) & renamed[:, None])
+        else:
+            match = code == _CODE[name]
+        t = np.where(match, t_ev, np.inf).min(axis=1)
+        return np.where(np.isfinite(t), t, np.nan)
+
+    times = {name: first_t(name) for name in set(CAMPAIGN_EVENT_COLUMNS) | {"p64", "throttle_recovery"}}
+    # alarm lists: the distinct codes of each run, sorted as strings, joined
+    a_valid = np.arange(AL.shape[1])[None, :] < nal[:, None]
+    a_codes = np.where(a_valid, AL[:, :, 0], np.nan)
+    uniq = np.unique(a_codes[a_valid]).astype(np.int64) if a_valid.any() else np.zeros(0, np.int64)
+    member = (a_codes[:, :, None] == uniq[None, None, :].astype(float)).any(axis=1)  # (n, n_codes)
+    names = [_alarm_code(int(c)) for c in uniq]
+    sets, inverse = np.unique(member, axis=0, return_inverse=True) if n else (np.zeros((0, len(uniq))), [])
+    text = [",".join(sorted(nm for nm, m in zip(names, row, strict=True) if m)) for row in sets]
+    alarms = [text[int(i)] for i in np.asarray(inverse).reshape(-1)]
+    cols = {
+        "outcome": [str(x) for x in outcome], "error": [""] * n,
+        "vertical_velocity_mps": INFO[:, O.I_VV], "horizontal_velocity_mps": INFO[:, O.I_VH],
+        "tilt_deg": INFO[:, O.I_TILT], "miss_distance_m": INFO[:, O.I_MISS],
+        "landing_downrange_m": INFO[:, O.I_SNAP_TD + 1], "landing_crossrange_m": INFO[:, O.I_SNAP_TD + 2],
+        "propellant_remaining_kg": INFO[:, O.I_PROP_LEFT], "propellant_used_kg": INFO[:, O.I_PROP_USED],
+        "alarms": alarms, "n_alarms": nal.astype(np.int64),
+        "nav_alt_err_p64_m": INFO[:, O.I_NAV_ALT_P64],
+        "throttle_duration_s": times["p64"] - times["throttle_recovery"],
+    }
+    for name in CAMPAIGN_EVENT_COLUMNS:
+        cols[f"t.{name}"] = times[name]
+    return cols
+
+
+# ---------------------------------------------------------------------------------------------
+# a batch of a campaign
+# ---------------------------------------------------------------------------------------------
+def _fast_keys_ok(spec, base) -> bool:
+    """Whether every dispersed key may be written straight into the base scenario's values (step 2 of
+    the module docstring); otherwise each run takes the full scenario build."""
+    from ..sim.scenario import SCHEMA
+
+    has_pad_mass = base.values["vehicle"].get("mass_estimate") is not None
+    for d in spec.items:
+        kind = SCHEMA[d.section][d.name][0]
+        if kind in ("str", "bool", "int") or d.section == "targets":
+            return False
+        if d.key in ("vehicle.mass_estimate",) or (has_pad_mass and d.key in ("vehicle.mass",
+                                                                                 "vehicle.mass_estimate_error")):
+            return False
+    return True
+
+
+def _values_with(base, drawn: dict) -> dict:
+    """The base scenario's values with the drawn numbers written in (sections and vectors copied)."""
+    values = {sec: dict(tbl) if isinstance(tbl, dict) else tbl for sec, tbl in base.values.items()}
+    for key, value in drawn.items():
+        sec, rest = key.split(".", 1)
+        if rest.endswith("]"):
+            name, idx = rest[:-3], int(rest[-2])
+            vec = list(values[sec][name])
+            vec[idx] = float(value)
+            values[sec][name] = vec
+        else:
+            values[sec][rest] = float(value)
+    return values
+
+
+def _check(values: dict, K) -> None:
+    """The scenario's range checks on ready values (sim.scenario._check_physics, which also derives a
+    few defaults: here all are derived already, and a pad MASS's derived estimate error is kept)."""
+    from ..sim.scenario import _check_physics
+
+    if values["vehicle"].get("mass_estimate") is not None:
+        values = {**values, "vehicle": {**values["vehicle"], "mass_estimate": None}}
+    _check_physics(values, K)
+
+
+def prepare_runs(scenario_raw, scenario_source, spec_raw, seed, run_ids, history_interval):
+    """Draw and pack the runs of a batch: (ids, noise seeds, drawn dicts, flight inputs or error text)."""
+    from ..sim.run import flight_inputs
+    from ..sim.scenario import Scenario
+    from .dispersions import draw
+    from .runner import _Worker, run_seeds, scenario_for_run
+
+    base, spec, nominal = _Worker.get(scenario_raw, scenario_source, spec_raw)
+    fast = _fast_keys_ok(spec, base)
+    out = []
+    for i in run_ids:
+        draw_ss, noise = run_seeds(seed, i)
+        try:
+            if fast:
+                drawn = draw(spec, np.random.default_rng(draw_ss), nominal)
+                values = _values_with(base, drawn)
+                values["sim"]["seed"] = noise
+                values["sim"]["history_interval"] = float(history_interval)
+                _check(values, base.K)
+                sc = Scenario(name=base.name, description=base.description, constants_name=base.constants_name,
+                              K=base.K, values=values, source=base.source)
+            else:
+                sc, drawn, noise = scenario_for_run(scenario_raw, scenario_source, spec_raw, seed, i,
+                                                    history_interval)
+            out.append((int(i), noise, drawn, flight_inputs(sc)))
+        except Exception as exc:  # noqa: BLE001 - a failing run is data, the campaign goes on
+            out.append((int(i), noise, None, f"{type(exc).__name__}: {exc}"))
+    return out
+
+
+def _drawn_column(values: list):
+    """An ``in.*`` column as the per-run rows hold it: floats, or text for a choice of flags or strings."""
+    return [None if v is None else str(v) if isinstance(v, (str, bool)) else float(v) for v in values]
+
+
+def fly_batch(scenario_raw, scenario_source, spec_raw, seed, run_ids, history_interval, parallel: bool = False):
+    """Fly a batch of runs of a campaign; returns its rows as a pyarrow Table in run-id order, with the
+    columns and values of :func:`apollo_descent.campaign.runner.fly_run`'s rows (an error run has only
+    run_id, seed, outcome and error; its other columns are null)."""
+    import pyarrow as pa
+
+    from .. import jit
+
+    runs = prepare_runs(scenario_raw, scenario_source, spec_raw, seed, sorted(run_ids), history_interval)
+    n = len(runs)
+    good = np.array([not isinstance(r[3], str) for r in runs], dtype=bool)
+    ok = np.flatnonzero(good)
+    cols: dict = {"run_id": pa.array([r[0] for r in runs], pa.int64()), "seed": pa.array([r[1] for r in runs],
+                                                                                         pa.int64())}
+    outcome = np.full(n, "error", dtype=object)
+    error = np.array([r[3] if not g else "" for r, g in zip(runs, good, strict=True)], dtype=object)
+    result: dict = {}
+    if len(ok):
+        for key in runs[ok[0]][2]:
+            cols[f"in.{key}"] = pa.array(_drawn_column([r[2][key] if g else None
+                                                        for r, g in zip(runs, good, strict=True)]))
+        jit.before_flight()
+        groups: dict = {}
+        for k in ok:
+            groups.setdefault(shared_key(runs[k][3]), []).append(k)
+        for ks in groups.values():
+            _, EV, AL, INFO, COUNTS = Stack([runs[k][3] for k in ks]).fly(parallel)
+            part = rows_from_arrays(EV, AL, INFO, COUNTS)
+            for name, vals in part.items():
+                vals = np.asarray(vals, dtype=object if isinstance(vals, list) else None)
+                if name not in result:
+                    result[name] = np.zeros(n, dtype=vals.dtype) if vals.dtype != object else np.full(n, None)
+                result[name][ks] = vals
+        outcome[ok] = result.pop("outcome")[ok]
+        result.pop("error")
+    cols["outcome"] = pa.array(list(outcome), pa.string())
+    cols["error"] = pa.array(list(error), pa.string())
+    for name, vals in result.items():
+        cols[name] = pa.array(list(vals), pa.string()) if vals.dtype == object else pa.array(vals, mask=~good)
+    return pa.table(cols)
