@@ -142,12 +142,17 @@ def _one_blas_thread():
     return threadpool_limits(limits=1)
 
 
-def run_and_write_batch(job, outdir) -> int:
+#: how a batch is flown: "batch" one compiled call for the whole batch (the default), "per_run" the
+#: reference path (a scenario built, flown and made a Result for every run; tests and benchmarks)
+ENGINES = {"batch": run_batch, "per_run": run_batch_per_run}
+
+
+def run_and_write_batch(job, outdir, engine: str = "batch") -> int:
     """Fly a batch and write its part file here (local workers share the campaign directory: the
     parent process then only counts, and keeps off the cores the flights need)."""
-    rows = run_batch(job)
+    rows = ENGINES[engine](job)
     write_batch(Path(outdir), rows)
-    return rows.num_rows
+    return len(rows) if isinstance(rows, list) else rows.num_rows
 
 
 # ---------------------------------------------------------------------------------------------
@@ -300,9 +305,12 @@ def auto_batch_size(n_runs: int, workers: int) -> int:
 
 
 def run_campaign(outdir, config: CampaignConfig, workers: int | None = None, scheduler: str | None = None,
-                 resume: bool = False, batch_size: int | None = None, progress_stream=None) -> dict:
+                 resume: bool = False, batch_size: int | None = None, progress_stream=None,
+                 engine: str = "batch") -> dict:
     """Run (or resume) a campaign into ``outdir``. Returns {"done", "new", "seconds", "startup_seconds",
-    "rate"} (see :func:`apollo_descent.api.monte_carlo`)."""
+    "rate"} (see :func:`apollo_descent.api.monte_carlo`). ``engine``: a key of :data:`ENGINES`."""
+    if engine not in ENGINES:
+        raise InputError(f"engine: {engine!r} is not a campaign engine; allowed: {', '.join(ENGINES)}")
     outdir = Path(outdir)
     if scheduler is not None:
         _check_scheduler(scheduler)  # before anything is written or shown
@@ -319,7 +327,7 @@ def run_campaign(outdir, config: CampaignConfig, workers: int | None = None, sch
     elif outdir.exists() and any(p.name != LOCK for p in outdir.iterdir()):
         raise InputError(f"--out: {outdir} is not empty and holds no campaign; give a new or empty directory")
     with _campaign_lock(outdir):
-        return _run_locked(outdir, mpath, config, workers, scheduler, resume, batch_size, progress_stream)
+        return _run_locked(outdir, mpath, config, workers, scheduler, resume, batch_size, progress_stream, engine)
 
 
 def _check_scheduler(scheduler) -> None:
@@ -366,7 +374,7 @@ class _campaign_lock:  # noqa: N801 (a context manager, used as a function)
         return False
 
 
-def _run_locked(outdir, mpath, config, workers, scheduler, resume, batch_size, progress_stream) -> dict:
+def _run_locked(outdir, mpath, config, workers, scheduler, resume, batch_size, progress_stream, engine) -> dict:
     outdir.mkdir(parents=True, exist_ok=True)
     m = config.manifest()
     tmp = mpath.with_suffix(".json.tmp")
@@ -387,7 +395,7 @@ def _run_locked(outdir, mpath, config, workers, scheduler, resume, batch_size, p
     limits = _one_blas_thread()
     started = {}
     try:
-        for n in _execute(jobs, workers, scheduler, outdir, started):
+        for n in _execute(jobs, workers, scheduler, outdir, started, engine):
             if new == 0:
                 bar.t0 = started["t"]  # the rate and ETA count from the campaign's first flight
             new += n
@@ -403,7 +411,7 @@ def _run_locked(outdir, mpath, config, workers, scheduler, resume, batch_size, p
             "rate": new / flying if flying > 0 else math.nan}
 
 
-def _execute(jobs, workers, scheduler, outdir, started):
+def _execute(jobs, workers, scheduler, outdir, started, engine="batch"):
     """Fly the batches and write their part files; yield each batch's run count as it is stored.
 
     Sets ``started["t"]`` (perf_counter) once the flight software is compiled or loaded and the
@@ -412,19 +420,19 @@ def _execute(jobs, workers, scheduler, outdir, started):
         return
     if scheduler:
         started["t"] = time.perf_counter()  # the workers compile or load on their side
-        for rows in _execute_dask(jobs, scheduler):  # remote workers: the rows come back here
+        for rows in _execute_dask(jobs, scheduler, ENGINES[engine]):  # remote workers: the rows come back here
             write_batch(outdir, rows)
-            yield rows.num_rows
+            yield len(rows) if isinstance(rows, list) else rows.num_rows
         return
     workers = workers or os.cpu_count() or 1
     # one flight in this process first (not recorded): compiles (or loads) the flight software and the
     # batch kernel once, before the workers fork and would each compile it
     scenario_raw, scenario_source, spec_raw, seed, ids = jobs[0]
-    run_batch((scenario_raw, scenario_source, spec_raw, seed, ids[:1]))
+    ENGINES[engine]((scenario_raw, scenario_source, spec_raw, seed, ids[:1]))
     started["t"] = time.perf_counter()
     if workers == 1:
         for job in jobs:
-            yield run_and_write_batch(job, outdir)
+            yield run_and_write_batch(job, outdir, engine)
         return
     import concurrent.futures as cf
     import multiprocessing as mp
@@ -432,7 +440,7 @@ def _execute(jobs, workers, scheduler, outdir, started):
     ctx = mp.get_context("fork") if hasattr(os, "fork") else mp.get_context("spawn")
     pool = cf.ProcessPoolExecutor(max_workers=workers, mp_context=ctx)
     try:
-        futures = [pool.submit(run_and_write_batch, job, str(outdir)) for job in jobs]
+        futures = [pool.submit(run_and_write_batch, job, str(outdir), engine) for job in jobs]
         for fut in cf.as_completed(futures):
             yield fut.result()
     except BaseException:
@@ -446,7 +454,7 @@ def _execute(jobs, workers, scheduler, outdir, started):
         pool.shutdown()
 
 
-def _execute_dask(jobs, scheduler):
+def _execute_dask(jobs, scheduler, fly=run_batch):
     try:
         from distributed import Client, as_completed
     except ImportError:
@@ -463,7 +471,7 @@ def _execute_dask(jobs, scheduler):
     else:  # a Client given by the caller (tests: a LocalCluster on loopback)
         client, own = scheduler, False
     try:
-        futures = client.map(run_batch, jobs, pure=False)
+        futures = client.map(fly, jobs, pure=False)
         for fut in as_completed(futures):
             yield fut.result()
     finally:
