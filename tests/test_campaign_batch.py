@@ -101,3 +101,13 @@ def test_rows_from_arrays_event_names_and_alarms():
     assert list(cols["throttle_duration_s"]) == [-10.0, 30.0]
     assert cols["alarms"] == ["00621,1202", "1202"]
     assert list(cols["n_alarms"]) == [2, 2]
+
+
+@pytest.mark.slow
+def test_numba_threads_over_the_runs_give_the_same_rows():
+    """fly_batch(parallel=True): the same source compiled with numba threads over the runs (each thread
+    seeds its own generator per flight) gives the serial batch's rows."""
+    raw, src, spec, seed, ids = _job(load_spec("apollo11").raw, 6, seed=11)
+    serial = batch.fly_batch(raw, src, spec, seed, ids, runner.CAMPAIGN_HISTORY_INTERVAL)
+    threads = batch.fly_batch(raw, src, spec, seed, ids, runner.CAMPAIGN_HISTORY_INTERVAL, parallel=True)
+    assert_tables_identical(serial, threads)
