@@ -111,3 +111,22 @@ def test_numba_threads_over_the_runs_give_the_same_rows():
     serial = batch.fly_batch(raw, src, spec, seed, ids, runner.CAMPAIGN_HISTORY_INTERVAL)
     threads = batch.fly_batch(raw, src, spec, seed, ids, runner.CAMPAIGN_HISTORY_INTERVAL, parallel=True)
     assert_tables_identical(serial, threads)
+
+
+@pytest.mark.slow
+def test_pad_loaded_scenario_fast_and_full_build_paths_identical():
+    """A scenario with a [pad] load (onboard constants, pad MASS, terrain model from the pad): dispersing
+    radar and state-vector errors takes the fast path, dispersing the mass (which the pad MASS's estimate
+    error derives from) the full build; both give the per-run rows."""
+    raw, src = read_scenario_file("apollo12")
+    fast = {"disperse": [{"key": "radar.range_bias", "dist": "normal", "sigma": "2 m"},
+                         {"key": "navigation.initial_altitude_error", "dist": "normal", "sigma": "300 m"}]}
+    full = {"disperse": [{"key": "vehicle.mass", "dist": "normal", "sigma": "40 kg"}]}
+    for spec, fast_path in ((fast, True), (full, False)):
+        s = load_spec(spec)
+        assert batch._fast_keys_ok(s, runner._Worker.get(raw, src, s.raw)[0]) is fast_path
+        job = (raw, src, s.raw, 9, [0, 1, 2])
+        old = runner.rows_table(runner.run_batch_per_run(job))
+        new = runner.run_batch(job)
+        assert "error" not in new.column("outcome").to_pylist()
+        assert_tables_identical(old, new)
