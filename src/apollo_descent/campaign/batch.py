@@ -33,7 +33,16 @@ from ..lgc.memory import new_state
 from ..sim import loop as L  # noqa: N812
 from ..sim import outputs as O  # noqa: N812
 from ..sim.outputs import CAMPAIGN_EVENT_COLUMNS, EVENTS
-from ..sim.run import CRASH_HORIZONTAL, CRASH_TILT, CRASH_VERTICAL, GEAR_HORIZONTAL, GEAR_TILT, GEAR_VERTICAL
+from ..sim.run import (
+    ALARM_ROWS,
+    CRASH_HORIZONTAL,
+    CRASH_TILT,
+    CRASH_VERTICAL,
+    EVENT_ROWS,
+    GEAR_HORIZONTAL,
+    GEAR_TILT,
+    GEAR_VERTICAL,
+)
 
 if NOJIT:
     def to_fixed_tuple(a, n):
@@ -47,8 +56,8 @@ else:
 
 N_PLANT = len(L.PlantParams._fields)
 N_RADAR = len(L.RadarParams._fields)
-#: the events' rows in a flight's EV array (sim/outputs.py EV_NCOL columns), and its alarms'
-N_EV, N_AL = 256, 64
+#: the rows of a flight's event array (sim/outputs.py EV_NCOL columns) and alarm array, as a single flight has
+N_EV, N_AL = EVENT_ROWS, ALARM_ROWS
 
 _new_io = kernel(new_io)  # the flight computer's fresh boundary and memory, made inside the compiled batch
 _new_state = kernel(new_state)

@@ -235,6 +235,10 @@ def terrain_pad_load(xs, hs):
     return absc, slope
 
 
+#: rows of a flight's event and alarm arrays (the most it records; campaign/batch.py allocates the same)
+EVENT_ROWS, ALARM_ROWS = 256, 64
+
+
 def flight_inputs(sc, dr0=None, dv0=None):
     """The compiled loop's inputs of ``sc`` (everything :func:`fly_scenario` hands to ``fly_kernel`` but
     the output arrays and the computer's fresh memory): (K, P, RDR, PAD, FL, CREW, TERR) and the
@@ -270,8 +274,8 @@ def fly_scenario(sc, dr0=None, dv0=None, guidance_log: bool = False) -> Result:
     """
     (K, P, RDR, PAD, FL, CREW, TERR), nh_max = flight_inputs(sc, dr0, dv0)
     HIST = np.full((nh_max, O.H_NCOL), np.nan)
-    EV = np.full((256, O.EV_NCOL), np.nan)
-    AL = np.full((64, 2), np.nan)
+    EV = np.full((EVENT_ROWS, O.EV_NCOL), np.nan)
+    AL = np.full((ALARM_ROWS, 2), np.nan)
     INFO = np.full(O.I_N, np.nan)
     GL = np.full((int(P.T_MAX / 2.0) + 64 if guidance_log else 0, O.G_NCOL), np.nan)
     jit.before_flight()
