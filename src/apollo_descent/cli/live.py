@@ -1,15 +1,24 @@
 """The live view of the command line (``fly --live``): a DSKY view of a descent, flown at real time or faster, with the
-commander's inputs from the keyboard.
+crew's inputs from the keyboard.
 
 How it stays exact: a flight is deterministic (same scenario, same inputs, same seed: the same
 flight) and takes about 15 ms to compute, so the live view flies the whole descent again whenever
-the pilot acts, with every input so far added to the scenario's crew script as a timed action, and
-shows the flight's state at the current simulated time. The flight up to the moment of a key press
-is unchanged by it. The final scenario, inputs included, is the record that ``replay`` flies again.
+the crew does something that reaches the flight, with every input so far added to the scenario's
+crew script as a timed action, and shows the flight's state at the current simulated time. The
+flight up to the moment of an input is unchanged by it. The final scenario, inputs and DSKY keys
+included, is the record that ``replay`` flies again.
 
-Keys (``--pilot``): in P64 the arrows redesignate the landing site, one click per press (up = +EL,
-farther; down = -EL, nearer; right/left = +/-AZ); ``p`` takes over in P66 (from P64 or P65); in P66
-up/down step the rate-of-descent switch (+/-0.3 m/s); ``+``/``-`` change the speed; ``q`` quits.
+The DSKY is a face provider: :class:`R695Face` (the R-695 computer's display program,
+lgc/display.py, over the flight's recorded display values; its keys go into the crew script) or
+:class:`AGCFace` (the emulated AGC's own DSKY, agc/computer.py; its keys go to
+``Computer.press``, i.e. to the flown program). Both give the same face dictionary and take the
+same key names; :func:`dsky_frame` draws either.
+
+Keys (``--pilot``): the DSKY -- ``v`` VERB, ``n`` NOUN, digits, ``+`` ``-``, ``e`` or Enter ENTR,
+``c`` CLR, ``p`` PRO, ``k`` KEY REL, ``r`` RSET; in P64 the arrows redesignate the landing site,
+one click per press (up = +EL, farther; down = -EL, nearer; right/left = +/-AZ); ``t`` takes over
+in P66 (the ROD switch, from P64 or P65); in P66 up/down step the rate-of-descent switch
+(+/-0.3 m/s); ``<`` ``>`` change the speed; ``q`` quits.
 """
 
 from __future__ import annotations
@@ -20,19 +29,61 @@ import time
 
 import numpy as np
 
+from ..lgc import display as disp
 from ..units import FT
 
-KEYS_HELP = "arrows: redesignate (P64) | p: take over (P66) | up/down: ROD (P66) | +/-: speed | q: quit"
+KEYS_HELP = ("DSKY: v n 0-9 + - e(ENTR) c(CLR) p(PRO) k(KEY REL) r(RSET) | arrows: LPD (P64), ROD (P66) | "
+             "t: take over | < >: speed | q: quit")
+WATCH_HELP = "watching (add --pilot to fly it and key the DSKY yourself) | < >: speed | q: quit"
+LANDED_HOLD_S = 2.0  # wall seconds the last frame stays up before the summary (or until a key)
+FLASH_HZ = 1.5       # the DSKY's VERB/NOUN flash
+
+#: terminal characters -> DSKY key names (agc/dsky.py's names)
+CHAR_KEYS = {"v": "VERB", "n": "NOUN", "e": "ENTR", "\n": "ENTR", "\r": "ENTR", "+": "+", "-": "-",
+             "c": "CLR", "p": "PRO", "k": "KEYREL", "r": "RSET", **{str(d): str(d) for d in range(10)}}
+#: key names -> the letters of a key string (``V16N68E``), as the crew script records them
+KEY_LETTERS = {"VERB": "V", "NOUN": "N", "ENTR": "E", "CLR": "C", "PRO": "P", "KEYREL": "K", "RSET": "R"}
+#: a key sequence is recorded in the crew script at the key that ends it
+SEQUENCE_ENDS = ("ENTR", "PRO", "KEYREL", "RSET")
+
+
+def dsky_key(ch: str) -> str | None:
+    """The DSKY key of a typed character (case-insensitive), or None."""
+    return CHAR_KEYS.get(ch.lower()) if isinstance(ch, str) and len(ch) == 1 else None
+
+
+def flash_phase(wall_s: float) -> bool:
+    """The VERB/NOUN flash at 1.5 Hz: on for the first half of each 1/1.5-s cycle."""
+    return (wall_s * FLASH_HZ) % 1.0 < 0.5
+
+
+def key_groups(keys) -> list[dict]:
+    """[(t, key name)] -> crew-script entries [{"time": t, "keys": "V16N68E"}]: one per key
+    sequence, at the time of the key that ends it (ENTR, PRO, KEY REL, RSET, or the last key)."""
+    out, cur = [], ""
+    t_last = None
+    for t, k in keys:
+        cur += KEY_LETTERS.get(k, k)
+        t_last = t
+        if k in SEQUENCE_ENDS:
+            out.append({"time": round(t, 1), "keys": cur})
+            cur = ""
+    if cur:
+        out.append({"time": round(t_last, 1), "keys": cur})
+    return out
 
 
 class LiveFlight:
-    """A descent flown again on every crew input; ``state(t)`` is what the crew sees at time t."""
+    """A descent flown again on every crew input that reaches the flight; ``state(t)`` is the
+    flight at time t, ``face(t)`` the DSKY."""
 
     def __init__(self, scenario_raw: dict, source: str = "<live>"):
         self.raw = copy.deepcopy(scenario_raw)
         self.source = source
-        self.inputs: list[dict] = []  # {"t", "kind": redesignate|rod|takeover, "az", "el", "clicks"}
+        # {"t", "kind": redesignate|rod|takeover|key, "az", "el", "clicks", "key"}
+        self.inputs: list[dict] = []
         self.result = None
+        self.display: disp.DisplayProgram | None = None
         self._fly()
 
     # -- flying -------------------------------------------------------------------------------
@@ -52,20 +103,28 @@ class LiveFlight:
                 crew["p66_takeover"] = {"time": t}
         crew["redesignations"] = red
         crew["rod_clicks"] = rod
+        keys = key_groups([(a["t"], a["key"]) for a in self.inputs if a["kind"] == "key"])
+        if keys:
+            crew["keys"] = list(crew.get("keys", [])) + keys
         return raw
 
     def _fly(self):
         from .common import api
 
         a = api()
-        self.result = a.fly(a.build_scenario(self.scenario_raw(), self.source))
+        self.scenario = a.build_scenario(self.scenario_raw(), self.source)
+        self.result = a.fly(self.scenario)
         self.result.info["crew_inputs"] = [dict(a) for a in self.inputs]
         self.result.info["scenario_raw"] = self.scenario_raw()
         self._h = self.result.history_arrays
         self._t = np.asarray(self._h["t"], float)
+        self._prepare_values()
+        self.display = self._display_program()
 
     def act(self, kind: str, t: float, **kw) -> str:
         """Record one input at simulated time t (s from ignition) and fly again. Returns a message."""
+        if kind == "key":
+            return self.press(kw["key"], t)
         st = self.state(t)
         prog = st["program"]
         if kind == "redesignate":
@@ -74,7 +133,7 @@ class LiveFlight:
             self.inputs.append({"t": t, "kind": kind, "az": kw.get("az", 0), "el": kw.get("el", 0)})
         elif kind == "rod":
             if prog != 66:
-                return "ROD switch acts in P66 (press p to take over)"
+                return "ROD switch acts in P66 (press t to take over)"
             self.inputs.append({"t": t, "kind": kind, "clicks": kw["clicks"]})
         elif kind == "takeover":
             if prog not in (64, 65):
@@ -88,13 +147,136 @@ class LiveFlight:
         return {"redesignate": "site redesignated (the LGC applies it on its next 2-s pass)", "rod": "ROD click",
                 "takeover": "P66: commander in control"}[kind]
 
+    def press(self, key: str, t: float) -> str:
+        """One DSKY key at simulated time t into the R-695 computer's display program; V57E/V58E
+        also reach the flight (crew.v57/crew.v58), which is flown again. Returns a message."""
+        if key not in disp.KEYS:
+            raise ValueError(f"key {key!r} is not a DSKY key; allowed: {', '.join(disp.KEYS)}")
+        before = self.display.state(t)
+        n_cmd, n_msg = len(before.commands), len(before.messages)
+        trial = disp.DisplayProgram(self.display.posts, self.display.programs, self.display.alarms,
+                                    self.display.keys + [disp.Key(t, key)])
+        after = trial.state(t)
+        new = [c for _, c in after.commands[n_cmd:]]
+        lr = [c for c in new if c in ("v57", "v58")]
+        if lr:
+            keyed = {c for _, c in before.commands if c in ("v57", "v58")}
+            crew = self.raw.get("crew", {})
+            if lr[0] in keyed or crew.get(lr[0]) is not None:
+                return (f"{lr[0].upper()}: already in the crew script (it holds one V57 and one V58); "
+                        "press k (KEY REL)")
+        self.inputs.append({"t": t, "kind": "key", "key": key})
+        if lr:
+            self._fly()
+            return {"v57": "V57: landing-radar updates permitted", "v58": "V58: landing-radar updates inhibited"}[lr[0]]
+        self.display = trial
+        if after.messages[n_msg:]:
+            return after.messages[-1][1]
+        if new and new[0].startswith("pro:"):
+            return f"PRO: {new[0][4:].upper()} answered"
+        return f"key {key}"
+
+    # -- the display program's inputs: the computer's values at a time ---------------------------
+    def _prepare_values(self):
+        h, t = self._h, self._t
+        r = self.result
+        sc = self.scenario.values
+
+        def col(name):
+            return np.asarray(h[name], float)
+
+        self._hdot = col("altitude_rate_mps") + np.nan_to_num(col("nav_alt_rate_err_mps"))
+        thrust = col("thrust_pct") / 100.0 * 46706.0 / np.maximum(col("mass_kg"), 1.0)
+        dt = np.diff(t, prepend=t[0])
+        self._dv = np.cumsum(np.nan_to_num(thrust) * dt)
+        rng, alt = col("range_to_site_m"), col("altitude_m")
+        self._slant = np.sqrt(rng ** 2 + np.maximum(alt, 0.0) ** 2)
+        self._speed = np.sqrt(col("horizontal_velocity_mps") ** 2 + col("altitude_rate_mps") ** 2)
+        # the SERVICER's output times: where the guidance pass's T changes; the pass started
+        # sim.computation_delay earlier (COMP ACTY lit in between)
+        T = col("T_s")
+        ch = np.nonzero(np.isfinite(T[1:]) & (T[1:] != T[:-1]))[0] + 1
+        self._pass_out = t[ch]
+        self._delay = float(sc["sim"]["computation_delay"])
+        ev = {e["name"]: e["t"] for e in reversed(r.events)}
+        self._ev = ev
+        self._radar_on = bool(sc["radar"]["enabled"])
+        self._dropouts = [(float(a), float(b)) for a, b in sc["radar"]["dropouts"]]
+        self._tig_get = r.info.get("tig_get_s") or r.info.get("TIG")
+
+    def values(self, t: float) -> dict:
+        """The computer's display values at t (lgc/display.py VALUE_KEYS)."""
+        st = self.state(t)
+        i = self._index(t)
+        ev = self._ev
+        prog = st["program"]
+        outs = self._pass_out
+        k = np.searchsorted(outs, t, side="right")
+        busy = bool(k < len(outs) and outs[k] - self._delay <= t)
+        if not busy and len(outs) and (t < outs[0] or t > outs[-1]):  # outside guidance: the 2-s grid
+            ref = outs[0] if t < outs[0] else outs[-1]
+            busy = ((ref - t) % 2.0) < self._delay
+        dropped = any(a <= t < b for a, b in self._dropouts)
+        return {
+            "abvel_mps": _fin(self._speed[i]), "hdot_mps": _fin(self._hdot[i]), "hcalc_m": st["nav_altitude_m"],
+            "vhoriz_mps": st["horizontal_mps"], "tredes_s": st["redes_left_s"] if prog == 64 else None,
+            "lpd_deg": st["lpd_deg"] if prog == 64 else None, "ttf_s": st["T"], "range_m": _fin(self._slant[i]),
+            "delta_h_m": st["delta_h_m"], "dv_mps": _fin(self._dv[i]) if t >= 0 else 0.0, "tfi_s": t,
+            "clock_s": (float(self._tig_get) + t) if self._tig_get else None, "comp_acty": busy,
+            # RECONSTRUCTED: the ALT/VEL lamps are driven from ignition on (the LR read routine runs
+            # in the SERVICER), lit until the first data-good reading and inside radar dropouts
+            "lr_expected": self._radar_on and t >= 0.0,
+            "lr_alt_good": "lr_altitude_data_good" in ev and t >= ev["lr_altitude_data_good"] and not dropped,
+            "lr_vel_good": "lr_velocity_data_good" in ev and t >= ev["lr_velocity_data_good"] and not dropped,
+        }
+
+    def _display_program(self) -> disp.DisplayProgram:
+        """The program's display requests, program numbers and alarms of this flight, and the crew's
+        keys (the scenario's crew.keys at their triggers, then the live ones)."""
+        r, t = self.result, self._t
+        ev = self._ev
+        phase = np.asarray(self._h["phase"], int)
+        changes = [(float(t[0]), 63)]
+        for j in np.nonzero(np.diff(phase) != 0)[0] + 1:
+            if phase[j] in (64, 65, 66):
+                changes.append((float(t[j]), int(phase[j])))
+        posts = disp.program_posts(changes, float(t[0]), ev.get("throttle_up"))
+        programs = [(tt, f"{p:02d}") for tt, p in changes]
+        alarms = [disp.Alarm(float(a["t"]), str(a["code"])) for a in r.alarms]
+        keys = []
+        n_raw = len(self.raw.get("crew", {}).get("keys", []))  # the scenario's own; then the live ones
+        for trig, names in self.scenario.values["crew"]["keys"][:n_raw]:
+            tk = self._trigger_time(trig)
+            if tk is not None:
+                keys += [disp.Key(tk, k) for k in names]
+        keys += [disp.Key(a["t"], a["key"]) for a in self.inputs if a["kind"] == "key"]
+        return disp.DisplayProgram(posts, programs, alarms, keys)
+
+    def _trigger_time(self, trig) -> float | None:
+        """The time (s from ignition) of a crew-script trigger (kind, value) in this flight, or None."""
+        kind, value = trig
+        ev = self._ev
+        if kind == "altitude":
+            below = np.nonzero(np.asarray(self._h["altitude_m"], float) <= value)[0]
+            return float(self._t[below[0]]) if len(below) else None
+        base = {"time": 0.0, "after_p64": ev.get("p64"),
+                "after_p66": min((ev[n] for n in ("p65", "p66") if n in ev), default=None)}[kind]
+        return None if base is None else base + float(value)
+
+    def face(self, t: float, flash_on: bool = True) -> dict:
+        """The DSKY at simulated time t (the R-695 display program)."""
+        return self.display.face(t, self.values, flash_on)
+
     # -- what the crew sees ----------------------------------------------------------------------
     @property
     def t_end(self) -> float:
         return float(self._t[-1])
 
+    def _index(self, t: float) -> int:
+        return int(max(0, min(np.searchsorted(self._t, t, side="right") - 1, len(self._t) - 1)))
+
     def state(self, t: float) -> dict:
-        h, i = self._h, int(max(0, min(np.searchsorted(self._t, t, side="right") - 1, len(self._t) - 1)))
+        h, i = self._h, self._index(t)
 
         def g(name):
             v = float(np.asarray(h[name])[i])
@@ -122,35 +304,100 @@ class LiveFlight:
         }
 
 
-def dsky(st: dict) -> tuple[str, str, list[str]]:
-    """(PROG, NOUN, registers R1-R3) as Luminary displayed them in this program (ft, ft/s)."""
-    prog = st["program"]
+def _fin(v):
+    v = float(v)
+    return v if math.isfinite(v) else None
 
-    def sgn(v, width, scale=1.0):
-        if v is None:
-            return " " * (width + 1)
-        n = int(round(v * scale))
-        s = "+" if n >= 0 else "-"
-        return s + f"{min(abs(n), 10 ** width - 1):0{width}d}"
 
-    h = st["nav_altitude_m"] if st["nav_altitude_m"] is not None else st["altitude_m"]
-    hdot = st["altitude_rate_mps"]
-    if prog == 64:
-        left = st["redes_left_s"]
-        lpd = st["lpd_deg"]
-        r1 = "+" + (f"{min(int(left), 99):02d}" if left is not None else "  ") + " " + (
-            f"{min(int(round(lpd)), 99):02d}" if lpd is not None else "  ")
-        return "64", "64", [r1, sgn(hdot / FT if hdot is not None else None, 5, 10.0),
-                            sgn(h / FT if h is not None else None, 5)]
-    if prog in (65, 66):
-        fwd = st["forward_mps"]
-        return (str(prog), "60", [sgn(fwd / FT if fwd is not None else None, 5, 10.0),
-                                 sgn(hdot / FT if hdot is not None else None, 5, 10.0),
-                                 sgn(h / FT if h is not None else None, 5)])
-    dh = st["delta_h_m"]
-    return ("63" if prog == 63 else "63", "63", [sgn(dh / FT if dh is not None else None, 5),
-                                                  sgn(hdot / FT if hdot is not None else None, 5, 10.0),
-                                                  sgn(h / FT if h is not None else None, 5)])
+# ---- face providers --------------------------------------------------------------------------------
+class R695Face:
+    """The R-695 computer's DSKY over a :class:`LiveFlight`: lgc/display.py's face; keys into the
+    display program and, for V57E/V58E, the flight's crew script."""
+
+    name = "R-695 display program"
+
+    def __init__(self, flight: LiveFlight):
+        self.flight = flight
+
+    def face(self, t: float, flash_on: bool = True) -> dict:
+        return self.flight.face(t, flash_on)
+
+    def press(self, key: str, t: float) -> str:
+        return self.flight.press(key, t)
+
+
+class AGCFace:
+    """The emulated AGC's own DSKY (agc/computer.py ``Computer``): the face its channels drive,
+    keys to ``Computer.press`` (the flown program's KEYRUPT and PRO); :meth:`advance` runs it."""
+
+    name = "emulated AGC"
+
+    def __init__(self, computer):
+        self.computer = computer
+
+    def face(self, t: float | None = None, flash_on: bool = True) -> dict:
+        return self.computer.dsky(flash_on)
+
+    def press(self, key: str, t: float | None = None) -> str:
+        self.computer.press(key)
+        return f"key {key} to the AGC"
+
+    def advance(self, seconds: float) -> None:
+        self.computer.run_for(seconds)
+
+
+def type_chars(provider, chars: str, t: float = 0.0, gap_s: float = 0.1) -> list[str]:
+    """Type terminal characters into a face provider as the live view does (:func:`dsky_key`),
+    ``gap_s`` apart (an AGC runs that long after each key); returns the messages."""
+    out = []
+    for ch in chars:
+        key = dsky_key(ch)
+        if key is None:
+            raise ValueError(f"{ch!r} is not a DSKY key in the live view; keys: {KEYS_HELP}")
+        out.append(provider.press(key, t))
+        if hasattr(provider, "advance"):
+            provider.advance(0.4 if key == "PRO" else gap_s)
+        t += gap_s
+    return out
+
+
+# ---- rendering -------------------------------------------------------------------------------------
+#: the lamp panel as on the LM DSKY: (left, right) per row; COMP ACTY sits by PROG on the right side
+LAMP_ROWS = (("UPLINK ACTY", "TEMP"), ("NO ATT", "GIMBAL LOCK"), ("STBY", "PROG"), ("KEY REL", "RESTART"),
+             ("OPR ERR", "TRACKER"), ("PRIO DISP", "ALT"), ("NO DAP", "VEL"))
+FRAME_WIDTH = 57
+
+
+def _lamp(name: str, lit: bool) -> str:
+    return (f" [{name}]" if lit else f"  {name.lower()} ").ljust(14)
+
+
+def dsky_frame(face: dict) -> list[str]:
+    """The DSKY as fixed-width text lines (all FRAME_WIDTH wide): the lamps left (lit ones in
+    brackets and capitals), COMP ACTY, PROG, VERB, NOUN and R1-R3 right, as on the real DSKY."""
+    L = face["lamps"]  # noqa: N806
+    comp = "[COMP ACTY]" if L.get("COMP ACTY") else " comp acty "
+    right = [
+        f" {comp:<11}  PROG {face['prog']:>2} ",
+        f" VERB {face['verb']:>2}    NOUN {face['noun']:>2} ",
+        " " + "-" * 22 + " ",
+        f" R1            {face['r1']:>6}  ",
+        f" R2            {face['r2']:>6}  ",
+        f" R3            {face['r3']:>6}  ",
+        " " + ("VERB/NOUN FLASHING" if face.get("flash") else "").center(22) + " ",
+    ]
+    lines = [" +" + "-" * 29 + "+" + "-" * 24 + "+"]
+    for (a, b), r in zip(LAMP_ROWS, right, strict=True):
+        lines.append(f" |{_lamp(a, L.get(a, False))}{_lamp(b, L.get(b, False))} |{r:<24}|")
+    lines.append(lines[0])
+    return [ln.ljust(FRAME_WIDTH)[:FRAME_WIDTH] for ln in lines]
+
+
+def dsky_line(face: dict) -> str:
+    """The face on one line (the non-terminal output)."""
+    lit = [k for k, v in face["lamps"].items() if v]
+    return (f"PROG {face['prog']} VERB {face['verb']} NOUN {face['noun']}{' (flashing)' if face['flash'] else ''}"
+            f"  R1 {face['r1']} R2 {face['r2']} R3 {face['r3']}  lamps: {' '.join(lit) if lit else 'none'}")
 
 
 def cross_pointer(v, full=3.0, width=21) -> str:
@@ -192,23 +439,19 @@ def approach_picture(flight: LiveFlight, t: float, width: int = 60, height: int 
     return ["".join(row) for row in grid] + ["-" * width, f"{'10 km':<10}{'range to the site':^40}{'0':>10}"]
 
 
-def screen_lines(flight: LiveFlight, t: float, speed: float, message: str, pilot: bool) -> list[str]:
+def screen_lines(flight: LiveFlight, t: float, speed: float, message: str, pilot: bool,
+                 flash_on: bool = True) -> list[str]:
     st = flight.state(t)
-    prog, noun, regs = dsky(st)
+    face = flight.face(t, flash_on)
     alarms = ", ".join(a["code"] for a in st["alarms"]) or "none"
     prop = st["propellant_kg"]
     redes = f"{st['redes_left_s']:.0f} s left" if st["redes_left_s"] else "not available"
     lines = [
         f" APOLLO-DESCENT LIVE   t = {t:+8.1f} s from ignition   speed x{speed:g}   [{flight.result.scenario}]",
         f" {message}",
-        f" {KEYS_HELP if pilot else 'watching (add --pilot to fly it yourself) | q: quit'}",
-        " +----------- DSKY -----------+",
-        f" |  PROG {prog}    VERB 06  NOUN {noun} |",
-        f" |  R1 {regs[0]:>8}                |",
-        f" |  R2 {regs[1]:>8}                |",
-        f" |  R3 {regs[2]:>8}                |",
-        " +----------------------------+",
-        f" PROG ALARM: {alarms}",
+        f" {KEYS_HELP if pilot else WATCH_HELP}",
+        *dsky_frame(face),
+        f" program alarms: {alarms}",
         f" cross-pointers  forward {_f(st['forward_mps'], 7.1)} m/s [{cross_pointer(st['forward_mps'], 30.0)}]",
         f"                 lateral {_f(_lateral(flight, t), 7.2)} m/s [{cross_pointer(_lateral(flight, t), 3.0)}]",
         f" altitude {_f(st['altitude_m'], 8.1)} m "
@@ -221,10 +464,15 @@ def screen_lines(flight: LiveFlight, t: float, speed: float, message: str, pilot
         *(" " + ln for ln in approach_picture(flight, t, height=6)),
     ]
     if st["outcome"]:
-        td = flight.result.touchdown
-        lines.insert(1, f" >>> {st['outcome'].upper()}: vertical {td['vertical_velocity_mps']:.2f} m/s, horizontal "
-                        f"{td['horizontal_velocity_mps']:.2f} m/s, {td['miss_distance_m']:.1f} m from the site <<<")
+        lines.insert(1, _outcome_line(flight))
     return lines
+
+
+def _outcome_line(flight: LiveFlight) -> str:
+    td = flight.result.touchdown
+    return (f" >>> {flight.result.outcome.upper()}: vertical {_f(td['vertical_velocity_mps'], 4.2).strip()} m/s, "
+            f"horizontal {_f(td['horizontal_velocity_mps'], 4.2).strip()} m/s, "
+            f"{_f(td['miss_distance_m'], 4.1).strip()} m from the site <<<")
 
 
 def _lateral(flight, t):
@@ -248,10 +496,30 @@ def _f(v, spec: float) -> str:
     return fmt(v, p).rjust(w)
 
 
+# ---- the loops ---------------------------------------------------------------------------------------
+def handle_char(flight: LiveFlight, ch: int, t_sim: float, curses_keys: dict) -> str | None:
+    """One terminal key of a pilot in flight: DSKY keys, LPD, ROD, takeover. Returns the message, or
+    None for a key that means nothing here."""
+    prog = flight.state(t_sim)["program"]
+    up, down, left, right = (curses_keys[k] for k in ("up", "down", "left", "right"))
+    if ch in (up, down) and prog == 66:
+        return flight.act("rod", t_sim, clicks=1 if ch == up else -1)
+    if ch in (up, down, left, right):
+        return flight.act("redesignate", t_sim, az={left: -1, right: 1}.get(ch, 0), el={up: 1, down: -1}.get(ch, 0))
+    c = chr(ch) if 0 <= ch < 256 else ""
+    if c in ("t", "T"):
+        return flight.act("takeover", t_sim)
+    key = dsky_key(c)
+    if key is not None:
+        return flight.press(key, t_sim)
+    return None
+
+
 def run_live(flight: LiveFlight, speed: float = 1.0, pilot: bool = False, t_start: float = -10.0,
              stream=None, tty: bool = True, clock=time.monotonic) -> LiveFlight:
     """Show the flight at ``speed`` times real time from ``t_start`` (s from ignition). Curses on a
-    terminal; plain lines (one every 10 simulated seconds, and the events) otherwise."""
+    terminal; plain lines (one every 10 simulated seconds, and the events) otherwise. The last
+    frame stays up LANDED_HOLD_S wall seconds (or until a key) before the caller's summary."""
     if not tty:
         return _run_lines(flight, speed, t_start, stream, clock)
     import curses
@@ -260,6 +528,7 @@ def run_live(flight: LiveFlight, speed: float = 1.0, pilot: bool = False, t_star
         curses.curs_set(0)
         scr.nodelay(True)
         scr.keypad(True)
+        ck = {"up": curses.KEY_UP, "down": curses.KEY_DOWN, "left": curses.KEY_LEFT, "right": curses.KEY_RIGHT}
         sp = speed
         t_sim = t_start
         wall = clock()
@@ -273,10 +542,10 @@ def run_live(flight: LiveFlight, speed: float = 1.0, pilot: bool = False, t_star
                 t_sim = flight.t_end
                 if end_wall is None:
                     end_wall = now
-                    message = f"flight ended: {flight.result.outcome} (q to quit)"
+                    message = f"flight ended: {flight.result.outcome} (any key: the summary)"
             scr.erase()
             rows, cols = scr.getmaxyx()
-            for r, line in enumerate(screen_lines(flight, t_sim, sp, message, pilot)[: rows - 1]):
+            for r, line in enumerate(screen_lines(flight, t_sim, sp, message, pilot, flash_phase(now))[: rows - 1]):
                 try:
                     scr.addstr(r, 0, line[: cols - 1])
                 except curses.error:
@@ -285,22 +554,15 @@ def run_live(flight: LiveFlight, speed: float = 1.0, pilot: bool = False, t_star
             ch = scr.getch()
             if ch in (ord("q"), ord("Q")):
                 return
-            if end_wall is not None and not pilot and now - end_wall > 3.0:
+            if end_wall is not None and (ch != -1 or now - end_wall > LANDED_HOLD_S):
                 return
-            if ch == ord("+"):
+            if ch in (ord(">"), ord(".")):
                 sp = min(sp * 2, 512.0)
-            elif ch == ord("-"):
+            elif ch in (ord("<"), ord(",")):
                 sp = max(sp / 2, 0.125)
-            elif pilot and ch != -1 and end_wall is None:
-                prog = flight.state(t_sim)["program"]
-                if ch in (curses.KEY_UP, curses.KEY_DOWN) and prog == 66:
-                    message = flight.act("rod", t_sim, clicks=1 if ch == curses.KEY_UP else -1)
-                elif ch in (curses.KEY_UP, curses.KEY_DOWN, curses.KEY_LEFT, curses.KEY_RIGHT):
-                    az = {curses.KEY_LEFT: -1, curses.KEY_RIGHT: 1}.get(ch, 0)
-                    el = {curses.KEY_UP: 1, curses.KEY_DOWN: -1}.get(ch, 0)
-                    message = flight.act("redesignate", t_sim, az=az, el=el)
-                elif ch in (ord("p"), ord("P")):
-                    message = flight.act("takeover", t_sim)
+            elif pilot and ch != -1:
+                msg = handle_char(flight, ch, t_sim, ck)
+                message = msg if msg is not None else message
             time.sleep(0.03)
 
     curses.wrapper(main)
@@ -323,12 +585,12 @@ def _run_lines(flight, speed, t_start, stream, clock):
                     out.write(f"t {e['t']:+8.1f} s  event {e['name']}\n")
         if t >= t_next or t >= flight.t_end:
             st = flight.state(t)
-            prog, noun, regs = dsky(st)
-            out.write(f"t {t:+8.1f} s  PROG {prog} NOUN {noun}  R1 {regs[0]} R2 {regs[1]} R3 {regs[2]}  "
-                      f"alt {_f(st['altitude_m'], 8.1)} m  thrust {_f(st['thrust_pct'], 5.1)} %\n")
+            out.write(f"t {t:+8.1f} s  {dsky_line(flight.face(t))}  alt {_f(st['altitude_m'], 8.1)} m  "
+                      f"thrust {_f(st['thrust_pct'], 5.1)} %\n")
             out.flush()
             t_next += 10.0
         if t >= flight.t_end:
+            out.write("\n".join([_outcome_line(flight), *dsky_frame(flight.face(t))]) + "\n")
             out.write(f"flight ended: {flight.result.outcome}\n")
             return flight
         time.sleep(0.05)
