@@ -11,8 +11,8 @@ import pytest
 
 from apollo_descent.agc import dsky as agc_dsky
 from apollo_descent.cli.live import (
-    AGCFace,
     FRAME_WIDTH,
+    AGCFace,
     dsky_frame,
     dsky_key,
     dsky_line,

@@ -13,7 +13,8 @@ import time
 import pytest
 
 from apollo_descent.cli import main
-from apollo_descent.cli.live import LiveFlight, dsky
+from apollo_descent.cli.live import LiveFlight, dsky_key
+from apollo_descent.lgc.display import ft
 from apollo_descent.sim.scenario import read_scenario_file
 
 pytestmark = pytest.mark.slow
@@ -31,10 +32,41 @@ def test_live_flight_refly_is_exact():
     # not permitted outside P64
     assert "not permitted" in f.act("redesignate", 100.0, el=1)
     assert "P66" in f.act("rod", 650.0, clicks=1)
-    prog, noun, regs = dsky(f.state(300.0))
-    assert (prog, noun) == ("63", "63") and len(regs) == 3
-    assert dsky(f.state(650.0))[:2] == ("64", "64")
-    assert dsky(f.state(690.0))[:2] == ("66", "60")
+    face = f.face(300.0)
+    assert (face["prog"], face["verb"], face["noun"]) == ("63", "06", "63") and face["r3"].startswith("+")
+    assert (f.face(650.0)["prog"], f.face(650.0)["noun"]) == ("64", "64") and f.face(650.0)["flash"]
+    assert (f.face(690.0)["prog"], f.face(690.0)["noun"]) == ("66", "60")
+
+
+def test_live_keys_reach_the_display_and_the_flight_and_replay():
+    """DSKY keys typed in the live view: V16N68E changes the display only (no new flight); V58E
+    inhibits the radar updates in the flight from then on; a second V58E is refused; the recorded
+    scenario (crew.keys) gives the same flight and the same DSKY."""
+    raw, src = read_scenario_file("r695")
+    f = LiveFlight(raw, src)
+    result0 = f.result
+    for i, ch in enumerate("v16n68e"):
+        f.press(dsky_key(ch), 300.0 + 0.2 * i)
+    assert f.result is result0                       # a display verb does not re-fly
+    face = f.face(302.0)
+    assert (face["verb"], face["noun"]) == ("16", "68") and face["r3"] == ft(f.state(302.0)["delta_h_m"])
+    assert "OPR ERR" in f.press("+", 303.0) and f.face(303.5)["lamps"]["OPR ERR"]
+    f.press("RSET", 304.0)
+    n_used = f.result.info["lr_altitude_used"]
+    for i, ch in enumerate("v58e"):
+        msg = f.press(dsky_key(ch), 400.0 + 0.2 * i)
+    assert msg.startswith("V58") and f.result is not result0
+    assert f.result.event("v58_lr_inhibit")["t"] == pytest.approx(400.6, abs=0.11)
+    assert f.result.info["lr_altitude_used"] < n_used
+    for i, ch in enumerate("v58e"):
+        msg = f.press(dsky_key(ch), 420.0 + 0.2 * i)
+    assert "already" in msg
+    rec = f.scenario_raw()
+    assert [k["keys"] for k in rec["crew"]["keys"]] == ["V16N68E", "+R", "V58E", "V58"]
+    g = LiveFlight(rec, src)
+    assert g.result.touchdown == f.result.touchdown
+    for t in (302.0, 350.0, 401.0, 500.0, 690.0):
+        assert g.face(t) == f.face(t), t
 
 
 def _tmux(*args):
@@ -56,8 +88,10 @@ def _wait(session, text, timeout=60.0):
 
 
 def test_piloted_descent_in_a_terminal(tmp_path):
-    """Drive the live view in tmux (a real terminal): keys redesignate, take over and click the ROD
-    switch; the screen shows the programs and nouns; the inputs are in the result and replay."""
+    """Drive the live view in tmux (a real terminal): PRO answers the flashing P64 display, keys
+    redesignate, take over, key a monitor verb and click the ROD switch; the DSKY frame shows the
+    programs, verbs and nouns; the landed frame stays up, then the summary; the inputs are in the
+    result and replay."""
     if shutil.which("tmux") is None:
         pytest.skip("tmux not installed")
     out = tmp_path / "flight"
@@ -65,24 +99,31 @@ def test_piloted_descent_in_a_terminal(tmp_path):
     cmd = f"{sys.executable} -m apollo_descent.cli fly r695 --live --pilot --speed 3 --from 650 --out {out}; sleep 60"
     _tmux("new-session", "-d", "-s", session, "-x", "110", "-y", "45", f"TERM=xterm {cmd}")
     try:
-        _wait(session, r"PROG 64\s+VERB 06\s+NOUN 64")
+        _wait(session, r"PROG 64")
+        _tmux("send-keys", "-t", session, "p")  # PRO on the flashing V06N64
+        _wait(session, "PRO: P64 answered", 20)
+        _wait(session, r"VERB 06\s+NOUN 64", 20)
         _tmux("send-keys", "-t", session, "Up")  # +1 elevation click: site farther
         _wait(session, "site redesignated", 20)
         _wait(session, "last event: redesignation", 20)  # the LGC took it on its next pass
-        _tmux("send-keys", "-t", session, "p")  # take over: P66
-        _wait(session, r"PROG 66\s+VERB 06\s+NOUN 60", 20)
+        _tmux("send-keys", "-t", session, "t")  # take over: P66
+        _wait(session, r"PROG 66", 20)
+        _wait(session, r"VERB 06\s+NOUN 60", 20)
+        _tmux("send-keys", "-t", session, "v16n68e")  # a monitor verb typed on the DSKY
+        _wait(session, r"VERB 16\s+NOUN 68", 20)
         _tmux("send-keys", "-t", session, "Up")  # ROD switch up
         _wait(session, "ROD click", 20)
         _wait(session, "LANDED|HARD_LANDING|CRASHED", 90)
-        _tmux("send-keys", "-t", session, "q")
-        scr = _wait(session, "crew inputs: 3 recorded", 60)
+        scr = _wait(session, "crew inputs: 11 recorded", 60)  # the summary comes after the held frame
         assert "replay with" in scr
     finally:
         _tmux("kill-session", "-t", session)
     data = json.loads((out / "result.json").read_text())
     names = [e["name"] for e in data["events"]]
     assert "redesignation" in names and "rod_click" in names and "p66" in names
-    assert [a["kind"] for a in data["info"]["crew_inputs"]] == ["redesignate", "takeover", "rod"]
+    kinds = [a["kind"] for a in data["info"]["crew_inputs"]]
+    assert kinds == ["key", "redesignate", "takeover"] + ["key"] * 7 + ["rod"]
+    assert [k["keys"] for k in data["info"]["scenario_raw"]["crew"]["keys"]] == ["P", "V16N68E"]
     # the recorded flight replays exactly
     assert main(["replay", str(out / "result.json")]) == 0
 
@@ -90,5 +131,9 @@ def test_piloted_descent_in_a_terminal(tmp_path):
 def test_live_without_a_terminal_prints_lines(capsys):
     assert main(["fly", "r695", "--live", "--speed", "1000", "--from", "660"]) == 0
     text = capsys.readouterr().out
-    assert "PROG 66 NOUN 60" in text and "event contact_light" in text and "Touchdown" in text
+    assert "PROG 66 VERB 06 NOUN 60" in text and "event contact_light" in text and "Touchdown" in text
+    # the landed frame before the summary
+    i = text.index(">>> LANDED")
+    assert i < text.index(" +-----", i) < text.index("VERB 06    NOUN 60", i) < text.index("flight ended") \
+        < text.index("Touchdown")
     assert main(["fly", "r695", "--pilot"]) == 2

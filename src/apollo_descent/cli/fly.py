@@ -96,13 +96,15 @@ def add_parser(commands, parser_class=None):
         ),
     )
     fly.add_argument("--live", action="store_true",
-                     help="show the descent as the crew saw it (DSKY program, verb/noun, registers, alarms, "
-                          "cross-pointers, thrust, propellant, a picture of the approach) at real time or faster")
+                     help="show the descent as the crew saw it (the DSKY: program, verb/noun, registers and "
+                          "lamps; alarms, cross-pointers, thrust, propellant, a picture of the approach) at real "
+                          "time or faster")
     fly.add_argument("--speed", type=finite, default=None, metavar="X",
                      help="with --live: X times real time (default 1)")
     fly.add_argument("--pilot", action="store_true",
-                     help="with --live: fly it yourself: arrows redesignate in P64, p takes over in P66, "
-                          "up/down step the ROD switch in P66")
+                     help="with --live: fly it yourself: DSKY keys (v VERB, n NOUN, digits, + -, e ENTR, c CLR, "
+                          "p PRO, k KEY REL, r RSET; e.g. v16n68e, v57e), arrows redesignate in P64, t takes over "
+                          "into P66, up/down step the ROD switch in P66; < > change the speed")
     fly.add_argument("--from", dest="t_from", type=finite, default=None, metavar="T",
                      help="with --live: start the view T seconds after ignition (default -10)")
     fly.add_argument("--report", action="store_true",
