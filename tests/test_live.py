@@ -48,16 +48,17 @@ def test_live_keys_reach_the_display_and_the_flight_and_replay():
     for i, ch in enumerate("v16n68e"):
         f.press(dsky_key(ch), 300.0 + 0.2 * i)
     assert f.result is result0                       # a display verb does not re-fly
-    face = f.face(302.0)
-    assert (face["verb"], face["noun"]) == ("16", "68") and face["r3"] == ft(f.state(302.0)["delta_h_m"])
+    face = f.face(302.5)                              # a monitor: refreshed each second from the ENTR at 301.2
+    assert (face["verb"], face["noun"]) == ("16", "68") and face["r3"] == ft(f.state(302.2)["delta_h_m"])
     assert "OPR ERR" in f.press("+", 303.0) and f.face(303.5)["lamps"]["OPR ERR"]
     f.press("RSET", 304.0)
-    n_used = f.result.info["lr_altitude_used"]
+    err0 = f.result.info["nav_alt_err_at_p64_m"]
     for i, ch in enumerate("v58e"):
         msg = f.press(dsky_key(ch), 400.0 + 0.2 * i)
     assert msg.startswith("V58") and f.result is not result0
     assert f.result.event("v58_lr_inhibit")["t"] == pytest.approx(400.6, abs=0.11)
-    assert f.result.info["lr_altitude_used"] < n_used
+    # without the radar's altitude updates the navigated altitude drifts (r695: 3 m -> 21 m at P64)
+    assert abs(err0) < 5.0 < abs(f.result.info["nav_alt_err_at_p64_m"])
     for i, ch in enumerate("v58e"):
         msg = f.press(dsky_key(ch), 420.0 + 0.2 * i)
     assert "already" in msg

@@ -440,9 +440,11 @@ def approach_picture(flight: LiveFlight, t: float, width: int = 60, height: int 
 
 
 def screen_lines(flight: LiveFlight, t: float, speed: float, message: str, pilot: bool,
-                 flash_on: bool = True) -> list[str]:
+                 flash_on: bool = True, provider=None) -> list[str]:
+    """The live view's screen at simulated time t; the DSKY from ``provider`` (default the R-695
+    display program of the flight, :class:`R695Face`)."""
     st = flight.state(t)
-    face = flight.face(t, flash_on)
+    face = (provider or R695Face(flight)).face(t, flash_on)
     alarms = ", ".join(a["code"] for a in st["alarms"]) or "none"
     prop = st["propellant_kg"]
     redes = f"{st['redes_left_s']:.0f} s left" if st["redes_left_s"] else "not available"
@@ -497,9 +499,10 @@ def _f(v, spec: float) -> str:
 
 
 # ---- the loops ---------------------------------------------------------------------------------------
-def handle_char(flight: LiveFlight, ch: int, t_sim: float, curses_keys: dict) -> str | None:
-    """One terminal key of a pilot in flight: DSKY keys, LPD, ROD, takeover. Returns the message, or
-    None for a key that means nothing here."""
+def handle_char(flight: LiveFlight, ch: int, t_sim: float, curses_keys: dict, provider=None) -> str | None:
+    """One terminal key of a pilot in flight: DSKY keys (to ``provider``, default the flight's
+    R-695 display program), LPD, ROD, takeover. Returns the message, or None for a key that means
+    nothing here."""
     prog = flight.state(t_sim)["program"]
     up, down, left, right = (curses_keys[k] for k in ("up", "down", "left", "right"))
     if ch in (up, down) and prog == 66:
@@ -511,17 +514,19 @@ def handle_char(flight: LiveFlight, ch: int, t_sim: float, curses_keys: dict) ->
         return flight.act("takeover", t_sim)
     key = dsky_key(c)
     if key is not None:
-        return flight.press(key, t_sim)
+        return (provider or R695Face(flight)).press(key, t_sim)
     return None
 
 
 def run_live(flight: LiveFlight, speed: float = 1.0, pilot: bool = False, t_start: float = -10.0,
-             stream=None, tty: bool = True, clock=time.monotonic) -> LiveFlight:
+             stream=None, tty: bool = True, clock=time.monotonic, provider=None) -> LiveFlight:
     """Show the flight at ``speed`` times real time from ``t_start`` (s from ignition). Curses on a
     terminal; plain lines (one every 10 simulated seconds, and the events) otherwise. The last
-    frame stays up LANDED_HOLD_S wall seconds (or until a key) before the caller's summary."""
+    frame stays up LANDED_HOLD_S wall seconds (or until a key) before the caller's summary.
+    ``provider``: the DSKY's face provider (default :class:`R695Face` of the flight)."""
+    provider = provider or R695Face(flight)
     if not tty:
-        return _run_lines(flight, speed, t_start, stream, clock)
+        return _run_lines(flight, speed, t_start, stream, clock, provider)
     import curses
 
     def main(scr):
@@ -545,7 +550,8 @@ def run_live(flight: LiveFlight, speed: float = 1.0, pilot: bool = False, t_star
                     message = f"flight ended: {flight.result.outcome} (any key: the summary)"
             scr.erase()
             rows, cols = scr.getmaxyx()
-            for r, line in enumerate(screen_lines(flight, t_sim, sp, message, pilot, flash_phase(now))[: rows - 1]):
+            lines = screen_lines(flight, t_sim, sp, message, pilot, flash_phase(now), provider)
+            for r, line in enumerate(lines[: rows - 1]):
                 try:
                     scr.addstr(r, 0, line[: cols - 1])
                 except curses.error:
@@ -561,7 +567,7 @@ def run_live(flight: LiveFlight, speed: float = 1.0, pilot: bool = False, t_star
             elif ch in (ord("<"), ord(",")):
                 sp = max(sp / 2, 0.125)
             elif pilot and ch != -1:
-                msg = handle_char(flight, ch, t_sim, ck)
+                msg = handle_char(flight, ch, t_sim, ck, provider)
                 message = msg if msg is not None else message
             time.sleep(0.03)
 
@@ -569,7 +575,7 @@ def run_live(flight: LiveFlight, speed: float = 1.0, pilot: bool = False, t_star
     return flight
 
 
-def _run_lines(flight, speed, t_start, stream, clock):
+def _run_lines(flight, speed, t_start, stream, clock, provider):
     import sys
 
     out = stream or sys.stdout
@@ -585,12 +591,51 @@ def _run_lines(flight, speed, t_start, stream, clock):
                     out.write(f"t {e['t']:+8.1f} s  event {e['name']}\n")
         if t >= t_next or t >= flight.t_end:
             st = flight.state(t)
-            out.write(f"t {t:+8.1f} s  {dsky_line(flight.face(t))}  alt {_f(st['altitude_m'], 8.1)} m  "
+            out.write(f"t {t:+8.1f} s  {dsky_line(provider.face(t))}  alt {_f(st['altitude_m'], 8.1)} m  "
                       f"thrust {_f(st['thrust_pct'], 5.1)} %\n")
             out.flush()
             t_next += 10.0
         if t >= flight.t_end:
-            out.write("\n".join([_outcome_line(flight), *dsky_frame(flight.face(t))]) + "\n")
+            out.write("\n".join([_outcome_line(flight), *dsky_frame(provider.face(t))]) + "\n")
             out.write(f"flight ended: {flight.result.outcome}\n")
             return flight
         time.sleep(0.05)
+
+
+def run_dsky(provider, title: str = "", clock=time.monotonic) -> None:
+    """A terminal DSKY for a face provider that runs by itself (:class:`AGCFace`): the computer
+    advanced in real time, typed keys (:func:`dsky_key`) pressed into it, the same frame as the
+    live view; ``q`` quits."""
+    import curses
+
+    def main(scr):
+        curses.curs_set(0)
+        scr.nodelay(True)
+        last = clock()
+        message = ""
+        while True:
+            ch = scr.getch()
+            while ch != -1:
+                c = chr(ch) if 0 <= ch < 256 else ""
+                if c in ("q", "Q"):
+                    return
+                key = dsky_key(c)
+                if key is not None:
+                    message = provider.press(key, None)
+                ch = scr.getch()
+            now = clock()
+            provider.advance(min(0.25, max(0.01, now - last)))
+            last = now
+            scr.erase()
+            lines = [f" {title}", f" {message}", " " + KEYS_HELP.split(" | ")[0] + " | q: quit",
+                     *dsky_frame(provider.face(None, flash_phase(now)))]
+            rows, cols = scr.getmaxyx()
+            for r, line in enumerate(lines[: rows - 1]):
+                try:
+                    scr.addstr(r, 0, line[: cols - 1])
+                except curses.error:
+                    pass
+            scr.refresh()
+            time.sleep(0.05)
+
+    curses.wrapper(main)
