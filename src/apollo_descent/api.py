@@ -106,6 +106,14 @@ def dsky_render(face: dict) -> str:
     return render(face)
 
 
+def dsky_display_program():
+    """The R-695 computer's DSKY display program, :mod:`apollo_descent.lgc.display` (the live
+    view's DSKY: the flown program's displays, the keys' "pinball", the register formats)."""
+    from .lgc import display
+
+    return display
+
+
 def constraint_set_names() -> list[str]:
     """Built-in targeting constraint sets (``r695``, ``apollo11``)."""
     from .ground.constraints import constraint_set_names as names

@@ -29,7 +29,6 @@ import time
 
 import numpy as np
 
-from ..lgc import display as disp
 from ..units import FT
 
 KEYS_HELP = ("DSKY: v n 0-9 + - e(ENTR) c(CLR) p(PRO) k(KEY REL) r(RSET) | arrows: LPD (P64), ROD (P66) | "
@@ -45,6 +44,13 @@ CHAR_KEYS = {"v": "VERB", "n": "NOUN", "e": "ENTR", "\n": "ENTR", "\r": "ENTR", 
 KEY_LETTERS = {"VERB": "V", "NOUN": "N", "ENTR": "E", "CLR": "C", "PRO": "P", "KEYREL": "K", "RSET": "R"}
 #: a key sequence is recorded in the crew script at the key that ends it
 SEQUENCE_ENDS = ("ENTR", "PRO", "KEYREL", "RSET")
+
+
+def _display():
+    """lgc/display.py, through the api (the command line's one way into the package)."""
+    from .common import api
+
+    return api().dsky_display_program()
 
 
 def dsky_key(ch: str) -> str | None:
@@ -83,7 +89,7 @@ class LiveFlight:
         # {"t", "kind": redesignate|rod|takeover|key, "az", "el", "clicks", "key"}
         self.inputs: list[dict] = []
         self.result = None
-        self.display: disp.DisplayProgram | None = None
+        self.display = None  # the R-695 display program of this flight (lgc/display.py DisplayProgram)
         self._fly()
 
     # -- flying -------------------------------------------------------------------------------
@@ -150,6 +156,7 @@ class LiveFlight:
     def press(self, key: str, t: float) -> str:
         """One DSKY key at simulated time t into the R-695 computer's display program; V57E/V58E
         also reach the flight (crew.v57/crew.v58), which is flown again. Returns a message."""
+        disp = _display()
         if key not in disp.KEYS:
             raise ValueError(f"key {key!r} is not a DSKY key; allowed: {', '.join(disp.KEYS)}")
         before = self.display.state(t)
@@ -230,9 +237,10 @@ class LiveFlight:
             "lr_vel_good": "lr_velocity_data_good" in ev and t >= ev["lr_velocity_data_good"] and not dropped,
         }
 
-    def _display_program(self) -> disp.DisplayProgram:
+    def _display_program(self):
         """The program's display requests, program numbers and alarms of this flight, and the crew's
-        keys (the scenario's crew.keys at their triggers, then the live ones)."""
+        keys (the scenario's crew.keys at their triggers, then the live ones): a DisplayProgram."""
+        disp = _display()
         r, t = self.result, self._t
         ev = self._ev
         phase = np.asarray(self._h["phase"], int)

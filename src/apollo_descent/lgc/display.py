@@ -378,16 +378,14 @@ class Pinball:
         return tuple(f(v) for f in NOUNS[noun][1])
 
 
-def program_posts(program_changes, t_first: float, t_throttle_up: float | None = None,
-                  answered_ignition: bool = True) -> list[Post]:
+def program_posts(program_changes, t_first: float, t_throttle_up: float | None = None) -> list[Post]:
     """The flown program's display requests over a descent, from its program changes.
 
     ``program_changes``: [(t, program)] in time order (63, 64, 65, 66; t from ignition);
     ``t_first``: the first time shown; ``t_throttle_up``: the end of the 26-s trim (P63's V06N63
     starts there). Before ignition: V06N62, blank from TIG-35 to TIG-30 s, flashing V99N62 from
-    TIG-5 s. ``answered_ignition``: the flight ignited, so the crew proceeded on V99N62 by TIG
-    (DEVIATION: the R-695 flight's ignition does not wait for the PRO; a request not answered by
-    the crew's keys stops flashing at ignition).
+    TIG-5 s. DEVIATION: the R-695 flight ignites at TIG without waiting for the crew's PRO (the
+    scripted crew proceeds), so the V99N62 request ends at ignition, answered or not.
     """
     posts = []
     if t_first < -30.0:
@@ -395,8 +393,6 @@ def program_posts(program_changes, t_first: float, t_throttle_up: float | None =
     posts.append(Post(-30.0, "06", "62", tag="n62"))
     posts.append(Post(-5.0, "99", "62", flash=True, tag="v99n62", period_s=1.0))
     posts.append(Post(0.0, "06", "62", tag="n62"))
-    if not answered_ignition:
-        posts.pop()
     seen = set()
     t_p63 = t_throttle_up if t_throttle_up is not None else 26.0
     changes = [(t_p63, 63)] + [(t, int(p)) for t, p in program_changes if int(p) in (64, 65, 66)]
@@ -445,16 +441,3 @@ class DisplayProgram:
 
     def face(self, t: float, values, flash_on: bool = True) -> dict:
         return self.state(t).face(t, values, flash_on)
-
-
-def key_commands(keys: list[str]) -> list[tuple[int, str]]:
-    """The computer commands a key sequence gives, with the index of the key that gave each:
-    [(i, "v57" | "v58" | "pro:")] -- what the crew script needs, without a flight. Raises
-    ValueError for a name that is not a DSKY key."""
-    pb = Pinball()
-    out = []
-    for i, k in enumerate(keys):
-        n = len(pb.commands)
-        pb.press(Key(float(i), k))
-        out += [(i, c) for _, c in pb.commands[n:]]
-    return out
