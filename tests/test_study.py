@@ -135,6 +135,7 @@ def test_redesignation_study_note_states_both_claims(redes):
     note = redes.note
     assert "Claim 1" in note and "Claim 2" in note
     assert "downrange (+EL) penalty" in note and "1/e time" in note
+    assert max(len(ln) for ln in note.splitlines()) <= 100 and "nan" not in note   # fits a terminal, no NaN
     for v in redes.claims["penalty"].values():
         assert math.isfinite(v["downrange"])
     for key in ("tau_pos", "tau_vel"):

@@ -299,7 +299,7 @@ def closing_note(claims: dict, KR: float, KV: float) -> str:
             pa, pb = p[a]["downrange"], p[b]["downrange"]
             ratio = pb / pa if math.isfinite(pa) and pa > 0 else math.nan
             lines.append(f"  downrange (+EL) penalty, {VARIANTS[a][0]}: T from Eq 12 {_f(pa, 'kg', 1)}, "
-                         f"T from zero downrange error {_f(pb, 'kg', 1)} (ratio {ratio:.2f}) -> {_verdict(ratio)}; "
+                         f"T from zero downrange error {_f(pb, 'kg', 1)} (ratio {_r(ratio)}) -> {_verdict(ratio)}; "
                          f"uprange (-EL) {_f(p[a]['uprange'], 'kg', 1)} vs {_f(p[b]['uprange'], 'kg', 1)}, "
                          f"crossrange {_f(p[a]['crossrange'], 'kg', 1)} vs {_f(p[b]['crossrange'], 'kg', 1)}.")
     lines.append("")
@@ -312,14 +312,30 @@ def closing_note(claims: dict, KR: float, KV: float) -> str:
             rp = tp[b] / tp[a] if math.isfinite(tp[a]) and tp[a] > 0 else math.nan
             rv = tv[b] / tv[a] if math.isfinite(tv[a]) and tv[a] > 0 else math.nan
             lines.append(f"  T from {VARIANTS[a][1]}: explicit {_f(tp[a], 's')} / {_f(tv[a], 's')}, implicit "
-                         f"{_f(tp[b], 's')} / {_f(tv[b], 's')} (ratios {rp:.2f} / {rv:.2f}) -> position "
+                         f"{_f(tp[b], 's')} / {_f(tv[b], 's')} (ratios {_r(rp)} / {_r(rv)}) -> position "
                          f"{_verdict(rp)}, velocity {_verdict(rv)}.")
             pa, pb = p[a]["downrange"], p[b]["downrange"]
             lines.append(f"    and its downrange penalty {_f(pa, 'kg', 1)} -> {_f(pb, 'kg', 1)}.")
     lines.append("")
     lines.append("With K_R = 12, K_V = -6 the implicit equation is the explicit one (tested to round-off), so any "
                  "difference above comes from the gains and from how T is chosen.")
-    return "\n".join(lines)
+    return "\n".join(_wrap(ln) for ln in lines)
+
+
+def _r(x: float) -> str:
+    """A ratio, n/a when it cannot be measured."""
+    return f"{x:.2f}" if math.isfinite(x) else "n/a"
+
+
+NOTE_WIDTH = 100  # columns of the closing note (a terminal's width, as the tables)
+
+
+def _wrap(line: str) -> str:
+    """One note line wrapped at NOTE_WIDTH, continuation lines indented two more columns."""
+    import textwrap
+
+    indent = line[: len(line) - len(line.lstrip())]
+    return textwrap.fill(line, NOTE_WIDTH, subsequent_indent=indent + "  ", break_on_hyphens=False) or line
 
 
 # ---------------------------------------------------------------------------------------------
