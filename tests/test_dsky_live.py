@@ -126,6 +126,8 @@ def test_a_crew_display_holds_the_dsky_key_rel_gives_it_back():
     assert vn(f) == ("64", "06", "68") and "KEY REL" in lit(f)     # P64 wants the DSKY
     f = p.face(521.0, values)
     assert vn(f) == ("64", "06", "64") and "KEY REL" not in lit(f) and f["flash"]
+    p = program(keys=[(499.5, "V1")])                                   # keying when P64 comes
+    assert "KEY REL" in lit(p.face(501.0, values)) and p.face(501.0, values)["verb"] == "1 "
 
 
 @pytest.mark.parametrize("keys", ["V37E", "V99E", "V06N77E", "V05N63E", "5", "V1E", "V16N6+"])

@@ -204,7 +204,6 @@ class Pinball:
     digits: str = ""
     verb: str = "  "                   # what the VERB / NOUN windows show while keying
     noun: str = "  "
-    dsplock: bool = False              # the crew holds the DSKY (the program's displays wait)
     lamps: dict = field(default_factory=lambda: {k: False for k in LAMPS})
     failreg: list = field(default_factory=list)  # alarm codes: first, second, last (FAILREG +0..2)
     lamp_test_until: float = -math.inf
@@ -216,8 +215,8 @@ class Pinball:
         self.posted = p
         if self.crew is not None and self.crew[3] and not self.entry:
             self.crew = None                      # a new program display ends a monitor (V16)
-        if self.dsplock or self.entry or self.crew is not None:
-            self.lamps["KEY REL"] = True          # the program wants the DSKY back
+        if self.entry or self.crew is not None:   # the crew holds the DSKY (keying, or its display):
+            self.lamps["KEY REL"] = True          # the program wants it back
 
     def alarm(self, a: Alarm) -> None:
         self.lamps["PROG"] = True
@@ -237,7 +236,7 @@ class Pinball:
         if key not in KEYS:
             raise ValueError(f"key {key!r} is not a DSKY key; allowed: {', '.join(KEYS)}")
         if key in ("VERB", "NOUN"):
-            self.entry, self.digits, self.dsplock = key.lower(), "", True
+            self.entry, self.digits = key.lower(), ""
             if key == "VERB":
                 self.verb = "  "
             else:
@@ -268,12 +267,11 @@ class Pinball:
             self.failreg = []  # RECONSTRUCTED: ERROR RESET zeroes FAILREG for the next alarms
             if self.lamps["OPR ERR"] or self.entry is not None:  # and drops a keying that went wrong
                 self.entry, self.digits, self.verb, self.noun = None, "", "  ", "  "
-                self.dsplock = self.crew is not None and not self.crew[3]
             for name in ("PROG", "OPR ERR", "RESTART", "TRACKER"):
                 self.lamps[name] = False
             return
         if key == "KEYREL":
-            self.entry, self.digits, self.crew, self.dsplock = None, "", None, False
+            self.entry, self.digits, self.crew = None, "", None
             self.verb = self.noun = "  "
             self.lamps["KEY REL"] = False
             return
@@ -286,7 +284,7 @@ class Pinball:
         if p is not None and p.flash and p.tag not in self.answered:
             self.answered.add(p.tag)
             self.commands.append((t, f"pro:{p.tag}"))
-            self.entry, self.digits, self.crew, self.dsplock = None, "", None, False
+            self.entry, self.digits, self.crew = None, "", None
             self.verb = self.noun = "  "
             self.lamps["KEY REL"] = False
             return
@@ -317,12 +315,11 @@ class Pinball:
                 return self._err(t, f"V05 with noun {noun}: this display program shows noun 09 in octal")
         elif noun not in NOUNS:
             return self._err(t, f"noun {noun.strip() or '--'} is not one of {', '.join(NOUNS)} (V{verb})")
-        self.crew = (verb, noun, t, verb == "16")
-        self.dsplock = verb != "16"  # a monitor gives the DSKY back; a display holds it
+        self.crew = (verb, noun, t, verb == "16")  # a monitor (V16) gives way to the program's next display
         self.verb = self.noun = "  "
 
     def _release(self) -> None:
-        self.crew, self.dsplock = None, False
+        self.crew = None
         self.verb = self.noun = "  "
 
     def _shown_verb_noun(self) -> tuple[str, str]:
