@@ -192,6 +192,12 @@ class LiveFlight:
         def col(name):
             return np.asarray(h[name], float)
 
+        # the displayed quantities from the recorded history. HDOTDISP and HCALC are the navigated
+        # (onboard) values. DEVIATION: the history has no navigated velocity vector, so |V| (N62/N63
+        # R1) is the true speed over the surface (the inertial |V| is larger by up to the Moon's
+        # surface speed, 4.6 m/s = 15 ft/s), VHORIZ (N60 R1) the true horizontal speed, RANGEDSP
+        # (N68 R1) the true slant range and DVTOTAL (N62 R3) the integral of the true thrust
+        # acceleration (46 706 N rated).
         self._hdot = col("altitude_rate_mps") + np.nan_to_num(col("nav_alt_rate_err_mps"))
         thrust = col("thrust_pct") / 100.0 * 46706.0 / np.maximum(col("mass_kg"), 1.0)
         dt = np.diff(t, prepend=t[0])
