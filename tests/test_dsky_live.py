@@ -95,6 +95,9 @@ def test_pro_answers_the_p64_display_and_an_unasked_pro_is_an_operator_error():
     assert p.state(506.0).commands == [(505.0, "pro:p64")]
     p = program(keys=[(100.0, "P")])
     assert "OPR ERR" in lit(p.face(101.0, values))
+    p = program(keys=[(-2.0, "P")])                  # PRO on V99N62: the engine enabled, V06N62 again
+    assert vn(p.face(-1.0, values)) == ("63", "06", "62") and not p.face(-1.0, values)["flash"]
+    assert p.state(-1.0).commands == [(-2.0, "pro:v99n62")]
 
 
 def test_lamps_alt_vel_from_the_radar_and_prog_on_an_alarm_until_rset():

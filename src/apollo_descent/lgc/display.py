@@ -351,6 +351,8 @@ class Pinball:
         elif p is not None and p.verb:
             verb, noun = p.verb, p.noun
             flash = p.flash and p.tag not in self.answered
+            if p.verb == "99" and not flash:   # the engine enabled: the countdown display again
+                verb = "06"
             regs = self._registers(verb, noun, values, t, p.t, p.period_s)
         else:
             verb = noun = "  "
