@@ -96,9 +96,8 @@ def add_parser(commands, parser_class=None):
         ),
     )
     fly.add_argument("--live", action="store_true",
-                     help="show the descent as the crew saw it (the DSKY: program, verb/noun, registers and "
-                          "lamps; alarms, cross-pointers, thrust, propellant, a picture of the approach) at real "
-                          "time or faster")
+                     help="show the descent as the crew saw it (DSKY program, verb/noun, registers, alarms, "
+                          "cross-pointers, thrust, propellant, a picture of the approach) at real time or faster")
     fly.add_argument("--speed", type=finite, default=None, metavar="X",
                      help="with --live: X times real time (default 1)")
     fly.add_argument("--pilot", action="store_true",
