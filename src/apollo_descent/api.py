@@ -456,7 +456,7 @@ def scenario_template() -> str:
 
     kinds = {"float": "number", "int": "integer", "bool": "true or false", "str": "text",
              "actions": "list of tables with a trigger", "trigger": "table with a trigger",
-             "keys": "DSKY keys: [{time = 304, keys = \"V16N68E\"}] (any trigger)",
+             "dsky_keys": "DSKY keys: [{time = 304, keys = \"V16N68E\"}] (any trigger)",
              "profile": "list of [downrange, height]", "windows": "list of [start, end] s"}
     lines = ["# apollo-descent scenario (written by 'apollo-descent new-scenario').",
              "# Every field is shown with its default, commented out: remove the '#' and change the value.",

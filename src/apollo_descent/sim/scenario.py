@@ -102,7 +102,7 @@ SCHEMA: dict[str, dict[str, tuple[str, object]]] = {
         "v57": ("trigger", None),  # permit LR incorporation at this trigger
         "v58": ("trigger", None),  # inhibit LR incorporation at this trigger
         "p66_takeover": ("trigger", None),  # {altitude = "150 m"} or {after_p64 = "100 s"}
-        "keys": ("keys", []),  # DSKY keys: [{time = "304 s", keys = "V16N68E"}, ...]; V57E/V58E reach the flight
+        "keys": ("dsky_keys", []),  # DSKY keys: [{time = "304 s", keys = "V16N68E"}, ...]; V57E/V58E reach the flight
         # s from contact light to engine stop: Apollo 11 called "Shutdown" about 3 s after "Contact
         # light", i.e. after the footpads touched (ATL transcript 102:45:40 / 102:45:43 GET)
         "engine_off_delay": ("time", 3.0),
@@ -296,6 +296,8 @@ def _trigger(field_name: str, tbl) -> tuple[str, float]:
 
 def _convert(section: str, key: str, value, kind: str):
     name = f"{section}.{key}"
+    if kind == "dsky_keys":
+        return _dsky_keys(name, value)
     if kind in ("str", "bool", "int"):
         return _quantity(name, value, kind)
     if kind.startswith("vec3:") or kind.startswith("pair:"):
@@ -330,22 +332,6 @@ def _convert(section: str, key: str, value, kind: str):
         return out
     if kind == "trigger":
         return None if value is None else _trigger(name, value)
-    if kind == "keys":  # DSKY keys (crew/script.py): a trigger and a key string each
-        from ..crew.script import key_names
-
-        if not isinstance(value, list):
-            raise InputError(f"{name}: {value!r} is not a list of tables such as {{time = '304 s', keys = 'V16N68E'}}")
-        out = []
-        for i, a in enumerate(value):
-            trig = _trigger(f"{name}[{i}]", a)
-            extra = set(a) - set(TRIGGER_KEYS) - {"keys"}
-            if extra:
-                raise InputError(f"{name}[{i}]: unknown key {sorted(extra)[0]!r}; allowed: keys and a trigger")
-            try:
-                out.append((trig, key_names(f"{name}[{i}].keys", a.get("keys"))))
-            except ValueError as e:
-                raise InputError(str(e)) from None
-        return out
     if kind == "actions":
         if not isinstance(value, list):
             raise InputError(f"{name}: {value!r} is not a list of tables")
@@ -426,6 +412,25 @@ def build_scenario(raw: dict, source: str = "<dict>") -> Scenario:
     _check_physics(values, K)
     return Scenario(name=str(name), description=str(raw.get("description", "")), constants_name=cname,
                     K=K, values=values, source=source, raw=raw)
+
+
+def _dsky_keys(name: str, value) -> list:
+    """crew.keys: DSKY keys (crew/script.py), a trigger and a key string each -> [(trigger, [key names])]."""
+    from ..crew.script import key_names
+
+    if not isinstance(value, list):
+        raise InputError(f"{name}: {value!r} is not a list of tables such as {{time = '304 s', keys = 'V16N68E'}}")
+    out = []
+    for i, a in enumerate(value):
+        trig = _trigger(f"{name}[{i}]", a)
+        extra = set(a) - set(TRIGGER_KEYS) - {"keys"}
+        if extra:
+            raise InputError(f"{name}[{i}]: unknown key {sorted(extra)[0]!r}; allowed: keys and a trigger")
+        try:
+            out.append((trig, key_names(f"{name}[{i}].keys", a.get("keys"))))
+        except ValueError as e:
+            raise InputError(str(e)) from None
+    return out
 
 
 def _keys_into_crew(crew: dict) -> None:
