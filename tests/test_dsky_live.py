@@ -240,3 +240,56 @@ def test_the_agc_dsky_behind_the_live_view_keys():
     assert 0.0 <= face.computer.clock() - shown <= 1.05
     assert "VERB 16    NOUN 65" in "\n".join(dsky_frame(f))
     assert face.computer.alarms() == []
+
+
+@pytest.mark.slow
+def test_the_agc_dsky_in_a_terminal():
+    """The emulated AGC's DSKY in the live view's terminal loop (run_dsky, driven in tmux): keys
+    typed at the terminal reach the flown program -- V35E lights the lamps, V16N65E shows the clock."""
+    import os
+    import re
+    import shutil
+    import subprocess
+    import sys
+    import time
+
+    if shutil.which("tmux") is None or not ROPE.is_file():
+        pytest.skip("tmux or the flown rope is missing")
+    session = f"agcdsky{os.getpid()}"
+    prog = ("from apollo_descent.agc.computer import Computer; from apollo_descent.cli.live import AGCFace, run_dsky; "
+            f"run_dsky(AGCFace(Computer({str(ROPE)!r})), 'Luminary 099')")
+    cmd = f"{sys.executable} -c \"{prog}\"; sleep 30"
+
+    def tmux(*a):
+        return subprocess.run(["tmux", *a], capture_output=True, text=True, timeout=30)
+
+    def wait(pattern, timeout=120.0):
+        t0 = time.time()
+        while time.time() - t0 < timeout:
+            scr = tmux("capture-pane", "-t", session, "-p").stdout
+            if re.search(pattern, scr):
+                return scr
+            time.sleep(0.1)
+        raise AssertionError(f"{pattern!r} never shown:\n{scr}")
+
+    tmux("new-session", "-d", "-s", session, "-x", "100", "-y", "30", f"TERM=xterm {cmd}")
+    try:
+        wait(r"PROG")
+        for ch in "v35e":
+            tmux("send-keys", "-t", session, ch)
+            time.sleep(0.2)
+        wait(r"\[KEY REL\]", 30)
+        seen = ""
+        for _ in range(20):                    # the lamp test flashes: collect what the screen showed
+            seen += tmux("capture-pane", "-t", session, "-p").stdout
+            time.sleep(0.1)
+        for text in ("[KEY REL]", "[OPR ERR]", "[RESTART]", "[PROG]", "[ALT]", "[VEL]", "[TRACKER]", "88888"):
+            assert text in seen, text
+        time.sleep(6.0)
+        for ch in "v16n65e":
+            tmux("send-keys", "-t", session, ch)
+            time.sleep(0.2)
+        wait(r"VERB 16\s+NOUN 65", 30)
+        tmux("send-keys", "-t", session, "q")
+    finally:
+        tmux("kill-session", "-t", session)
