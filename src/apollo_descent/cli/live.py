@@ -31,8 +31,9 @@ import numpy as np
 
 from ..units import FT
 
-KEYS_HELP = ("DSKY: v n 0-9 + - e(ENTR) c(CLR) p(PRO) k(KEY REL) r(RSET) | arrows: LPD (P64), ROD (P66) | "
-             "t: take over | < >: speed | q: quit")
+DSKY_HELP = "DSKY: v(VERB) n(NOUN) 0-9 + - e(ENTR) c(CLR) p(PRO) k(KEY REL) r(RSET)"
+FLIGHT_HELP = "arrows: LPD (P64), ROD switch (P66) | t: take over | < >: speed | q: quit"
+KEYS_HELP = f"{DSKY_HELP} | {FLIGHT_HELP}"
 WATCH_HELP = "watching (add --pilot to fly it and key the DSKY yourself) | < >: speed | q: quit"
 LANDED_HOLD_S = 2.0  # wall seconds the last frame stays up before the summary (or until a key)
 FLASH_HZ = 1.5       # the DSKY's VERB/NOUN flash
@@ -465,7 +466,7 @@ def screen_lines(flight: LiveFlight, t: float, speed: float, message: str, pilot
     lines = [
         f" APOLLO-DESCENT LIVE   t = {t:+8.1f} s from ignition   speed x{speed:g}   [{flight.result.scenario}]",
         f" {message}",
-        f" {KEYS_HELP if pilot else WATCH_HELP}",
+        *([f" {DSKY_HELP}", f" {FLIGHT_HELP}"] if pilot else [f" {WATCH_HELP}"]),
         *dsky_frame(face),
         f" program alarms: {alarms}",
         f" cross-pointers  forward {_f(st['forward_mps'], 7.1)} m/s [{cross_pointer(st['forward_mps'], 30.0)}]",
@@ -641,7 +642,7 @@ def run_dsky(provider, title: str = "", clock=time.monotonic) -> None:
             provider.advance(min(0.25, max(0.01, now - last)))
             last = now
             scr.erase()
-            lines = [f" {title}", f" {message}", " " + KEYS_HELP.split(" | ")[0] + " | q: quit",
+            lines = [f" {title}", f" {message}", f" {DSKY_HELP} | q: quit",
                      *dsky_frame(provider.face(None, flash_phase(now)))]
             rows, cols = scr.getmaxyx()
             for r, line in enumerate(lines[: rows - 1]):
