@@ -6,7 +6,7 @@ Per mission: P63 length (ignition to P64), the throttling time before P64 (throt
 the loads were designed for about two minutes, Apollo 11 flew 121 s), the P64 entry state (true
 altitude above the site, altitude rate, horizontal speed), the outcome and the propellant left at
 touchdown; and the throttling time with the DPS stop thrust of the Apollo 11 press kit (9 870 lbf = 94.0 % of
-46 706 N, spec/reference_values.md; the world's default is the LGC's FMAXPOS, 93.0 %), which explains the short
+46 706 N, docs/equations.md#deca-dps; the world's default is the LGC's FMAXPOS, 93.0 %), which explains the short
 throttling (issue 18). apollo11-flown has its own fitted stop (94.4 %) and no such column.
 """
 

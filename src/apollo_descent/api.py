@@ -106,6 +106,14 @@ def dsky_render(face: dict) -> str:
     return render(face)
 
 
+def dsky_display_program():
+    """The R-695 computer's DSKY display program, :mod:`apollo_descent.lgc.display` (the live
+    view's DSKY: the flown program's displays, the keys' "pinball", the register formats)."""
+    from .lgc import display
+
+    return display
+
+
 def constraint_set_names() -> list[str]:
     """Built-in targeting constraint sets (``r695``, ``apollo11``)."""
     from .ground.constraints import constraint_set_names as names
@@ -157,7 +165,7 @@ def target(constraints: str | dict = "r695", scenario: str | None = None, overri
 
     orbit = {"perilune_altitude": base["orbit.perilune_altitude"], "apolune_altitude": base["orbit.apolune_altitude"],
              "crossrange": base["site.crossrange"], "site_radius": base["site.radius"]}
-    # cold start from Apollo 11's ignition inputs (spec guidance.md §7.1), whatever targets the base
+    # cold start from Apollo 11's ignition inputs (docs/equations.md#check-targeting), whatever targets the base
     # scenario carries, so that the result depends on the constraints only
     from .sim.scenario import APOLLO11_IGNITION
 
@@ -448,6 +456,7 @@ def scenario_template() -> str:
 
     kinds = {"float": "number", "int": "integer", "bool": "true or false", "str": "text",
              "actions": "list of tables with a trigger", "trigger": "table with a trigger",
+             "dsky_keys": "DSKY keys: [{time = 304, keys = \"V16N68E\"}] (any trigger)",
              "profile": "list of [downrange, height]", "windows": "list of [start, end] s"}
     lines = ["# apollo-descent scenario (written by 'apollo-descent new-scenario').",
              "# Every field is shown with its default, commented out: remove the '#' and change the value.",

@@ -1,4 +1,4 @@
-"""Onboard navigation, inertial part (the LGC's SERVICER, every 2 s; spec control_and_radar.md §1).
+"""Onboard navigation, inertial part (the LGC's SERVICER, every 2 s; docs/equations.md#navigation).
 
 The state vector is advanced by the average-G method from the PIPA velocity increment measured
 over the pass, with gravity averaged between the old and new positions, and the mass estimate is
@@ -86,7 +86,7 @@ def mass_update(MASS, DV, DPSVEX):
 
 
 # ---------------------------------------------------------------------------------------------
-# Landing-radar incorporation (SERVICER R12; spec control_and_radar.md §7)
+# Landing-radar incorporation (SERVICER R12; docs/equations.md#r12)
 # ---------------------------------------------------------------------------------------------
 
 XI = math.radians(20.38)  # altimeter beam 20.38 deg from -XA toward -ZA [L099 HBEAMANT]
@@ -150,7 +150,7 @@ def lr_beams_nb(position2, K):
 
 @kernel
 def lr_altitude_update(RP, counts_low, HBEAM_NB, CBP, LAND_R, post_hg, use, terrain_dh, K):
-    """POSUPDAT (spec §7.3). counts_low: altimeter counts in low-scale units. Returns
+    """POSUPDAT (docs/equations.md#r12-altitude). counts_low: altimeter counts in low-scale units. Returns
     (RP, dH, accepted, W_H, h_meas). ``use``: incorporation permitted (V57 and above HLROFF)."""
     # (1) slant range
     S = K.HSCAL * counts_low
@@ -176,7 +176,7 @@ def lr_altitude_update(RP, counts_low, HBEAM_NB, CBP, LAND_R, post_hg, use, terr
 
 @kernel
 def lr_velocity_weight(axis, abvel, terminal, K):
-    """Velocity-update weight (spec §7.4 step 6) of antenna axis ``axis`` (0 X, 1 Y, 2 Z) at the inertial
+    """Velocity-update weight (docs/equations.md#r12-velocity) of antenna axis ``axis`` (0 X, 1 Y, 2 Z) at the inertial
     speed ``abvel``: [L099/L210 VELUPDAT] compares ABVEL = ABVAL(V1S), the pass's inertial speed (MUNRVG), with
     LRVF and LRVMAX, and indexes LRWVZ/Y/X and LRWVFZ/Y/X by VSELECT; LRWVFF in P65/P66/P67."""
     if terminal:
@@ -191,7 +191,7 @@ def lr_velocity_weight(axis, abvel, terminal, K):
 
 @kernel
 def lr_velocity_update(VP, VREL_U, VMEAS, axis, VBEAM_P, terminal, use, abvel, K):
-    """VELUPDAT (spec §7.4), one antenna axis. VMEAS: sum over five samples of (count - 12288);
+    """VELUPDAT (docs/equations.md#r12-velocity), one antenna axis. VMEAS: sum over five samples of (count - 12288);
     VREL_U: the surface-relative velocity the reading is compared with (L099: carried to the mid-read
     time; L210: this pass's V1S - VSURFACE); abvel: the pass's inertial speed |V1S| (the weight's).
     Returns (VP, dV, accepted, W)."""
@@ -217,7 +217,7 @@ def lr_velocity_update(VP, VREL_U, VMEAS, axis, VBEAM_P, terminal, use, abvel, K
 
 @kernel
 def terrain_model_dh(x, ABSC, SLOPE):
-    """L210 terrain model (spec §7.6): terrain elevation under the altimeter footprint relative to
+    """L210 terrain model (docs/equations.md#terrain): terrain elevation under the altimeter footprint relative to
     the site, added to Delta-H. x: footprint downrange (negative before the site); ABSC (ascending,
     negative, the last one nearest the site) and SLOPE (dh/dx) of the pad-loaded segments."""
     n = ABSC.shape[0]

@@ -27,27 +27,28 @@ SCHEMA: dict[str, dict[str, tuple[str, object]]] = {
         "radius": ("length", 1735418.0),  # [PAD11] Apollo 11 RLS magnitude
         "crossrange": ("length", 0.0),  # site offset from the orbit plane, + = right of track
         "terrain": ("profile", []),  # [[downrange, height], ...], downrange negative before the site
-        # the pad RLS as latitude/longitude (SP-4029 sites in spec/missions.md). Recorded only: the flight
+        # the pad RLS as latitude/longitude (SP-4029 sites in docs/equations.md#missions). Recorded only: the flight
         # geometry is the site's own plane with the Moon spinning about the orbit normal (see issue 18).
         "latitude": ("angle", None),
         "longitude": ("angle", None),
     },
     "orbit": {
         "perilune_altitude": ("length", 15000.0),  # [R695] about 15 km
-        "apolune_altitude": ("length", 110000.0),  # spec guidance.md §9.2: 15 x 110 km
-        "perilune_before_site": ("angle", 15.0 * math.pi / 180.0),  # spec §9.2
+        "apolune_altitude": ("length", 110000.0),  # docs/equations.md#check-apollo11: 15 x 110 km
+        "perilune_before_site": ("angle", 15.0 * math.pi / 180.0),  # equations.md#check-apollo11
         "keyed_before_ignition": ("time", 600.0),  # [R695] P63 keyed about 10 min before ignition
         # TLAND minus the clock time at which the LM passes perilune on the coasting orbit ("nominal
         # ignition"); the LGC's ignition algorithm then picks its own TIG (about 14 s earlier for Apollo 11)
         "tland_after_ignition": ("time", 714.1),
-        # TLAND minus the TIG the LGC's ignition algorithm computes, as the loads were designed (spec §9.4:
-        # TIG = TLAND - 714.1 s). Given, it replaces tland_after_ignition: TLAND is placed so that the
-        # onboard ignition algorithm (with the scenario's onboard state) puts TIG this long before it.
+        # TLAND minus the TIG the LGC's ignition algorithm computes, as the loads were designed
+        # (docs/equations.md#check-apollo11: TIG = TLAND - 714.1 s). Given, it replaces tland_after_ignition:
+        # TLAND is placed so that the onboard ignition algorithm (with the scenario's onboard state) puts TIG
+        # this long before it.
         "tland_after_tig": ("time", None),
     },
     "vehicle": {
-        "mass": ("mass", 15100.0),  # spec §9.2: 15 100 kg at ignition
-        "propellant": ("mass", 8150.0),  # spec control_and_radar §7.8: usable DPS load 8 150 kg
+        "mass": ("mass", 15100.0),  # docs/equations.md#check-apollo11: 15 100 kg at ignition
+        "propellant": ("mass", 8150.0),  # docs/equations.md#check-radar: usable DPS load 8 150 kg
         "low_level_propellant": ("mass", 5.6 / 100.0 * 8150.0),  # low-level sensor, about 5.6 % of load
         "exhaust_velocity": ("speed", 2955.9),  # [L099 DPSVEX]
         "engine_lag": ("time", None),  # default: THROTLAG of the constant set (0.08 s / 0.2 s)
@@ -56,7 +57,7 @@ SCHEMA: dict[str, dict[str, tuple[str, object]]] = {
         "deca_saturation_pct": ("float", None),  # default: FSAT of the constant set
         "thrust_scale_error": ("fraction", 0.0),
         "deca_scale_error": ("fraction", 0.0),
-        "trim_offset": ("pair:angle", [0.3 * math.pi / 180.0, 0.5 * math.pi / 180.0]),  # spec §9.4
+        "trim_offset": ("pair:angle", [0.3 * math.pi / 180.0, 0.5 * math.pi / 180.0]),  # equations.md#check-apollo11
         "mass_estimate_error": ("mass", 0.0),
         # the onboard mass estimate at P63 keying (pad MASS); given, mass_estimate_error = it - mass
         "mass_estimate": ("mass", None),
@@ -102,6 +103,7 @@ SCHEMA: dict[str, dict[str, tuple[str, object]]] = {
         "v57": ("trigger", None),  # permit LR incorporation at this trigger
         "v58": ("trigger", None),  # inhibit LR incorporation at this trigger
         "p66_takeover": ("trigger", None),  # {altitude = "150 m"} or {after_p64 = "100 s"}
+        "keys": ("dsky_keys", []),  # DSKY keys: [{time = "304 s", keys = "V16N68E"}, ...]; V57E/V58E reach the flight
         # s from contact light to engine stop: Apollo 11 called "Shutdown" about 3 s after "Contact
         # light", i.e. after the footpads touched (ATL transcript 102:45:40 / 102:45:43 GET)
         "engine_off_delay": ("time", 3.0),
@@ -109,7 +111,7 @@ SCHEMA: dict[str, dict[str, tuple[str, object]]] = {
     },
     "navigation": {
         # onboard (navigated) minus true state, in local vertical / along-track axes, at the nominal
-        # ignition time ("ignition", as spec control_and_radar.md §7.8) or at P63 keying ("p63")
+        # ignition time ("ignition", as docs/equations.md#check-radar) or at P63 keying ("p63")
         "errors_at": ("str", "ignition"),
         "initial_altitude_error": ("length", 0.0),
         "initial_downrange_error": ("length", 0.0),  # the true state rotated about the orbit normal
@@ -130,10 +132,10 @@ SCHEMA: dict[str, dict[str, tuple[str, object]]] = {
     },
     "radar": {
         "enabled": ("bool", True),
-        "velocity_noise": ("speed", 0.15),  # 1 sigma per beam (spec §7.8)
+        "velocity_noise": ("speed", 0.15),  # 1 sigma per beam (docs/equations.md#check-radar)
         "velocity_bias": ("speed", 0.0),  # along each beam
         "velocity_scale_error": ("fraction", 0.0),
-        "range_noise": ("fraction", 0.01),  # 1 sigma, fraction of the slant range (spec §7.8)
+        "range_noise": ("fraction", 0.01),  # 1 sigma, fraction of the slant range (docs/equations.md#check-radar)
         "range_bias": ("length", 0.0),
         "range_scale_error": ("fraction", 0.0),
         "acquisition_delay": ("time", 1.0),  # tracker search and lock after entering the window
@@ -153,8 +155,8 @@ SCHEMA: dict[str, dict[str, tuple[str, object]]] = {
         "seed": ("int", 0),  # noise seed of the flight
         "substep": ("time", 0.05),  # truth integration step (converged: 0.01 s changes propellant by ~1 kg)
         "history_interval": ("time", 0.2),
-        "computation_delay": ("time", 0.3),  # spec §9.4: 0.3 s from PIPA read to outputs
-        "rod_delay": ("time", 0.2),  # spec §9.4: 0.2 s in the ROD pass
+        "computation_delay": ("time", 0.3),  # docs/equations.md#check-apollo11: 0.3 s from PIPA read to outputs
+        "rod_delay": ("time", 0.2),  # docs/equations.md#check-apollo11: 0.2 s in the ROD pass
         "max_flight_time": ("time", 1100.0),
         "pipa_quantum": ("speed", 0.01),  # LM PIPA pulse 1 cm/s
     },
@@ -194,7 +196,7 @@ PAD_KEYS: dict[str, tuple[str, str]] = {
 
 TRIGGER_KEYS = {"time": "time", "after_p64": "time", "after_p66": "time", "altitude": "length"}
 
-# Apollo 11 flown targets and ignition inputs, spec guidance.md §8.1-8.2 [PAD11]
+# Apollo 11 flown targets and ignition inputs [PAD11], docs/equations.md#apollo11-load
 APOLLO11_TARGETS = {
     "braking_RTG": [52.375, 0.0, -3254.81],
     "braking_VTG": [-32.2712, 0.0, -0.31699],
@@ -295,6 +297,8 @@ def _trigger(field_name: str, tbl) -> tuple[str, float]:
 
 def _convert(section: str, key: str, value, kind: str):
     name = f"{section}.{key}"
+    if kind == "dsky_keys":
+        return _dsky_keys(name, value)
     if kind in ("str", "bool", "int"):
         return _quantity(name, value, kind)
     if kind.startswith("vec3:") or kind.startswith("pair:"):
@@ -402,12 +406,46 @@ def build_scenario(raw: dict, source: str = "<dict>") -> Scenario:
             raise InputError("pad.MASS: vehicle.mass_estimate is also given; give one")
         values[sec][key] = v
     values["pad"] = pad_info
+    _keys_into_crew(values["crew"])
     if (values["navigation"]["terrain_absc"] is None) != (values["navigation"]["terrain_slope"] is None):
         raise InputError("pad.ABSC/pad.SLOPE: the terrain model needs both (ABSC0-4 and SLOPE0-4)")
     _fill_targets(values)
     _check_physics(values, K)
     return Scenario(name=str(name), description=str(raw.get("description", "")), constants_name=cname,
                     K=K, values=values, source=source, raw=raw)
+
+
+def _dsky_keys(name: str, value) -> list:
+    """crew.keys: DSKY keys (crew/script.py), a trigger and a key string each -> [(trigger, [key names])]."""
+    from ..crew.script import key_names
+
+    if not isinstance(value, list):
+        raise InputError(f"{name}: {value!r} is not a list of tables such as {{time = '304 s', keys = 'V16N68E'}}")
+    out = []
+    for i, a in enumerate(value):
+        trig = _trigger(f"{name}[{i}]", a)
+        extra = set(a) - set(TRIGGER_KEYS) - {"keys"}
+        if extra:
+            raise InputError(f"{name}[{i}]: unknown key {sorted(extra)[0]!r}; allowed: keys and a trigger")
+        try:
+            out.append((trig, key_names(f"{name}[{i}].keys", a.get("keys"))))
+        except ValueError as e:
+            raise InputError(str(e)) from None
+    return out
+
+
+def _keys_into_crew(crew: dict) -> None:
+    """crew.keys' V57E/V58E become the crew script's crew.v57/crew.v58 (one of each)."""
+    from ..crew.script import key_lr_commands
+
+    try:
+        cmds = key_lr_commands(crew["keys"])
+    except ValueError as e:
+        raise InputError(str(e)) from None
+    for c, trig in cmds.items():
+        if crew[c] is not None:
+            raise InputError(f"crew.keys: {c.upper()}E is keyed and crew.{c} is also given; give one")
+        crew[c] = trig
 
 
 def _pad_time(name: str, value) -> float:
