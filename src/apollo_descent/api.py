@@ -60,6 +60,10 @@ def fly(scenario: Scenario | str = "apollo11", overrides=None) -> Result:
         raise InputError("fly: overrides apply only when the scenario is given by name or path")
     if not isinstance(scenario, Scenario):
         raise InputError(f"fly: {type(scenario).__name__} is not a Scenario or a scenario name")
+    if getattr(scenario, "computer", "r695") != "r695":   # a flown rope in the closed loop (sim/agc_loop.py)
+        from .sim.agc_loop import fly_agc
+
+        return fly_agc(scenario)
     from .sim.run import fly_scenario
 
     return fly_scenario(scenario)
@@ -532,3 +536,26 @@ def plot_record_comparison(result: Result, path) -> Path:
     with _plain_text():
         plot_comparison(result, path)
     return Path(path)
+
+
+# -- the flown program as the flight computer (issue 17) -------------------------------------------
+def computer_overrides(computer: str | None = None, rope=None, padload=None) -> list:
+    """Scenario overrides selecting the flight computer (``r695`` or a flown rope such as
+    ``luminary099``) and its rope and pad-load files (``fly --computer/--rope/--padload``)."""
+    out = []
+    if computer is not None:
+        out.append((["computer"], str(computer)))
+    if rope is not None:
+        out.append((["agc", "rope"], str(rope)))
+    if padload is not None:
+        out.append((["agc", "padload"], str(padload)))
+    return out
+
+
+def agc_files(scenario: Scenario) -> tuple[Path, Path]:
+    """The rope and pad-load files a scenario with a flown ``computer`` flies (one-line error if missing)."""
+    from .sim.agc_loop import agc_files as _files
+
+    if scenario.computer == "r695":
+        raise InputError("computer: 'r695' flies no rope; choose luminary099, luminary116 or luminary210")
+    return _files(scenario)

@@ -95,6 +95,14 @@ def add_parser(commands, parser_class=None):
             "does not apply); messages go to stderr"
         ),
     )
+    fly.add_argument("--computer", metavar="NAME",
+                     help="the flight computer: r695 (the R-695 reconstruction, default) or a flown rope in the "
+                          "emulated AGC: luminary099, luminary116, luminary210 (overrides the scenario's computer)")
+    fly.add_argument("--rope", metavar="FILE",
+                     help="with a flown computer: the .binsource rope (default ../shared/rope/ or $APOLLO_DESCENT_ROPES)")
+    fly.add_argument("--padload", metavar="FILE",
+                     help="with a flown computer: the LMPAD pad-load file (default the mission's, in the rope "
+                          "folder's padloads/)")
     fly.add_argument("--live", action="store_true",
                      help="show the descent as the crew saw it (DSKY program, verb/noun, registers, alarms, "
                           "cross-pointers, thrust, propellant, a picture of the approach) at real time or faster")
@@ -133,7 +141,14 @@ def run(args, out, err) -> int:
             raise InputError("--from-campaign: the run's scenario is fixed by the campaign; drop --set/--targets")
         scenario = a.campaign_run_scenario(args.from_campaign, args.run)
     else:
-        scenario = a.load_scenario(args.scenario, overrides=args.set or None, targets=args.targets)
+        over = list(args.set) + a.computer_overrides(args.computer, args.rope, args.padload)
+        scenario = a.load_scenario(args.scenario, overrides=over or None, targets=args.targets)
+        if getattr(scenario, "computer", "r695") != "r695":
+            if args.live:
+                raise InputError("--live: not yet with a flown computer (the live view flies the R-695 computer)")
+            a.agc_files(scenario)          # a missing rope or pad load: one line before any flight
+        elif args.rope or args.padload:
+            raise InputError("--rope/--padload: only with a flown computer (--computer luminary099 ...)")
     if args.live:
         return _fly_live(args, scenario, outdir, out, err)
     result = a.fly(scenario)

@@ -16,6 +16,8 @@ KALCMANU) at most ``ATT_RATE`` per axis, and the jets (channels 5, 6) only give 
 from __future__ import annotations
 
 import math
+import os
+from pathlib import Path
 from types import SimpleNamespace
 
 import numpy as np
@@ -53,7 +55,7 @@ def body_x_in_sm(cx: float, cy: float, cz: float) -> np.ndarray:
 
 
 def fly_luminary(sc, rope, padload, t_max: float = 1000.0, dt: float = 0.02, hist_dt: float = 1.0,
-                 dt_coast: float = 0.1, rr_cdu_pps: float = 0.0, crew_keys=()):
+                 dt_coast: float = 0.1, rr_cdu_pps: float = 0.0, crew_keys=(), record_dt: float = 0.0):
     """Fly ``sc`` with Luminary from P63 keying until touchdown (altitude above the site radius
     below zero), ``t_max`` or the computer's crash. ``dt``: the step while the engine or a jet
     burns; ``dt_coast``: the coast's (truth on the exact Kepler orbit, no PIPA counts). Returns a
@@ -61,102 +63,252 @@ def fly_luminary(sc, rope, padload, t_max: float = 1000.0, dt: float = 0.02, his
     CDU (Apollo 11: about 6400, see RR_CDU_PPS_APOLLO11), alternating in sign on CDUT and CDUS, each
     taking a memory cycle as the hardware's cycle steal did. ``crew_keys``: (scenario time, keys)
     typed in flight, e.g. ((885.0, "V16N68E"),). Returns history rows (t, altitude, x, y,
-    z, vx, vy, vz, mass, thrust N, PROG), events (t, name), the AGC's alarms and restarts."""
-    from ..lgc.ignition import kepler
-    from ..units import MU_MOON
-    from ..world.engine import deca_step, engine_step
-    from .agc_setup import p63_computer
-    from .run import initial_state, plant_params
+    z, vx, vy, vz, mass, thrust N, PROG), events (t, name), the AGC's alarms and restarts; with
+    ``record_dt`` > 0 also ``record`` (:class:`Recorder`: the rows of the Result's history every
+    ``record_dt``, the guidance passes, the downlink)."""
+    f = LuminaryFlight(sc, rope, padload, dt=dt, hist_dt=hist_dt, dt_coast=dt_coast, rr_cdu_pps=rr_cdu_pps,
+                       crew_keys=crew_keys, record_dt=record_dt)
+    f.key_p63()
+    while f.t < t_max and not f.landed:
+        f.step()
+    return f.outputs()
 
-    c, info = p63_computer(sc, rope, padload)
-    clock0 = info["clock0"]
-    R, V, S, _ = initial_state(sc)
-    R, V = np.array(R, float), np.array(V, float)
-    P = plant_params(sc)
-    m = float(P.MASS0)
-    F, N, pending = 0.0, 0.0, 0.0
-    dv_sm = np.zeros(3)
-    sent = np.zeros(3)
-    hist, events = [], []
-    seen = set()
-    crew = {}
-    st = SimpleNamespace(pend=-1.0, was_act=False, act=False, t_pos2=-1.0, rr_pps=rr_cdu_pps, rr_acc=0.0,
-                         rr_sign=1, keys=sorted(crew_keys), queue=[], t_key=0.0)
-    for key in ("V", "3", "7", "E", "6", "3", "E"):   # V37E63E at scenario time 0 (truth coasts along)
-        c.press(key)
-        c.run_for(0.04)
-        h = 0.04
-        r = np.linalg.norm(R)
-        V += -MU_MOON * R / r ** 3 * h
-        R += V * h
-    t = c.clock() - clock0
-    next_hist = 0.0
-    k = 0
-    t_agc = c.time
-    coasting = True
-    while t < t_max:
-        c.run_for(dt_coast if coasting else dt)
-        t = c.clock() - clock0
-        h = c.time - t_agc              # the AGC time this step took: the truth's step
-        t_agc = c.time
-        k += 1
+
+class LuminaryFlight:
+    """The closed loop with the emulated Luminary, one step at a time (a stepping API for live
+    views: :meth:`step`, :meth:`press`, :meth:`face`). Truth in the scenario's platform frame P
+    (= the landing REFSMMAT's stable-member axes), times in s after P63 keying."""
+
+    def __init__(self, sc, rope, padload, dt: float = 0.02, hist_dt: float = 1.0, dt_coast: float = 0.1,
+                 rr_cdu_pps: float = 0.0, crew_keys=(), record_dt: float = 0.0):
+        from .agc_setup import p63_computer
+        from .run import initial_state, plant_params
+
+        self.sc = sc
+        self.c, self.info = p63_computer(sc, rope, padload)
+        self.clock0 = self.info["clock0"]
+        R, V, S, _ = initial_state(sc)
+        self.R, self.V, self.S = np.array(R, float), np.array(V, float), np.array(S, float)
+        self.P = plant_params(sc)
+        self.m = float(self.P.MASS0)
+        self.prop = float(self.P.PROP0)
+        self.F, self.N, self.pending = 0.0, 0.0, 0.0
+        self.dv_sm, self.sent = np.zeros(3), np.zeros(3)
+        self.hist, self.events = [], []
+        self.seen, self.crew = set(), {}
+        self.dt, self.dt_coast, self.hist_dt = dt, dt_coast, hist_dt
+        self.st = SimpleNamespace(pend=-1.0, was_act=False, act=False, t_pos2=-1.0, rr_pps=rr_cdu_pps,
+                                  rr_acc=0.0, rr_sign=1, keys=sorted(crew_keys), queue=[], t_key=0.0)
+        self.t, self.next_hist, self.k = 0.0, 0.0, 0
+        self.coasting, self.landed = True, False
+        self.t_contact, self.engine_stop = -1.0, False
+        self.xb = np.array([1.0, 0.0, 0.0])
+        self.rec = Recorder(self, record_dt) if record_dt > 0.0 else None
+
+    # -- the crew's keys and the DSKY ---------------------------------------------------------------
+    def press(self, key: str) -> None:
+        self.c.press(key)
+
+    def face(self) -> dict:
+        return self.c.dsky()
+
+    def key_p63(self) -> None:
+        """V37E63E at scenario time 0 (the truth coasts along, 40 ms a key)."""
+        from ..units import MU_MOON
+
+        for key in ("V", "3", "7", "E", "6", "3", "E"):
+            self.c.press(key)
+            self.c.run_for(0.04)
+            h = 0.04
+            r = np.linalg.norm(self.R)
+            self.V += -MU_MOON * self.R / r ** 3 * h
+            self.R += self.V * h
+        self.t = self.c.clock() - self.clock0
+        self.t_agc = self.c.time
+        self.events.append((0.0, "p63_keyed"))
+
+    # -- one step -----------------------------------------------------------------------------------
+    def step(self) -> None:
+        """One loop step: the AGC for dt (dt_coast in the coast), then its interfaces and the truth."""
+        from ..lgc.ignition import kepler
+        from ..units import MU_MOON
+        from ..world.engine import deca_step, engine_step
+
+        c, st, P = self.c, self.st, self.P
+        c.run_for(self.dt_coast if self.coasting else self.dt)
+        t = self.t = c.clock() - self.clock0
+        h = c.time - self.t_agc              # the AGC time this step took: the truth's step
+        self.t_agc = c.time
+        self.k += 1
         _radar_step(c, st)
         _crew_and_load_step(c, st, t, h)
-        _antenna_step(c, st, t, events)
-        xb = _attitude_step(c, h)
-        # -- engine: THRUST pulses into the DECA, the engine-on discrete -------------------------
+        _antenna_step(c, st, t, self.events)
+        xb = self.xb = _attitude_step(c, h)
+        # -- engine: THRUST pulses into the DECA, the engine-on discrete; the crew's engine stop ---
         pulses = c.take_pulses().get(THRUST, 0)
-        pending += pulses
-        N, pending = deca_step(N, pending, h, P.FRATE, P.NSAT)
+        self.pending += pulses
+        self.N, self.pending = deca_step(self.N, self.pending, h, P.FRATE, P.NSAT)
         on = bool(c.channel(0o11) & ENGINE_ON)
-        F = engine_step(F, N, on, math.exp(-h / P.ENG_TAU), P)
-        f_ull = P.ULLAGE_F if (c.channel(5) & ULLAGE_BITS) == ULLAGE_BITS else 0.0
-        acc = (F + f_ull) / m * xb
+        burning = on and not self.engine_stop and self.prop > 0.0
+        self.F = engine_step(self.F, self.N, burning, math.exp(-h / P.ENG_TAU), P)
+        ull = (c.channel(5) & ULLAGE_BITS) == ULLAGE_BITS
+        f_ull = P.ULLAGE_F if ull else 0.0
+        acc = (self.F + f_ull) / self.m * xb
         # -- truth: point-mass Moon, semi-implicit Euler at dt; Kepler's orbit in the coast -------
         # (with the RR CDU load the coast keeps the short step: a 0.1 s step would inject the
         # increments in 15 ms bursts, and the TC trap would fire)
-        coasting = F == 0.0 and f_ull == 0.0 and not on and st.pend < 0 and not st.act and rr_cdu_pps == 0.0
-        if coasting:
-            Rk, Vk, ok = kepler(R, V, h, MU_MOON)
-            R, V = np.array(Rk, float), np.array(Vk, float)
+        self.coasting = (self.F == 0.0 and f_ull == 0.0 and not on and st.pend < 0 and not st.act
+                         and st.rr_pps == 0.0)
+        if self.coasting:
+            Rk, Vk, ok = kepler(self.R, self.V, h, MU_MOON)
+            self.R, self.V = np.array(Rk, float), np.array(Vk, float)
         else:
-            r = np.linalg.norm(R)
-            V += (acc - MU_MOON * R / r ** 3) * h
-            R += V * h
-        m -= (F / P.VEX + f_ull / P.RCS_VEX) * h
+            r = np.linalg.norm(self.R)
+            self.V += (acc - MU_MOON * self.R / r ** 3) * h
+            self.R += self.V * h
+        dm = (self.F / P.VEX + f_ull / P.RCS_VEX) * h
+        self.m -= dm
+        self.prop -= self.F / P.VEX * h
         # -- PIPAs: stable-member axes = the platform frame ---------------------------------------
-        dv_sm += acc * h
-        _pipa_step(c, dv_sm, sent)
-        # -- crew, records --------------------------------------------------------------------------
-        if coasting or k % 10 == 0:
-            face = c.dsky()
-            key = _answer(c, face, t, crew)
-            if key:
-                events.append((t, f"{key} at V{face['verb']}N{face['noun']}"))
-            for a in c.alarms():
-                if a not in seen:
-                    seen.add(a)
-                    events.append((t, f"alarm {a}"))
-            prog = face["prog"]
-            if prog not in seen:
-                seen.add(prog)
-                events.append((t, f"P{prog}"))
-            if on and "ignition" not in seen:
-                seen.add("ignition")
-                events.append((t, "ignition"))
-            if "ignition" in seen and "throttle_up" not in seen and N > 1000.0:
-                seen.add("throttle_up")
-                events.append((t, "throttle_up"))
-        alt = np.linalg.norm(R) - float(np.linalg.norm(S))
-        if t >= next_hist:
-            hist.append((t, alt, *R, *V, m, F, c.dsky()["prog"]))
-            next_hist += hist_dt
+        self.dv_sm += acc * h
+        _pipa_step(c, self.dv_sm, self.sent)
+        self._events(t, on, ull)
+        alt = np.linalg.norm(self.R) - float(np.linalg.norm(self.S))
+        if t >= self.next_hist:
+            self.hist.append((t, alt, *self.R, *self.V, self.m, self.F, c.dsky()["prog"]))
+            self.next_hist += self.hist_dt
+        if self.rec is not None:
+            self.rec.step(t)
+        self._surface(t, alt)
+
+    def _events(self, t, on, ull) -> None:
+        """The crew's answers to prompts, the alarms, programs and engine events (every 0.2 s and in
+        the coast)."""
+        if not (self.coasting or self.k % 10 == 0):
+            return
+        c, seen, ev = self.c, self.seen, self.events
+        face = c.dsky()
+        key = _answer(c, face, t, self.crew)
+        if key:
+            ev.append((t, f"{key} at V{face['verb']}N{face['noun']}"))
+        for a in c.alarms():
+            if a not in seen:
+                seen.add(a)
+                ev.append((t, f"alarm {a}"))
+        prog = face["prog"]
+        if prog not in seen:
+            seen.add(prog)
+            ev.append((t, f"P{prog}"))
+        if ull and "ullage" not in seen:
+            seen.add("ullage")
+            ev.append((t, "ullage"))
+        if on and "ignition" not in seen:
+            seen.add("ignition")
+            ev.append((t, "ignition"))
+        if "ignition" in seen and "throttle_up" not in seen and self.N > 1000.0:
+            seen.add("throttle_up")
+            ev.append((t, "throttle_up"))
+        fcmd = self.P.FLOOR_N + self.P.PULSE_N * self.N   # the DECA's command (before the mechanical stop)
+        if "throttle_up" in seen and "at_max" not in seen and fcmd >= self.P.FMAX_N:
+            seen.add("at_max")
+        if "at_max" in seen and "throttle_recovery" not in seen and fcmd < self.P.FMAX_N:
+            seen.add("throttle_recovery")
+            ev.append((t, "throttle_recovery"))
+        if "ignition" in seen and "low_level" not in seen and self.prop < self.P.LOW_LEVEL:
+            seen.add("low_level")
+            ev.append((t, "low_level"))
+        if "ignition" in seen and "propellant_depleted" not in seen and self.prop <= 0.0:
+            seen.add("propellant_depleted")
+            ev.append((t, "propellant_depleted"))
+
+    def _surface(self, t, alt) -> None:
+        """Contact light (the probes touch: altitude below the probe length), the crew's ENGINE STOP
+        after the scenario's delay (it cuts the engine directly, as the LM's switch did), touchdown."""
+        P = self.P
+        if self.t_contact < 0.0 and "ignition" in self.seen and alt <= P.PROBE:
+            self.t_contact = t
+            self.events.append((t, "contact_light"))
+        if self.t_contact >= 0.0 and not self.engine_stop and t >= self.t_contact + P.ENGINE_OFF_DELAY:
+            self.engine_stop = True
+            self.events.append((t, "engine_off"))
         if alt <= 0.0:
-            events.append((t, "touchdown"))
-            break
-    return {"history": hist, "events": events, "alarms": c.alarms(), "restarts": c.restarts(),
-            "computer": c, "info": info, "R": R, "V": V, "mass": m,
-            "surface": relative_to_site(R, V, S, t, info["TLAND"])}
+            self.events.append((t, "touchdown"))
+            self.landed = True
+            if self.rec is not None:
+                self.rec.row(t)
+
+    def outputs(self) -> dict:
+        c = self.c
+        return {"history": self.hist, "events": self.events, "alarms": c.alarms(), "restarts": c.restarts(),
+                "computer": c, "info": self.info, "R": self.R, "V": self.V, "mass": self.m,
+                "propellant": self.prop, "record": self.rec, "landed": self.landed, "t_end": self.t,
+                "surface": relative_to_site(self.R, self.V, self.S, self.t, self.info["TLAND"])}
+
+
+# -- what the history reads of the computer: Luminary 099 ERASABLE_ASSIGNMENTS (addresses computed from the
+# listing's SETLOC/ERASE/EQUALS as agc/descent.py's), scalings from the listing's comments and the code that
+# writes them (LUNAR_LANDING_GUIDANCE_EQUATIONS, THROTTLE_CONTROL_ROUTINES, SERVICER)
+ONBOARD = {              # name: (address, words)
+    "RN": (0o1220, 6), "VN": (0o1226, 6), "PIPTIME": (0o1234, 2), "MASS": (0o1244, 2),
+    "UNFC/2": (0o3253, 6), "/AFC/": (0o3463, 2), "FC": (0o3615, 2), "TTF/8": (0o3642, 2),
+    "DELTAH": (0o3664, 2), "LOOKANGL": (0o3667, 1), "HCALC": (0o3534, 2), "HMEAS": (0o3654, 2),
+    "RGU": (0o2636, 6), "VGU": (0o3626, 6), "MODREG": (0o1011, 1),
+}
+PIPTIME = ONBOARD["PIPTIME"][0]
+_ONB_IDX = np.concatenate([np.arange(a, a + n) for a, n in ONBOARD.values()])
+_ONB_OFF = {}
+_o = 0
+for _name, (_a, _n) in ONBOARD.items():
+    _ONB_OFF[_name] = _o
+    _o += _n
+
+
+class Recorder:
+    """The rows of a Result's history (every ``record_dt``): truth and the onboard words of
+    :data:`ONBOARD` as raw words; the guidance passes (a row each time PIPTIME changes); the
+    downlink word pairs; alarm codes with their first times."""
+
+    def __init__(self, flight, record_dt: float):
+        self.f, self.dt, self.next = flight, record_dt, 0.0
+        self.truth, self.words, self.passes, self.pass_words = [], [], [], []
+        self.downlink, self.n_down = [], 0
+        self.alarms, self.restarts = [], 0
+        self.last_pip = -1
+
+    def step(self, t: float) -> None:
+        c = self.f.c
+        pip = int(c.E[PIPTIME + 1]) | (int(c.E[PIPTIME]) << 15)
+        if pip != self.last_pip:
+            if self.last_pip >= 0:
+                self.passes.append(self._truth(t))
+                self.pass_words.append(c.E[_ONB_IDX].astype(np.int64))
+            self.last_pip = pip
+        if t >= self.next:
+            self.row(t)
+            self.next += self.dt
+
+    def row(self, t: float) -> None:
+        c = self.f.c
+        self.truth.append(self._truth(t))
+        self.words.append(c.E[_ONB_IDX].astype(np.int64))
+        for a in c.alarms():
+            if a not in {x[0] for x in self.alarms}:
+                self.alarms.append((a, t))
+        n = int(c.S[cpu.NDOWN])
+        if n > self.n_down:
+            k = min(n - self.n_down, c.DL.shape[0])
+            self.downlink.append(c.downlink()[-k:])
+            self.n_down = n
+
+    def _truth(self, t: float) -> tuple:
+        f = self.f
+        return (t, *f.R, *f.V, f.m, f.prop, f.F, f.N, *f.xb, _prog(f.c))
+
+
+def _prog(c) -> int:
+    """The major mode (MODREG, 1011): 63, 64, 65, 66 ...; 0 when blank (-0)."""
+    w = int(c.E[0o1011]) & 0o77777
+    return 0 if w >= 0o40000 else w
 
 
 def _radar_step(c, st) -> None:
@@ -258,3 +410,251 @@ def _answer(c, face, t, crew) -> str | None:
     if key:
         crew.update(last=prompt, t=t)
     return key
+
+
+# -- the flown program as a selectable flight computer: files, the Result ------------------------------
+
+#: the flown ropes (Virtual AGC transcriptions) and the mission whose pad load goes with each by default
+ROPE_FILES = {"luminary099": ("Luminary099.binsource", "apollo11"),
+              "luminary116": ("Luminary116.binsource", "apollo12"),
+              "luminary210": ("Luminary210.binsource", "apollo15")}
+
+
+def rope_folder() -> Path:
+    """Where the ropes are looked for: $APOLLO_DESCENT_ROPES, else ../shared/rope beside the repository."""
+    env = os.environ.get("APOLLO_DESCENT_ROPES")
+    if env:
+        return Path(env)
+    return (Path(__file__).resolve().parents[3] / ".." / "shared" / "rope").resolve()
+
+
+def agc_files(sc) -> tuple[Path, Path]:
+    """The rope and pad-load files of a scenario whose ``computer`` is a flown rope: ``[agc] rope`` /
+    ``padload`` when given, else the rope folder's (``rope_folder()``; the pad load
+    ``padloads/<scenario>-lgc-padload.txt``, else the rope's own mission's). One-line InputError when missing."""
+    from ..errors import InputError
+
+    name, mission = ROPE_FILES[sc.computer]
+    given = sc.values["agc"]["rope"]
+    rope = Path(given).expanduser() if given else rope_folder() / name
+    how = ("give it with --rope FILE, [agc] rope = \"FILE\", or set APOLLO_DESCENT_ROPES to the folder holding "
+           f"{name}")
+    if not rope.is_file():
+        raise InputError(f"agc.rope: {str(rope)!r} is not a file (the {sc.computer} rope); {how}")
+    given = sc.values["agc"]["padload"]
+    if given:
+        pad = Path(given).expanduser()
+    else:
+        cands = [rope.parent / "padloads" / f"{m}-lgc-padload.txt" for m in (sc.name, mission)]
+        pad = next((p for p in cands if p.is_file()), cands[-1])
+    if not pad.is_file():
+        raise InputError(f"agc.padload: {str(pad)!r} is not a file (the LMPAD pad load for {sc.computer}); give it "
+                         "with --padload FILE or [agc] padload = \"FILE\"")
+    return rope, pad
+
+
+def fly_agc(sc, rope=None, padload=None, t_max: float | None = None):
+    """Fly scenario ``sc`` with its flown rope (``sc.computer``) from P63 keying to touchdown and return
+    the same :class:`~apollo_descent.sim.result.Result` as the R-695 flight (times from DPS ignition,
+    sim/outputs.py's event names and history columns). ``rope``/``padload``: files (default
+    :func:`agc_files`)."""
+    if rope is None or padload is None:
+        r, p = agc_files(sc)
+        rope, padload = rope or r, padload or p
+    a = sc.values["agc"]
+    T_MAX = sc.values["sim"]["max_flight_time"] + sc.values["orbit"]["keyed_before_ignition"]
+    out = fly_luminary(sc, rope, padload, t_max=T_MAX if t_max is None else t_max, hist_dt=1e9,
+                       rr_cdu_pps=a["rr_cdu_load"], crew_keys=tuple(a["crew_keys"]),
+                       record_dt=sc.values["sim"]["history_interval"])
+    out["rope"], out["padload"] = str(rope), str(padload)
+    return agc_result(sc, out)
+
+
+def _dp(W, name, i=0, scale=0):
+    """Double-precision words of ``name`` (+2i) in recorded rows W, as values scaled B-``scale``."""
+    from ..agc.descent import _signed
+
+    o = _ONB_OFF[name] + 2 * i
+    hi = np.array([_signed(w) for w in W[:, o]], float)
+    lo = np.array([_signed(w) for w in W[:, o + 1]], float)
+    return (hi * 2.0 ** 14 + lo) * 2.0 ** (scale - 28)
+
+
+def onboard_values(W, clock0: float, pulse_n: float) -> dict:
+    """The onboard quantities of recorded rows (raw words of :data:`ONBOARD`), SI. Scalings:
+    RN B29 m, VN B7 m/cs, MASS B16 kg, HCALC/HMEAS/DELTAH B24 m, TTF/8 B14 cs (so TTF = 8 x),
+    /AFC/ B-4 m/cs^2, PIPTIME B28 cs (the listing's comments, and checked against the truth of a flight:
+    |RN| against |R| to 1e-4, VN, MASS against the mass); FC (THROTTLE's force command) in
+    units of 2^14 DECA pulses (RECONSTRUCTED: read off the flight, within 1 % of the thrust in P65);
+    LOOKANGL whole degrees (LUNAR_LANDING_GUIDANCE_EQUATIONS: ARCSIN x 180DEGS); UNFC/2 not unitised."""
+    from ..agc.descent import _signed
+
+    W = np.asarray(W).reshape(-1, len(_ONB_IDX))
+    v = {"RN": np.stack([_dp(W, "RN", i, 29) for i in range(3)], 1),
+         "VN": np.stack([_dp(W, "VN", i, 7) for i in range(3)], 1) * 100.0,
+         "PIPTIME": _dp(W, "PIPTIME", 0, 28) / 100.0 - clock0,
+         "MASS": _dp(W, "MASS", 0, 16), "HCALC": _dp(W, "HCALC", 0, 24), "HMEAS": _dp(W, "HMEAS", 0, 24),
+         "DELTAH": _dp(W, "DELTAH", 0, 24), "TTF": _dp(W, "TTF/8", 0, 14) * 8.0 / 100.0,
+         "AFC": _dp(W, "/AFC/", 0, -4) * 1e4, "FC": _dp(W, "FC", 0, 14) * pulse_n,
+         "LOOKANGL": np.array([_signed(w) for w in W[:, _ONB_OFF["LOOKANGL"]]], float)}
+    u = np.stack([_dp(W, "UNFC/2", i, 0) for i in range(3)], 1)
+    n = np.linalg.norm(u, axis=1)
+    v["UNFC"] = np.where(n[:, None] > 0, u / np.where(n > 0, n, 1.0)[:, None], np.nan)
+    return v
+
+
+def _downlink_text(rec) -> dict:
+    """The downlink word pairs (channels 34, 35 of every DOWNRUPT) as one string, 10 octal digits a pair."""
+    pairs = np.concatenate(rec.downlink) if rec.downlink else np.zeros((0, 2), int)
+    pairs = np.asarray(pairs, dtype=np.int64).reshape(-1, 2)
+    return {"pairs": int(pairs.shape[0]), "interval_s": 0.02,
+            "format": "channel 34 and 35 words of each DOWNRUPT, 5 octal digits each, 10 characters a pair",
+            "words": "".join(f"{a & 0o77777:05o}{b & 0o77777:05o}" for a, b in pairs)}
+
+
+def agc_history(sc, out, t_ign: float, t_up: float) -> dict:
+    """History columns (sim/outputs.py HISTORY) of an AGC flight's recorded rows."""
+    from ..units import F_RATED
+    from ..world.moon import OMEGA_MOON, site_now, truth_obs
+    from .outputs import HISTORY_INT, HISTORY_NAMES
+    from .run import initial_state, plant_params, terrain_arrays
+
+    rec, info = out["record"], out["info"]
+    T = np.array(rec.truth, float).reshape(-1, 15)
+    ob = onboard_values(np.array(rec.words), info["clock0"], sc.K.PULSE)
+    R0, V0, S, TLAND = initial_state(sc)
+    P = plant_params(sc)
+    xs, hs = terrain_arrays(sc)
+    norb = np.cross(R0, V0)
+    norb = tuple(norb / np.linalg.norm(norb))
+    n = T.shape[0]
+    H = {name: np.full(n, np.nan) for name in HISTORY_NAMES}
+    W = np.array([0.0, OMEGA_MOON, 0.0])
+    for i in range(n):
+        t, R, V = T[i, 0], T[i, 1:4], T[i, 4:7]
+        Sn = site_now(tuple(S), t, TLAND, OMEGA_MOON)
+        alt, vr, down, cr, rng, vh, fwd = truth_obs(tuple(R), tuple(V), Sn, norb, P, xs, hs)
+        for k, x in zip(("altitude_m", "altitude_rate_mps", "downrange_m", "crossrange_m", "range_to_site_m",
+                         "horizontal_velocity_mps", "forward_velocity_mps"), (alt, vr, down, cr, rng, vh, fwd),
+                        strict=True):
+            H[k][i] = x
+        u = R / np.linalg.norm(R)
+        H["altitude_above_site_radius_m"][i] = np.linalg.norm(R) - P.R_SITE
+        H["pitch_deg"][i] = math.degrees(math.acos(max(-1.0, min(1.0, float(T[i, 11:14] @ u)))))
+        # the navigated state at PIPTIME carried to t along VN (at most one 2 s SERVICER period)
+        if not np.linalg.norm(ob["RN"][i]) > 0.0:      # before the SERVICER's first pass: no navigated state
+            continue
+        Rn = ob["RN"][i] + ob["VN"][i] * (t - ob["PIPTIME"][i])
+        un = Rn / np.linalg.norm(Rn)
+        vrel_n, vrel = ob["VN"][i] - np.cross(W, Rn), V - np.cross(W, R)
+        H["nav_altitude_m"][i] = np.linalg.norm(Rn) - P.R_SITE
+        H["nav_alt_rate_err_mps"][i] = float(vrel_n @ un) - float(vrel @ u)
+        H["nav_hvel_err_mps"][i] = float(np.linalg.norm((vrel_n - (vrel_n @ un) * un) - (vrel - (vrel @ u) * u)))
+    prog = T[:, 14]
+    powered = T[:, 0] >= t_ign
+    H["t"] = T[:, 0] - t_ign
+    H["phase"] = np.where(T[:, 0] >= t_up, prog, 0.0)
+    H["thrust_pct"] = 100.0 * T[:, 9] / F_RATED
+    H["thrust_cmd_pct"] = np.where(powered, 100.0 * ob["FC"] / F_RATED, np.nan)
+    H["lpd_deg"] = np.where(prog == 64, ob["LOOKANGL"], np.nan)
+    H["T_s"] = np.where(powered & ((prog == 63) | (prog == 64)), ob["TTF"], np.nan)
+    H["mass_kg"], H["propellant_kg"], H["mass_est_kg"] = T[:, 7], T[:, 8], ob["MASS"]
+    H["nav_alt_err_m"] = H["nav_altitude_m"] - H["altitude_above_site_radius_m"]
+    H["throttle_policy"] = np.zeros(n)          # R-695's THROT policies have no Luminary counterpart
+    good = out.get("lr_good", np.zeros(n, bool))
+    H["lr_delta_h_m"] = np.where(good, ob["DELTAH"], np.nan)
+    H["lr_altitude_m"] = np.where(good, ob["HMEAS"], np.nan)
+    for nm in HISTORY_INT:
+        H[nm] = np.nan_to_num(H[nm], nan=0.0).astype(np.int64)
+    return H
+
+
+AGC_EVENT_NAMES = {"P64": "p64", "P65": "p65", "P66": "p66", "antenna_position_2": "antenna_position_2"}
+
+
+def agc_result(sc, out):
+    """The Result of an AGC flight (``fly_luminary(..., record_dt=...)``'s outputs)."""
+    from ..units import F_RATED
+    from .outputs import EVENTS
+    from .result import Result
+    from .run import CRASH_HORIZONTAL, CRASH_TILT, CRASH_VERTICAL, GEAR_HORIZONTAL, GEAR_TILT, GEAR_VERTICAL
+
+    ev = out["events"]
+    first = {}
+    for t, name in ev:
+        first.setdefault(name, t)
+    t_ign = first.get("ignition", sc.values["orbit"]["keyed_before_ignition"])
+    H = agc_history(sc, out, t_ign, first.get("throttle_up", math.inf))
+    ht = H["t"] + t_ign
+
+    def at(t):  # the history row nearest t (truth at the event)
+        i = int(np.argmin(np.abs(ht - t)))
+        return {"altitude_m": H["altitude_m"][i], "altitude_rate_mps": H["altitude_rate_mps"][i],
+                "horizontal_velocity_mps": H["horizontal_velocity_mps"][i],
+                "range_to_site_m": H["range_to_site_m"][i], "mass_kg": H["mass_kg"][i],
+                "thrust_pct": H["thrust_pct"][i]}
+
+    events = []
+    for t, name in ev:
+        nm = AGC_EVENT_NAMES.get(name, name)
+        if nm == "p64":
+            events.append({"name": "high_gate", "t": t - t_ign, **at(t), "detail": np.nan, "detail2": np.nan})
+        if nm in EVENTS and first.get(name) == t:
+            events.append({"name": nm, "t": t - t_ign, **at(t), "detail": np.nan, "detail2": np.nan})
+    rec = out["record"]
+    alarms = [{"code": code.lstrip("0") or "0", "t": t - t_ign} for code, t in rec.alarms]
+    T = np.array(rec.truth, float)
+    last = T[-1]
+    u = last[1:4] / np.linalg.norm(last[1:4])
+    tilt = math.degrees(math.acos(max(-1.0, min(1.0, float(last[11:14] @ u)))))
+    landed = out["landed"]
+    td = {"vertical_velocity_mps": H["altitude_rate_mps"][-1] if landed else np.nan,
+          "horizontal_velocity_mps": H["horizontal_velocity_mps"][-1] if landed else np.nan,
+          "tilt_deg": tilt if landed else np.nan, "miss_distance_m": H["range_to_site_m"][-1] if landed else np.nan,
+          "propellant_remaining_kg": out["propellant"]}
+    if landed and out["propellant"] > 0.0:
+        vv, vh = abs(td["vertical_velocity_mps"]), td["horizontal_velocity_mps"]
+        if vv > CRASH_VERTICAL or vh > CRASH_HORIZONTAL or tilt > CRASH_TILT:
+            outcome = "crashed"
+        elif vv > GEAR_VERTICAL or vh > GEAR_HORIZONTAL or tilt > GEAR_TILT:
+            outcome = "hard_landing"
+        else:
+            outcome = "landed"
+    elif out["propellant"] <= 0.0:
+        outcome = "out_of_propellant"
+    else:
+        outcome = "aborted"
+        events.append({"name": "aborted", "t": out["t_end"] - t_ign, **at(out["t_end"]), "detail": np.nan,
+                       "detail2": np.nan})
+    events.sort(key=lambda e: e["t"])
+    c = out["computer"]
+    info = {"computer": sc.computer, "constants": sc.constants_name, "rope": out.get("rope"),
+            "padload": out.get("padload"), "TIG": t_ign, "TLAND": out["info"]["TLAND"] - t_ign,
+            "agc_clock_at_keying_s": out["info"]["clock0"], "restarts": c.restarts(),
+            "agc_events": [{"t": t - t_ign, "name": name} for t, name in ev],
+            "mass_final_kg": out["mass"], "flight_time_s": out["t_end"] - t_ign,
+            "mass_estimate_final_kg": float(onboard_values(rec.words[-1], out["info"]["clock0"], 1.0)["MASS"][0]),
+            "rr_cdu_load_pps": sc.values["agc"]["rr_cdu_load"], "F_RATED": F_RATED,
+            "downlink": _downlink_text(rec), "guidance_passes_agc": agc_passes(sc, out, t_ign)}
+    return Result(scenario=sc.name, outcome=outcome, events=events, touchdown=td,
+                  propellant_used_kg=float(sc.values["vehicle"]["propellant"] - out["propellant"]),
+                  alarms=alarms, history_arrays=H, info=info)
+
+
+def agc_passes(sc, out, t_ign: float) -> dict:
+    """One row per SERVICER pass (recorded when PIPTIME changed): t from ignition, PROG, time to go,
+    thrust-acceleration command |AFC|, unit thrust command UNFC (stable-member axes), FC, LPD angle,
+    navigated position and velocity at PIPTIME."""
+    rec = out["record"]
+    if not rec.passes:
+        return {}
+    T = np.array(rec.passes, float)
+    ob = onboard_values(np.array(rec.pass_words), out["info"]["clock0"], sc.K.PULSE)
+    keep = T[:, 0] >= t_ign
+    cols = {"t": T[:, 0] - t_ign, "prog": T[:, 14], "T_s": ob["TTF"], "afc_mps2": ob["AFC"],
+            "unfc_x": ob["UNFC"][:, 0], "unfc_y": ob["UNFC"][:, 1], "unfc_z": ob["UNFC"][:, 2],
+            "fc_pct": 100.0 * ob["FC"] / 46706.0, "lpd_deg": ob["LOOKANGL"],
+            "rn_x": ob["RN"][:, 0], "rn_y": ob["RN"][:, 1], "rn_z": ob["RN"][:, 2],
+            "vn_x": ob["VN"][:, 0], "vn_y": ob["VN"][:, 1], "vn_z": ob["VN"][:, 2],
+            "pip_t": ob["PIPTIME"] - t_ign, "mass_est_kg": ob["MASS"]}
+    return {k: [float(x) for x in np.asarray(v)[keep]] for k, v in cols.items()}

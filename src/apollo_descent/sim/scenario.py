@@ -158,12 +158,23 @@ SCHEMA: dict[str, dict[str, tuple[str, object]]] = {
         "max_flight_time": ("time", 1100.0),
         "pipa_quantum": ("speed", 0.01),  # LM PIPA pulse 1 cm/s
     },
+    # the emulated AGC (top-level ``computer`` = luminary099|luminary116|luminary210; sim/agc_loop.py)
+    "agc": {
+        "rope": ("str", None),  # .binsource file; default ../shared/rope/ or $APOLLO_DESCENT_ROPES
+        "padload": ("str", None),  # LMPAD pad-load file; default the mission's in the rope folder's padloads/
+        # rendezvous-radar CDU counter load: true = Apollo 11's 6400 pulses/s per CDU, or a rate
+        "rr_cdu_load": ("rr_load", 0.0),
+        "crew_keys": ("keys", []),  # [["896 s", "V16N68E"], ...]: DSKY keys typed at s after P63 keying
+    },
 }
+#: the flight computers a scenario may select (``computer = ...``): the R-695 reconstruction or a flown rope
+COMPUTERS = ("r695", "luminary099", "luminary116", "luminary210")
+RR_CDU_PPS_APOLLO11 = 6400.0  # pulses/s per RR CDU (sim/agc_loop.py says where the number comes from)
 
 #: targets keys that may be absent whatever the target set (the full reference quartic)
 OPTIONAL_TARGETS = ("braking_JTG", "braking_STG", "approach_JTG", "approach_STG")
 
-TOP_KEYS = {"name", "description", "constants", "constants_override", "pad", *SCHEMA}
+TOP_KEYS = {"name", "description", "constants", "computer", "constants_override", "pad", *SCHEMA}
 
 # [pad]: erasable-load words in the pad's own form (as ground/padload.py writes them). Each is (kind,
 # where it goes): "K.FIELD" an onboard constant, "v.section.key" a scenario value, "info" recorded only
@@ -223,6 +234,7 @@ class Scenario:
     values: dict
     source: str = "<built-in>"
     raw: dict = field(default_factory=dict, repr=False)
+    computer: str = "r695"  # the flight computer: COMPUTERS
 
     def __getitem__(self, dotted: str):
         sec, key = dotted.split(".", 1)
@@ -329,6 +341,29 @@ def _convert(section: str, key: str, value, kind: str):
         return out
     if kind == "trigger":
         return None if value is None else _trigger(name, value)
+    if kind == "rr_load":
+        if isinstance(value, bool):
+            return RR_CDU_PPS_APOLLO11 if value else 0.0
+        if isinstance(value, (int, float)) and math.isfinite(value) and 0.0 <= value <= 20000.0:
+            return float(value)
+        raise InputError(f"{name}: {value!r} is not a load; allowed: true (6400 pulses/s per CDU), false, "
+                         "or pulses per second per CDU from 0 to 20000")
+    if kind == "keys":
+        if not isinstance(value, list):
+            raise InputError(f"{name}: {value!r} is not a list of [time, keys] pairs")
+        from ..agc.dsky import parse_keys
+
+        out = []
+        for i, pair in enumerate(value):
+            if not isinstance(pair, list) or len(pair) != 2 or not isinstance(pair[1], str):
+                raise InputError(f"{name}[{i}]: {pair!r} is not a [time, keys] pair such as ['896 s', 'V16N68E']")
+            t = _quantity(f"{name}[{i}][0]", pair[0], "time")
+            try:
+                parse_keys(pair[1])
+            except ValueError as e:
+                raise InputError(f"{name}[{i}][1]: {pair[1]!r} is not a DSKY key string ({e})") from None
+            out.append((t, pair[1]))
+        return out
     if kind == "actions":
         if not isinstance(value, list):
             raise InputError(f"{name}: {value!r} is not a list of tables")
@@ -368,6 +403,9 @@ def build_scenario(raw: dict, source: str = "<dict>") -> Scenario:
     cname = raw.get("constants", "r695")
     if cname not in CONSTANT_SETS:
         raise InputError(f"constants: {cname!r} is not a constant set; allowed: {', '.join(CONSTANT_SETS)}")
+    computer = raw.get("computer", "r695")
+    if computer not in COMPUTERS:
+        raise InputError(f"computer: {computer!r} is not a flight computer; allowed: {', '.join(COMPUTERS)}")
     over = raw.get("constants_override", {})
     if not isinstance(over, dict):
         raise InputError(f"constants_override: {over!r} is not a table")
@@ -407,7 +445,7 @@ def build_scenario(raw: dict, source: str = "<dict>") -> Scenario:
     _fill_targets(values)
     _check_physics(values, K)
     return Scenario(name=str(name), description=str(raw.get("description", "")), constants_name=cname,
-                    K=K, values=values, source=source, raw=raw)
+                    K=K, values=values, source=source, raw=raw, computer=computer)
 
 
 def _pad_time(name: str, value) -> float:
