@@ -15,6 +15,7 @@ KALCMANU) at most ``ATT_RATE`` per axis, and the jets (channels 5, 6) only give 
 
 from __future__ import annotations
 
+import bisect
 import math
 import os
 from pathlib import Path
@@ -55,7 +56,8 @@ def body_x_in_sm(cx: float, cy: float, cz: float) -> np.ndarray:
 
 
 def fly_luminary(sc, rope, padload, t_max: float = 1000.0, dt: float = 0.02, hist_dt: float = 1.0,
-                 dt_coast: float = 0.1, rr_cdu_pps: float = 0.0, crew_keys=(), record_dt: float = 0.0):
+                 dt_coast: float = 0.1, rr_cdu_pps: float = 0.0, crew_keys=(), record_dt: float = 0.0,
+                 landing_radar: bool = False, v57_at_data_good: bool = False):
     """Fly ``sc`` with Luminary from P63 keying until touchdown (altitude above the site radius
     below zero), ``t_max`` or the computer's crash. ``dt``: the step while the engine or a jet
     burns; ``dt_coast``: the coast's (truth on the exact Kepler orbit, no PIPA counts). Returns a
@@ -67,7 +69,8 @@ def fly_luminary(sc, rope, padload, t_max: float = 1000.0, dt: float = 0.02, his
     ``record_dt`` > 0 also ``record`` (:class:`Recorder`: the rows of the Result's history every
     ``record_dt``, the guidance passes, the downlink)."""
     f = LuminaryFlight(sc, rope, padload, dt=dt, hist_dt=hist_dt, dt_coast=dt_coast, rr_cdu_pps=rr_cdu_pps,
-                       crew_keys=crew_keys, record_dt=record_dt)
+                       crew_keys=crew_keys, record_dt=record_dt, landing_radar=landing_radar,
+                       v57_at_data_good=v57_at_data_good)
     f.key_p63()
     while f.t < t_max and not f.landed:
         f.step()
@@ -80,7 +83,8 @@ class LuminaryFlight:
     (= the landing REFSMMAT's stable-member axes), times in s after P63 keying."""
 
     def __init__(self, sc, rope, padload, dt: float = 0.02, hist_dt: float = 1.0, dt_coast: float = 0.1,
-                 rr_cdu_pps: float = 0.0, crew_keys=(), record_dt: float = 0.0):
+                 rr_cdu_pps: float = 0.0, crew_keys=(), record_dt: float = 0.0, landing_radar: bool = False,
+                 v57_at_data_good: bool = False):
         from .agc_setup import p63_computer
         from .run import initial_state, plant_params
 
@@ -104,6 +108,9 @@ class LuminaryFlight:
         self.t_contact, self.engine_stop = -1.0, False
         self.xb = np.array([1.0, 0.0, 0.0])
         self.rec = Recorder(self, record_dt) if record_dt > 0.0 else None
+        self.t_ign = None
+        self.radar = LandingRadar(self) if landing_radar else None
+        self.v57_at_data_good = v57_at_data_good
 
     # -- the crew's keys and the DSKY ---------------------------------------------------------------
     def press(self, key: str) -> None:
@@ -140,9 +147,16 @@ class LuminaryFlight:
         h = c.time - self.t_agc              # the AGC time this step took: the truth's step
         self.t_agc = c.time
         self.k += 1
-        _radar_step(c, st)
+        _radar_step(c, st, self.radar, t)
         _crew_and_load_step(c, st, t, h)
-        _antenna_step(c, st, t, self.events)
+        if self.radar is None:
+            _antenna_step(c, st, t, self.events)
+        else:
+            self.radar.antenna(c, t, h, self.events)
+            if self.v57_at_data_good and (self.radar.alt_good or self.radar.vel_good):
+                self.v57_at_data_good = False      # the crew's V57 once the radar's data are good
+                bisect.insort(st.keys, (t, "V57E"))
+                self.events.append((t, "v57_lr_permit"))
         xb = self.xb = _attitude_step(c, h)
         # -- engine: THRUST pulses into the DECA, the engine-on discrete; the crew's engine stop ---
         pulses = c.take_pulses().get(THRUST, 0)
@@ -205,6 +219,7 @@ class LuminaryFlight:
         if on and "ignition" not in seen:
             seen.add("ignition")
             ev.append((t, "ignition"))
+            self.t_ign = t
         if "ignition" in seen and "throttle_up" not in seen and self.N > 1000.0:
             seen.add("throttle_up")
             ev.append((t, "throttle_up"))
@@ -272,7 +287,7 @@ class Recorder:
         self.f, self.dt, self.next = flight, record_dt, 0.0
         self.truth, self.words, self.passes, self.pass_words = [], [], [], []
         self.downlink, self.n_down = [], 0
-        self.alarms, self.restarts = [], 0
+        self.alarms, self.restarts, self.lr_good = [], 0, []
         self.last_pip = -1
 
     def step(self, t: float) -> None:
@@ -291,6 +306,7 @@ class Recorder:
         c = self.f.c
         self.truth.append(self._truth(t))
         self.words.append(c.E[_ONB_IDX].astype(np.int64))
+        self.lr_good.append(self.f.radar is not None and self.f.radar.alt_good)
         for a in c.alarms():
             if a not in {x[0] for x in self.alarms}:
                 self.alarms.append((a, t))
@@ -311,17 +327,127 @@ def _prog(c) -> int:
     return 0 if w >= 0o40000 else w
 
 
-def _radar_step(c, st) -> None:
-    """The landing radar: answer each raising of the activity bit 80 ms later (RNRAD, RADARUPT)."""
+def _radar_step(c, st, radar=None, t: float = 0.0) -> None:
+    """The landing radar: answer each raising of the activity bit 80 ms later (RNRAD, RADARUPT);
+    with ``radar`` (:class:`LandingRadar`) the word is the measurement the select bits ask for."""
     st.act = bool(c.C[0o13] & RADAR_ACTIVITY)
     if st.act and not st.was_act:
         st.pend = c.time + RADAR_DELAY_S
     st.was_act = st.act
     if st.pend >= 0 and c.time >= st.pend:
-        c.E[RNRAD] = 0
+        c.E[RNRAD] = radar.read(c, t) if radar is not None else 0
         c.C[0o13] &= ~RADAR_ACTIVITY
         c.interrupt(cpu.RADARUPT)
         st.pend, st.was_act = -1.0, False
+
+
+def body_matrix(cx: float, cy: float, cz: float) -> np.ndarray:
+    """The platform-to-body matrix (rows: the body axes in stable-member axes) of the gimbal angles
+    outer X, inner Y, middle Z: Rx(X) Rz(Z) Ry(Y), the inverse of lgc.attitude.gimbal_angles."""
+    c1, s1 = math.cos(cx), math.sin(cx)
+    c2, s2 = math.cos(cy), math.sin(cy)
+    c3, s3 = math.cos(cz), math.sin(cz)
+    rx = np.array([[1.0, 0.0, 0.0], [0.0, c1, s1], [0.0, -s1, c1]])
+    rz = np.array([[c3, s3, 0.0], [-s3, c3, 0.0], [0.0, 0.0, 1.0]])
+    ry = np.array([[c2, 0.0, -s2], [0.0, 1.0, 0.0], [s2, 0.0, c2]])
+    return rx @ rz @ ry
+
+
+LR_SELECT = 0o7          # channel 13 bits 1-3 (RADAR C, B, A): 4, 5, 6 = LR VX, VY, VZ; 7 = LR range (P20-P25
+                         # INITREAD's OCT 14, 15, 16, 17 with the activity bit 10)
+CH33_LR_RANGE_GOOD, CH33_LR_VEL_GOOD, CH33_LR_LOW_SCALE = 0o20, 0o200, 0o400   # bits 5, 8, 9 (inverted)
+
+
+class LandingRadar:
+    """world/radar.py's landing radar read as Luminary reads it: the select bits of channel 13 pick
+    the quantity (VX, VY, VZ counts of the antenna axes, 12288 = zero [L099 LVELBIAS]; the range in
+    1.079 ft low-scale or 5x high-scale counts), the word goes into RNRAD (shifted in: the caller
+    raises RADARUPT), the data-good and low-scale discretes of channel 33 (inverted: 0 = present)
+    follow the trackers (in the window for the acquisition delay); the antenna (world.radar's drive,
+    position 1 -> 2 on channel 12 bit 13) sets the position discretes of channel 33 (bit 6 low in
+    position 1, bit 7 low in position 2)."""
+
+    def __init__(self, flight):
+        from ..lr_geometry import antenna_to_body, beams_antenna
+        from ..world.radar import LAMBDA_BEAM, N_ANT, XI, antenna_init
+        from .run import radar_params, terrain_arrays
+
+        sc = flight.sc
+        self.f = flight
+        self.RDR = radar_params(sc)
+        self.ANT = np.zeros(N_ANT)
+        antenna_init(self.ANT, self.RDR)
+        self.M = antenna_to_body(self.RDR.ALPHA1, self.RDR.BETA1)
+        self.B = beams_antenna(LAMBDA_BEAM, XI)
+        self.XS, self.HS = terrain_arrays(sc)
+        self.DROP = np.array(sc.values["radar"]["dropouts"], dtype=float).reshape(-1, 2)
+        self.enabled = bool(sc.values["radar"]["enabled"])
+        n = np.cross(flight.R, flight.V)
+        self.NORB = tuple(n / np.linalg.norm(n))
+        np.random.seed(int(sc.values["sim"]["seed"]))
+        self.alt_good = self.vel_good = False
+        self.t_alt_good = self.t_vel_good = -1.0
+        self.commanded = False
+
+    def antenna(self, c, t: float, h: float, events) -> None:
+        from ..world.radar import ANT_POS2, ANT_SLEWING, antenna_command_position2, antenna_drive
+
+        if not self.commanded and c.channel(0o12) & LR_POS2_CMD:
+            self.commanded = True
+            antenna_command_position2(self.ANT, self.RDR)
+            c.C[0o33] |= LR_POS1                      # leaving position 1
+            events.append((t, "antenna_command_position_2"))
+        if self.ANT[ANT_SLEWING] > 0.5:
+            antenna_drive(self.ANT, self.M, self.RDR, h, t)
+            if self.ANT[ANT_POS2] > 0.5:
+                c.C[0o33] &= ~LR_POS2
+                events.append((t, "antenna_position_2"))
+
+    def read(self, c, t: float) -> int:
+        """The word for the read under way (select bits of channel 13); updates channel 33."""
+        from ..world.moon import OMEGA_MOON, site_now
+        from ..world.radar import (
+            ANT_T_ALT_IN,
+            ANT_T_VEL_IN,
+            acquired,
+            antenna_usable,
+            sample_altimeter,
+            sample_velocity,
+        )
+        from .run import initial_state
+
+        sel = int(c.C[0o13]) & LR_SELECT
+        f = self.f
+        if not self.enabled or sel < 4:
+            return 0
+        t_ign = f.t_ign if f.t_ign is not None else 1e9
+        usable = antenna_usable(self.ANT, self.RDR, t, t - t_ign, self.DROP)
+        C = body_matrix(*(_cdu_angle(c.E[CDUX + i]) for i in range(3)))
+        R, V = f.R, f.V
+        if sel == 7:
+            _, _, S, TLAND = initial_state(f.sc) if not hasattr(self, "_S") else (0, 0, self._S, self._TL)
+            self._S, self._TL = S, TLAND
+            Sn = np.array(site_now(tuple(S), t, TLAND, OMEGA_MOON))
+            cnt, low, inwin, _ = sample_altimeter(R, C, self.M, self.B, Sn, self.NORB, self.XS, self.HS,
+                                                  f.P.R_SITE, usable, self.RDR)
+            t_in, good = acquired(inwin, self.ANT[ANT_T_ALT_IN], t, self.RDR.ACQ)
+            self.ANT[ANT_T_ALT_IN] = t_in
+            c.C[0o33] = (c.C[0o33] | CH33_LR_RANGE_GOOD | CH33_LR_LOW_SCALE) \
+                & ~((CH33_LR_RANGE_GOOD if good else 0) | (CH33_LR_LOW_SCALE if low else 0))
+            if good and not self.alt_good:
+                self.alt_good = True
+                f.events.append((t, "lr_altitude_data_good"))
+            return int(cnt) & 0o77777 if good else 0
+        alt = float(np.linalg.norm(R)) - f.P.R_SITE
+        vrel = V - np.cross([0.0, OMEGA_MOON, 0.0], R)
+        cnts, inwin = sample_velocity(vrel, C, self.M, self.B, alt, usable, self.RDR)
+        t_in, good = acquired(inwin, self.ANT[ANT_T_VEL_IN], t, self.RDR.ACQ)
+        self.ANT[ANT_T_VEL_IN] = t_in
+        c.C[0o33] = (c.C[0o33] | CH33_LR_VEL_GOOD) & ~(CH33_LR_VEL_GOOD if good else 0)
+        if good and not self.vel_good:
+            self.vel_good = True
+            f.events.append((t, "lr_velocity_data_good"))
+        return int(cnts[sel - 4]) & 0o77777 if good else 0
 
 
 def _crew_and_load_step(c, st, t, h) -> None:
@@ -463,9 +589,10 @@ def fly_agc(sc, rope=None, padload=None, t_max: float | None = None):
         rope, padload = rope or r, padload or p
     a = sc.values["agc"]
     T_MAX = sc.values["sim"]["max_flight_time"] + sc.values["orbit"]["keyed_before_ignition"]
+    permit = sc.values["navigation"]["lr_permitted"]
     out = fly_luminary(sc, rope, padload, t_max=T_MAX if t_max is None else t_max, hist_dt=1e9,
                        rr_cdu_pps=a["rr_cdu_load"], crew_keys=tuple(a["crew_keys"]),
-                       record_dt=sc.values["sim"]["history_interval"])
+                       record_dt=sc.values["sim"]["history_interval"], landing_radar=True, v57_at_data_good=permit)
     out["rope"], out["padload"] = str(rope), str(padload)
     return agc_result(sc, out)
 
@@ -480,13 +607,15 @@ def _dp(W, name, i=0, scale=0):
     return (hi * 2.0 ** 14 + lo) * 2.0 ** (scale - 28)
 
 
-def onboard_values(W, clock0: float, pulse_n: float) -> dict:
+def onboard_values(W, clock0: float, pulse_n: float, M=None) -> dict:
     """The onboard quantities of recorded rows (raw words of :data:`ONBOARD`), SI. Scalings:
     RN B29 m, VN B7 m/cs, MASS B16 kg, HCALC/HMEAS/DELTAH B24 m, TTF/8 B14 cs (so TTF = 8 x),
     /AFC/ B-4 m/cs^2, PIPTIME B28 cs (the listing's comments, and checked against the truth of a flight:
     |RN| against |R| to 1e-4, VN, MASS against the mass); FC (THROTTLE's force command) in
     units of 2^14 DECA pulses (RECONSTRUCTED: read off the flight, within 1 % of the thrust in P65);
-    LOOKANGL whole degrees (LUNAR_LANDING_GUIDANCE_EQUATIONS: ARCSIN x 180DEGS); UNFC/2 not unitised."""
+    LOOKANGL whole degrees (LUNAR_LANDING_GUIDANCE_EQUATIONS: ARCSIN x 180DEGS); UNFC/2 not unitised,
+    in stable-member axes. RN, VN are in the basic reference coordinates: with ``M`` (REFSMMAT) they are
+    turned into stable-member axes (= the scenario's platform frame)."""
     from ..agc.descent import _signed
 
     W = np.asarray(W).reshape(-1, len(_ONB_IDX))
@@ -497,6 +626,8 @@ def onboard_values(W, clock0: float, pulse_n: float) -> dict:
          "DELTAH": _dp(W, "DELTAH", 0, 24), "TTF": _dp(W, "TTF/8", 0, 14) * 8.0 / 100.0,
          "AFC": _dp(W, "/AFC/", 0, -4) * 1e4, "FC": _dp(W, "FC", 0, 14) * pulse_n,
          "LOOKANGL": np.array([_signed(w) for w in W[:, _ONB_OFF["LOOKANGL"]]], float)}
+    if M is not None:
+        v["RN"], v["VN"] = v["RN"] @ np.asarray(M).T, v["VN"] @ np.asarray(M).T
     u = np.stack([_dp(W, "UNFC/2", i, 0) for i in range(3)], 1)
     n = np.linalg.norm(u, axis=1)
     v["UNFC"] = np.where(n[:, None] > 0, u / np.where(n > 0, n, 1.0)[:, None], np.nan)
@@ -514,14 +645,14 @@ def _downlink_text(rec) -> dict:
 
 def agc_history(sc, out, t_ign: float, t_up: float) -> dict:
     """History columns (sim/outputs.py HISTORY) of an AGC flight's recorded rows."""
-    from ..units import F_RATED
+    from ..units import F_RATED, MU_MOON
     from ..world.moon import OMEGA_MOON, site_now, truth_obs
     from .outputs import HISTORY_INT, HISTORY_NAMES
     from .run import initial_state, plant_params, terrain_arrays
 
     rec, info = out["record"], out["info"]
     T = np.array(rec.truth, float).reshape(-1, 15)
-    ob = onboard_values(np.array(rec.words), info["clock0"], sc.K.PULSE)
+    ob = onboard_values(np.array(rec.words), info["clock0"], sc.K.PULSE, info["REFSMMAT"])
     R0, V0, S, TLAND = initial_state(sc)
     P = plant_params(sc)
     xs, hs = terrain_arrays(sc)
@@ -541,13 +672,20 @@ def agc_history(sc, out, t_ign: float, t_up: float) -> dict:
         u = R / np.linalg.norm(R)
         H["altitude_above_site_radius_m"][i] = np.linalg.norm(R) - P.R_SITE
         H["pitch_deg"][i] = math.degrees(math.acos(max(-1.0, min(1.0, float(T[i, 11:14] @ u)))))
-        # the navigated state at PIPTIME carried to t along VN (at most one 2 s SERVICER period)
+        # navigated minus true state at PIPTIME (the navigated state's time): the truth of this row carried
+        # back by dt <= one 2 s SERVICER period with its own acceleration (thrust along XB, gravity)
         if not np.linalg.norm(ob["RN"][i]) > 0.0:      # before the SERVICER's first pass: no navigated state
             continue
-        Rn = ob["RN"][i] + ob["VN"][i] * (t - ob["PIPTIME"][i])
+        dt = t - ob["PIPTIME"][i]
+        acc = T[i, 9] / T[i, 7] * T[i, 11:14] - MU_MOON * R / np.linalg.norm(R) ** 3
+        R = R - V * dt + 0.5 * acc * dt * dt
+        V = V - acc * dt
+        u = R / np.linalg.norm(R)
+        Rn = ob["RN"][i]
         un = Rn / np.linalg.norm(Rn)
         vrel_n, vrel = ob["VN"][i] - np.cross(W, Rn), V - np.cross(W, R)
-        H["nav_altitude_m"][i] = np.linalg.norm(Rn) - P.R_SITE
+        H["nav_alt_err_m"][i] = (np.linalg.norm(Rn) - np.linalg.norm(R))
+        H["nav_altitude_m"][i] = np.linalg.norm(Rn) + ob["VN"][i] @ un * dt - P.R_SITE   # carried to t
         H["nav_alt_rate_err_mps"][i] = float(vrel_n @ un) - float(vrel @ u)
         H["nav_hvel_err_mps"][i] = float(np.linalg.norm((vrel_n - (vrel_n @ un) * un) - (vrel - (vrel @ u) * u)))
     prog = T[:, 14]
@@ -559,11 +697,16 @@ def agc_history(sc, out, t_ign: float, t_up: float) -> dict:
     H["lpd_deg"] = np.where(prog == 64, ob["LOOKANGL"], np.nan)
     H["T_s"] = np.where(powered & ((prog == 63) | (prog == 64)), ob["TTF"], np.nan)
     H["mass_kg"], H["propellant_kg"], H["mass_est_kg"] = T[:, 7], T[:, 8], ob["MASS"]
-    H["nav_alt_err_m"] = H["nav_altitude_m"] - H["altitude_above_site_radius_m"]
     H["throttle_policy"] = np.zeros(n)          # R-695's THROT policies have no Luminary counterpart
-    good = out.get("lr_good", np.zeros(n, bool))
+    # Delta-H (N68 R3) from the first value R12 forms after the radar's data are good (before: its old word);
+    # the LR altitude as the program forms it, HCALC + DELTAH (RECONSTRUCTED: DELTAH read as metres B24)
+    good = np.array(rec.lr_good, bool)
+    if good.any():
+        i0 = int(np.argmax(good))
+        changed = good & (ob["DELTAH"] != ob["DELTAH"][i0])
+        good = good & (np.arange(n) >= (int(np.argmax(changed)) if changed.any() else n))
     H["lr_delta_h_m"] = np.where(good, ob["DELTAH"], np.nan)
-    H["lr_altitude_m"] = np.where(good, ob["HMEAS"], np.nan)
+    H["lr_altitude_m"] = np.where(good, ob["HCALC"] + ob["DELTAH"], np.nan)
     for nm in HISTORY_INT:
         H[nm] = np.nan_to_num(H[nm], nan=0.0).astype(np.int64)
     return H
@@ -649,7 +792,7 @@ def agc_passes(sc, out, t_ign: float) -> dict:
     if not rec.passes:
         return {}
     T = np.array(rec.passes, float)
-    ob = onboard_values(np.array(rec.pass_words), out["info"]["clock0"], sc.K.PULSE)
+    ob = onboard_values(np.array(rec.pass_words), out["info"]["clock0"], sc.K.PULSE, out["info"]["REFSMMAT"])
     keep = T[:, 0] >= t_ign
     cols = {"t": T[:, 0] - t_ign, "prog": T[:, 14], "T_s": ob["TTF"], "afc_mps2": ob["AFC"],
             "unfc_x": ob["UNFC"][:, 0], "unfc_y": ob["UNFC"][:, 1], "unfc_z": ob["UNFC"][:, 2],
