@@ -559,3 +559,33 @@ def agc_files(scenario: Scenario) -> tuple[Path, Path]:
     if scenario.computer == "r695":
         raise InputError("computer: 'r695' flies no rope; choose luminary099, luminary116 or luminary210")
     return _files(scenario)
+
+
+def compare_computers(scenario: Scenario | str = "apollo11", computer: str | None = None, overrides=None) -> dict:
+    """Fly one scenario with the R-695 computer and with a flown rope (``computer``, default the scenario's
+    own when it names one, else ``luminary099``) and compare them (:func:`apollo_descent.sim.agc_compare.compare`)."""
+    from .sim.agc_compare import compare
+
+    sc = load_scenario(scenario, overrides) if isinstance(scenario, str) else scenario
+    flown = computer or (sc.computer if sc.computer != "r695" else "luminary099")
+    raw = dict(sc.raw)
+    sc_r = build_scenario({**raw, "computer": "r695"}, sc.source)
+    sc_a = build_scenario({**raw, "computer": flown}, sc.source)
+    agc_files(sc_a)                         # a missing rope: one line before any flight
+    from .sim.agc_loop import fly_agc
+    from .sim.run import fly_scenario
+
+    out = compare(fly_scenario(sc_r), fly_agc(sc_a))
+    return out
+
+
+def compare_computers_text(comparison: dict) -> str:
+    from .sim.agc_compare import compare_text
+
+    return compare_text(comparison)
+
+
+def compare_computers_plots(comparison: dict, outdir) -> list[Path]:
+    from .sim.agc_compare import compare_plots
+
+    return compare_plots(comparison, outdir)

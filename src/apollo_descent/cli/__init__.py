@@ -29,7 +29,7 @@ from .fly import constant_set_name as _constant_set_name
 
 #: the command modules, in the order of the help (each: NAMES, add_parser, run)
 COMMANDS = ("fly", "montecarlo", "report", "radar", "study", "optimal", "replay", "target", "new_scenario", "dsky",
-            "padload", "record")
+            "padload", "record", "compare_computers")
 #: command modules registered only when present
 OPTIONAL_COMMANDS = ()
 

@@ -99,7 +99,8 @@ def add_parser(commands, parser_class=None):
                      help="the flight computer: r695 (the R-695 reconstruction, default) or a flown rope in the "
                           "emulated AGC: luminary099, luminary116, luminary210 (overrides the scenario's computer)")
     fly.add_argument("--rope", metavar="FILE",
-                     help="with a flown computer: the .binsource rope (default ../shared/rope/ or $APOLLO_DESCENT_ROPES)")
+                     help="with a flown computer: the .binsource rope (default ../shared/rope/ or "
+                          "$APOLLO_DESCENT_ROPES)")
     fly.add_argument("--padload", metavar="FILE",
                      help="with a flown computer: the LMPAD pad-load file (default the mission's, in the rope "
                           "folder's padloads/)")

@@ -1,0 +1,184 @@
+"""The two flight computers on one scenario (issue 17): the R-695 reconstruction (lgc/) and a flown
+rope in the emulated AGC (sim/agc_loop.py), event by event and SERVICER pass by pass.
+
+Per-pass rows are taken at the AGC's passes (PIPTIME, every 2 s from ignition) with the R-695 flight's
+history (0.2 s rows) interpolated to the same time from ignition: time to go (T), the thrust-acceleration
+command (R-695: GTC x rated thrust / mass estimate; Luminary: /AFC/), the thrust command in % (R-695 GTC;
+Luminary FC), the thrust axis's angle from the local vertical (truth of each flight), the LPD angle, the
+navigated altitude.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ..units import F_RATED
+
+#: the per-pass quantities compared: (key, label, unit)
+PASS_QUANTITIES = (
+    ("T_s", "time to go T", "s"),
+    ("afc_mps2", "thrust-acceleration command", "m/s^2"),
+    ("thrust_cmd_pct", "thrust command", "%"),
+    ("pitch_deg", "thrust axis from vertical", "deg"),
+    ("lpd_deg", "LPD angle (P64)", "deg"),
+    ("nav_altitude_m", "navigated altitude", "m"),
+)
+EVENT_ORDER = ("ullage", "ignition", "throttle_up", "lr_altitude_data_good", "v57_lr_permit",
+               "lr_velocity_data_good", "throttle_recovery", "p64", "antenna_position_2", "p65", "p66",
+               "low_level", "contact_light", "touchdown")
+
+
+def _events(r) -> dict:
+    out = {}
+    for e in r.events:
+        out.setdefault(e["name"], e["t"])
+    return out
+
+
+def _ignition_after_keying(r) -> float:
+    for e in r.events:
+        if e["name"] == "p63_keyed":
+            return -float(e["t"])
+    return math.nan
+
+
+def _touchdown(r) -> dict:
+    td = r.touchdown
+    return {"t": _events(r).get("touchdown", math.nan), "mass_kg": r.info.get("mass_final_kg", math.nan),
+            "vertical_velocity_mps": td["vertical_velocity_mps"],
+            "horizontal_velocity_mps": td["horizontal_velocity_mps"],
+            "miss_distance_m": td["miss_distance_m"], "propellant_remaining_kg": td["propellant_remaining_kg"]}
+
+
+def _f(x) -> float | None:
+    try:
+        x = float(x)
+    except (TypeError, ValueError):
+        return None
+    return x if math.isfinite(x) else None
+
+
+def pass_rows(r695, agc) -> dict:
+    """Per-pass values of both flights at the AGC's pass times (t from ignition): dict of lists."""
+    g = agc.info.get("guidance_passes_agc") or {}
+    if not g:
+        return {}
+    t = np.array(g["t"])
+    ha, hr = agc.history(), r695.history()
+
+    def interp(h, col):
+        x, y = h["t"].to_numpy(float), h[col].to_numpy(float)
+        ok = np.isfinite(y)
+        if ok.sum() < 2:
+            return np.full(t.shape, np.nan)
+        v = np.interp(t, x[ok], y[ok], left=np.nan, right=np.nan)
+        # no value where the column is undefined (NaN) at the nearest row
+        near = np.clip(np.searchsorted(x, t), 0, len(x) - 1)
+        return np.where(np.isfinite(y[near]), v, np.nan)
+
+    out = {"t": t}
+    afc_r = interp(hr, "thrust_cmd_pct") / 100.0 * F_RATED / interp(hr, "mass_est_kg")
+    out["r695"] = {"T_s": interp(hr, "T_s"), "afc_mps2": afc_r, "thrust_cmd_pct": interp(hr, "thrust_cmd_pct"),
+                   "pitch_deg": interp(hr, "pitch_deg"), "lpd_deg": interp(hr, "lpd_deg"),
+                   "nav_altitude_m": interp(hr, "nav_altitude_m")}
+    prog = np.array(g["prog"])
+    out["agc"] = {"T_s": np.where((prog == 63) | (prog == 64), g["T_s"], np.nan), "afc_mps2": np.array(g["afc_mps2"]),
+                  "thrust_cmd_pct": np.array(g["fc_pct"]), "pitch_deg": interp(ha, "pitch_deg"),
+                  "lpd_deg": np.where(prog == 64, g["lpd_deg"], np.nan), "nav_altitude_m": interp(ha, "nav_altitude_m")}
+    return out
+
+
+def compare(r695, agc) -> dict:
+    """The comparison table of two Results of one scenario: ignition time after P63 keying, event times
+    (s from ignition), touchdown, per-pass statistics of the differences (AGC minus R-695: mean, RMS,
+    largest) in each phase, and the per-pass rows."""
+    ea, er = _events(agc), _events(r695)
+    names = [n for n in EVENT_ORDER if n in ea or n in er]
+    events = [{"name": n, "r695": _f(er.get(n)), "agc": _f(ea.get(n)),
+               "difference": _f(ea.get(n, math.nan) - er.get(n, math.nan))} for n in names]
+    tda, tdr = _touchdown(agc), _touchdown(r695)
+    touchdown = [{"name": k, "r695": _f(tdr[k]), "agc": _f(tda[k]), "difference": _f(tda[k] - tdr[k])} for k in tda]
+    rows = pass_rows(r695, agc)
+    stats = []
+    if rows:
+        t = rows["t"]
+        bounds = {"P63": (0.0, er.get("p64", math.inf)), "P64": (er.get("p64", math.inf), er.get("p65", math.inf))}
+        for key, label, unit in PASS_QUANTITIES:
+            d = rows["agc"][key] - rows["r695"][key]
+            for phase, (a, b) in bounds.items():
+                m = np.isfinite(d) & (t >= a) & (t < min(b, ea.get("p64" if phase == "P63" else "p65", math.inf)))
+                if m.sum() == 0:
+                    continue
+                dd = d[m]
+                stats.append({"quantity": key, "label": label, "unit": unit, "phase": phase, "passes": int(m.sum()),
+                              "mean": float(dd.mean()), "rms": float(np.sqrt((dd ** 2).mean())),
+                              "largest": float(dd[np.argmax(np.abs(dd))])})
+    return {"scenario": agc.scenario, "computer": agc.info.get("computer"),
+            "ignition_after_keying_s": {"r695": _f(_ignition_after_keying(r695)),
+                                        "agc": _f(_ignition_after_keying(agc))},
+            "events": events, "touchdown": touchdown, "passes": stats,
+            "alarms": {"r695": [a["code"] for a in r695.alarms], "agc": [a["code"] for a in agc.alarms]},
+            "per_pass": {"t": [float(x) for x in rows.get("t", [])],
+                         **{f"{who}.{k}": [_f(x) for x in v] for who in ("r695", "agc")
+                            for k, v in rows.get(who, {}).items()}}}
+
+
+def compare_text(cmp: dict) -> str:
+    """The comparison as text tables."""
+    def f(x, d=1):
+        return "n/a" if x is None else f"{x:.{d}f}"
+
+    lines = [f"scenario {cmp['scenario']}: R-695 reconstruction vs {cmp['computer']} (emulated AGC)", "",
+             "ignition (s after P63 keying): R-695 " + f(cmp["ignition_after_keying_s"]["r695"], 2) + ", "
+             + str(cmp["computer"]) + " " + f(cmp["ignition_after_keying_s"]["agc"], 2), "",
+             f"{'event (s from ignition)':28s} {'R-695':>9s} {'flown':>9s} {'diff':>8s}"]
+    for e in cmp["events"]:
+        lines.append(f"{e['name']:28s} {f(e['r695']):>9s} {f(e['agc']):>9s} {f(e['difference']):>8s}")
+    lines += ["", f"{'touchdown':28s} {'R-695':>9s} {'flown':>9s} {'diff':>8s}"]
+    for e in cmp["touchdown"]:
+        lines.append(f"{e['name']:28s} {f(e['r695'], 2):>9s} {f(e['agc'], 2):>9s} {f(e['difference'], 2):>8s}")
+    if cmp["passes"]:
+        lines += ["", f"{'per pass, flown - R-695':36s} {'phase':>5s} {'passes':>6s} {'mean':>9s} {'rms':>9s} "
+                      f"{'largest':>9s}"]
+        for s in cmp["passes"]:
+            lines.append(f"{s['label'] + ' (' + s['unit'] + ')':36s} {s['phase']:>5s} {s['passes']:>6d} "
+                         f"{s['mean']:>9.2f} {s['rms']:>9.2f} {s['largest']:>9.2f}")
+    lines += ["", f"alarms: R-695 {', '.join(cmp['alarms']['r695']) or 'none'}; flown "
+                  f"{', '.join(cmp['alarms']['agc']) or 'none'}"]
+    return "\n".join(lines) + "\n"
+
+
+def compare_plots(cmp: dict, outdir) -> list:
+    """PNG plots of the per-pass values of both computers and their differences (one file)."""
+    from pathlib import Path
+
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    pp = cmp["per_pass"]
+    t = np.array(pp["t"], float)
+    fig, axes = plt.subplots(len(PASS_QUANTITIES), 2, figsize=(12, 2.4 * len(PASS_QUANTITIES)), sharex=True)
+    for i, (key, label, unit) in enumerate(PASS_QUANTITIES):
+        a = np.array([np.nan if x is None else x for x in pp[f"agc.{key}"]], float)
+        r = np.array([np.nan if x is None else x for x in pp[f"r695.{key}"]], float)
+        axes[i, 0].plot(t, r, label="R-695", lw=1.2)
+        axes[i, 0].plot(t, a, label=str(cmp["computer"]), lw=1.0)
+        axes[i, 0].set_ylabel(f"{label}\n({unit})", fontsize=8)
+        axes[i, 1].plot(t, a - r, color="C3", lw=1.0)
+        axes[i, 1].axhline(0.0, color="0.6", lw=0.6)
+        axes[i, 1].set_ylabel(f"flown - R-695 ({unit})", fontsize=8)
+    axes[0, 0].legend(fontsize=8)
+    axes[-1, 0].set_xlabel("s from DPS ignition")
+    axes[-1, 1].set_xlabel("s from DPS ignition")
+    fig.suptitle(f"{cmp['scenario']}: per-pass guidance outputs, R-695 reconstruction vs {cmp['computer']}")
+    fig.tight_layout()
+    out = Path(outdir)
+    out.mkdir(parents=True, exist_ok=True)
+    p = out / "compare_computers.png"
+    fig.savefig(p, dpi=90)
+    plt.close(fig)
+    return [p]
