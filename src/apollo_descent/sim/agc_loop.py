@@ -142,7 +142,10 @@ class LuminaryFlight:
         from ..world.engine import deca_step, engine_step
 
         c, st, P = self.c, self.st, self.P
-        c.run_for(self.dt_coast if self.coasting else self.dt)
+        if st.rr_pps > 0.0:
+            _run_loaded(c, st, self.dt)
+        else:
+            c.run_for(self.dt_coast if self.coasting else self.dt)
         t = self.t = c.clock() - self.clock0
         h = c.time - self.t_agc              # the AGC time this step took: the truth's step
         self.t_agc = c.time
@@ -450,9 +453,17 @@ class LandingRadar:
         return int(cnts[sel - 4]) & 0o77777 if good else 0
 
 
-def _crew_and_load_step(c, st, t, h) -> None:
-    """The RR CDUs' counter load (alternating in sign) and the crew's scripted keys (0.3 s apart)."""
-    if st.rr_pps > 0.0:
+RR_SLICE_S = 0.0025      # the RR CDU increments are delivered every 2.5 ms (30 at 6400/s per CDU)
+
+
+def _run_loaded(c, st, dt: float) -> None:
+    """Run the AGC for ``dt`` with the rendezvous-radar CDUs' spurious increments delivered
+    continuously: in slices of RR_SLICE_S, each slice's increments (alternating in sign, so the
+    counters stay near their value) queued on CDUT and CDUS before it, a memory cycle each
+    (``Computer.count``; the emulator steals them at the slice's start, 30 cycles in 213)."""
+    n_sl = max(1, int(round(dt / RR_SLICE_S)))
+    h = dt / n_sl
+    for _ in range(n_sl):
         st.rr_acc += st.rr_pps * h
         n = int(st.rr_acc)
         if n:
@@ -460,6 +471,11 @@ def _crew_and_load_step(c, st, t, h) -> None:
             st.rr_sign = -st.rr_sign
             c.count(CDUT, st.rr_sign * n)
             c.count(CDUS, st.rr_sign * n)
+        c.run_for(h, chunk_s=h)
+
+
+def _crew_and_load_step(c, st, t, h) -> None:
+    """The crew's scripted keys (0.3 s apart)."""
     while st.keys and t >= st.keys[0][0]:
         st.queue.extend(parse_keys(st.keys.pop(0)[1]))
     if st.queue and t >= st.t_key:
@@ -518,6 +534,20 @@ def relative_to_site(R, V, S_TLAND, t, TLAND):
     return {"vertical_speed": vv, "horizontal_speed": vh, "distance_to_site": dist}
 
 
+THETAD = 0o321           # the desired gimbal angles of R60's maneuver (CPHI, CTHETA, CPSI; ERASABLE_ASSIGNMENTS)
+
+
+def ignition_attitude(c) -> None:
+    """DEVIATION(attitude): the crew's maneuver to the ignition attitude (V50N18, R60) done at once: the
+    CDU counters and the DAP's desired CDUs are set to THETAD, the gimbal angles N18 asks for (with the
+    interim attitude the maneuver itself is not flown; without this the LM burned its first 26 s,
+    before steering starts at throttle-up, pointing up: 2 km high in P63, P64 30 s early)."""
+    for i in range(3):      # written, not counted: 16 000 increments at once would trip the TC trap
+        w = int(c.E[THETAD + i]) & 0o77777
+        c.E[CDUX + i] = w
+        c.E[CDUXD + i] = w
+
+
 def _answer(c, face, t, crew) -> str | None:
     """The crew in the closed loop: as agc.descent.answer_prompt (keys pressed, the loop's time
     running on), once per prompt and at most every 1.5 s. The maneuver to the ignition attitude
@@ -532,6 +562,9 @@ def _answer(c, face, t, crew) -> str | None:
         return None
     if t - crew.get("t", -9.0) < 0.6:
         return None
+    if (face["verb"], face["noun"]) == ("50", "18") and not crew.get("maneuvered"):
+        ignition_attitude(c)
+        crew["maneuvered"] = True
     key = answer_prompt(c, face, press=c.press)
     if key:
         crew.update(last=prompt, t=t)
