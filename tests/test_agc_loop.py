@@ -1,0 +1,216 @@
+"""The flown program as a selectable flight computer (issue 17, sim/agc_loop.py): the scenario's
+``computer`` and ``[agc]`` block, the command line, the decoding of the onboard words, the landing
+radar delivered to the LGC, and the Result of an AGC flight against the R-695 flight's contract.
+
+The ropes are test data in ../shared/rope/ (never in the repository); the flight tests fail, not
+skip, whenever that folder exists.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from apollo_descent import api, cli
+from apollo_descent.agc.descent import dp_words
+from apollo_descent.errors import InputError
+from apollo_descent.sim import agc_loop as A  # noqa: N812
+from apollo_descent.sim.result import EVENT_FIELDS, HISTORY_COLUMNS, TOUCHDOWN_FIELDS
+
+ROPES = (Path(__file__).resolve().parents[1] / ".." / "shared" / "rope").resolve()
+needs_rope = pytest.mark.skipif(not ROPES.is_dir(), reason=f"the flown ropes are not in {ROPES}")
+SUMMARY_KEYS = {"scenario", "outcome", "events", "touchdown", "propellant_used_kg", "alarms"}
+
+
+# -- the scenario block ------------------------------------------------------------------------------
+
+def test_computer_key_selects_the_flight_computer():
+    assert api.load_scenario("apollo11").computer == "r695"
+    sc = api.load_scenario("apollo11", ["computer=luminary116"])
+    assert sc.computer == "luminary116"
+    with pytest.raises(InputError, match=r"computer: 'luminary100' .*allowed: r695, luminary099"):
+        api.load_scenario("apollo11", ["computer=luminary100"])
+
+
+@pytest.mark.parametrize("value, pps", [("true", 6400.0), ("false", 0.0), ("3000", 3000.0)])
+def test_rr_cdu_load_is_a_switch_or_a_rate(value, pps):
+    assert api.load_scenario("apollo11", [f"agc.rr_cdu_load={value}"]).values["agc"]["rr_cdu_load"] == pps
+
+
+@pytest.mark.parametrize("item, fragment", [
+    ("agc.rr_cdu_load=-5", "agc.rr_cdu_load: -5"),
+    ("agc.rr_cdu_load=fast", "agc.rr_cdu_load: 'fast'"),
+    ('agc.crew_keys=[["10 s", "V16Q68E"]]', "agc.crew_keys[0][1]"),
+    ('agc.crew_keys=[["10 kg", "V16N68E"]]', "agc.crew_keys[0][0]"),
+    ("agc.speed=2", "agc.speed: unknown key"),
+])
+def test_bad_agc_values_are_one_line_errors(item, fragment):
+    with pytest.raises(InputError) as e:
+        api.load_scenario("apollo11", [item])
+    assert fragment in str(e.value) and "\n" not in str(e.value)
+
+
+def test_rope_and_padload_paths(tmp_path, monkeypatch):
+    """Given paths win; else $APOLLO_DESCENT_ROPES/<rope> and padloads/<scenario>-lgc-padload.txt."""
+    (tmp_path / "padloads").mkdir()
+    (tmp_path / "Luminary099.binsource").write_text("x")
+    (tmp_path / "padloads" / "apollo11-lgc-padload.txt").write_text("x")
+    monkeypatch.setenv("APOLLO_DESCENT_ROPES", str(tmp_path))
+    sc = api.load_scenario("apollo11", ["computer=luminary099"])
+    pad = tmp_path / "padloads" / "apollo11-lgc-padload.txt"
+    assert A.agc_files(sc) == (tmp_path / "Luminary099.binsource", pad)
+    sc = api.load_scenario("apollo11", ["computer=luminary210"])
+    with pytest.raises(InputError, match="agc.rope: .*Luminary210.binsource.* --rope FILE"):
+        A.agc_files(sc)
+    sc = api.load_scenario("apollo11", api.computer_overrides("luminary099", padload=tmp_path / "none.txt"))
+    with pytest.raises(InputError, match="agc.padload: .*none.txt"):
+        A.agc_files(sc)
+
+
+def _one_line_error(capsys, *argv):
+    status = cli.main(list(argv))
+    out, err = capsys.readouterr()
+    assert status == 2 and out == ""
+    assert err.startswith("apollo-descent: error: ") and err.count("\n") == 1
+    return err
+
+
+def test_cli_computer_options_fail_in_one_line_before_any_flight(capsys, tmp_path):
+    err = _one_line_error(capsys, "fly", "apollo11", "--computer", "luminary099", "--rope", str(tmp_path / "no.bin"))
+    assert "no.bin" in err and "--rope FILE" in err
+    assert "only with a flown computer" in _one_line_error(capsys, "fly", "apollo11", "--rope", "x.binsource")
+    assert "computer: 'agc'" in _one_line_error(capsys, "fly", "apollo11", "--computer", "agc")
+    assert "reference side" in _one_line_error(capsys, "compare-computers", "apollo11", "--computer", "r695")
+
+
+# -- the onboard words -----------------------------------------------------------------------------------
+
+def _words(values: dict) -> np.ndarray:
+    row = np.zeros(len(A._ONB_IDX), dtype=np.int64)
+    for name, (x, scale) in values.items():
+        xs = x if isinstance(x, (list, tuple)) else [x]
+        for i, v in enumerate(xs):
+            o = A._ONB_OFF[name] + 2 * i
+            row[o], row[o + 1] = dp_words(v, scale)
+    return row
+
+
+def test_onboard_words_decode_with_the_listing_scalings():
+    """RN B29 m and VN B7 m/cs in reference axes (turned by REFSMMAT), MASS B16 kg, TTF/8 B14 cs,
+    /AFC/ B-4 m/cs^2, PIPTIME B28 cs of the AGC clock, FC 2^14 pulses."""
+    M = np.array([[0.0, 1.0, 0.0], [0.0, 0.0, 1.0], [1.0, 0.0, 0.0]])
+    row = _words({"RN": ([1.2e6, -3.0e5, 1.1e6], 29), "VN": ([12.0, -3.5, 0.25], 7), "MASS": (15100.0, 16),
+                  "TTF/8": (-58000.0 / 8.0, 14), "/AFC/": (3.1e-4, -4), "PIPTIME": (37000000.0, 28),
+                  "FC": (1000.0 / 2 ** 14, 0)})
+    v = A.onboard_values(row, 369000.0, 12.5, M)
+    assert np.allclose(v["RN"][0], M @ [1.2e6, -3.0e5, 1.1e6], atol=4.0)
+    assert np.allclose(v["VN"][0], M @ [1200.0, -350.0, 25.0], atol=0.01)
+    assert v["MASS"][0] == pytest.approx(15100.0, abs=0.01)
+    assert v["TTF"][0] == pytest.approx(-580.0, abs=0.01)
+    assert v["AFC"][0] == pytest.approx(3.1, abs=1e-4)
+    assert v["PIPTIME"][0] == pytest.approx(370000.0 - 369000.0, abs=0.01)
+    assert v["FC"][0] == pytest.approx(1000.0 * 12.5, rel=1e-6)
+
+
+def test_body_matrix_inverts_the_gimbal_angles():
+    from apollo_descent.lgc.attitude import gimbal_angles
+
+    for ang in ((0.3, -1.2, 0.4), (2.5, 0.7, -0.9), (0.0, 0.0, 0.0)):
+        C = A.body_matrix(*ang)
+        assert np.allclose(C @ C.T, np.eye(3), atol=1e-12)
+        assert np.allclose(gimbal_angles(C), ang, atol=1e-12)
+        assert np.allclose(C[0], A.body_x_in_sm(*ang), atol=1e-12)
+
+
+# -- flights ------------------------------------------------------------------------------------------
+
+@pytest.fixture(scope="module")
+def flown():
+    """Luminary 099 flies apollo11 with a 300 m onboard altitude error (the landing radar must remove
+    it), and the same flight with the radar off."""
+    if not ROPES.is_dir():
+        pytest.skip(f"the flown ropes are not in {ROPES}")
+    err = ["computer=luminary099", "navigation.initial_altitude_error=300 m"]
+    off = api.load_scenario("apollo11", [*err, "radar.enabled=false"])
+    return api.fly(api.load_scenario("apollo11", err)), api.fly(off)
+
+
+@needs_rope
+@pytest.mark.slow
+def test_agc_flight_keeps_the_json_contract_and_lands(flown):
+    r, _ = flown
+    summary = json.loads(json.dumps(r.summary))
+    assert set(summary) == SUMMARY_KEYS
+    assert set(summary["touchdown"]) == set(TOUCHDOWN_FIELDS)
+    assert all(set(e) == set(EVENT_FIELDS) for e in summary["events"])
+    assert summary["scenario"] == "apollo11" and summary["outcome"] == "landed"
+    assert summary["alarms"] == [] and r.info["restarts"] == []
+    names = [e["name"] for e in summary["events"]]
+    for name in ("p63_keyed", "ullage", "ignition", "throttle_up", "throttle_recovery", "p64", "antenna_position_2",
+                 "lr_altitude_data_good", "lr_velocity_data_good", "v57_lr_permit", "p65", "contact_light",
+                 "touchdown"):
+        assert name in names
+    ev = {e["name"]: e["t"] for e in summary["events"]}
+    assert ev["ignition"] == 0.0 and ev["p63_keyed"] == pytest.approx(-585.9, abs=0.2)
+    assert ev["ignition"] < ev["throttle_up"] < ev["p64"] < ev["p65"] < ev["touchdown"]
+    td = summary["touchdown"]
+    assert -3.05 < td["vertical_velocity_mps"] < 0.0 and td["horizontal_velocity_mps"] < 1.22
+    assert td["miss_distance_m"] < 300.0 and td["propellant_remaining_kg"] > 0.0
+
+
+@needs_rope
+@pytest.mark.slow
+def test_agc_history_has_every_column_finite_where_defined(flown):
+    r, _ = flown
+    h = r.history()
+    assert set(h.columns) == set(HISTORY_COLUMNS)
+    powered = h[(h.t > 1.0) & (h.t < h.t.iloc[-1] - 1.0)]
+    for col in ("altitude_m", "altitude_rate_mps", "range_to_site_m", "thrust_pct", "thrust_cmd_pct", "pitch_deg",
+                "mass_kg", "mass_est_kg", "propellant_kg", "nav_alt_err_m", "nav_alt_rate_err_mps",
+                "nav_hvel_err_mps", "nav_altitude_m", "altitude_above_site_radius_m"):
+        assert np.isfinite(powered[col]).all(), col
+    p63, p64 = powered[powered.phase == 63], powered[powered.phase == 64]
+    assert np.isfinite(p63.T_s).all() and (p63.T_s < 0).all()
+    assert np.isfinite(p64.lpd_deg).all() and (p64.lpd_deg.between(10, 80)).all()
+    # mass estimate (MASS) within 3 % of the truth; the thrust command (FC) at the actual thrust in P65
+    assert (abs(powered.mass_est_kg / powered.mass_kg - 1.0) < 0.03).all()
+    p65 = powered[powered.phase == 65]
+    assert np.allclose(p65.thrust_cmd_pct, p65.thrust_pct, atol=2.0)
+    assert r.info["downlink"]["pairs"] > 50 * 0.9 * (h.t.iloc[-1] - h.t.iloc[0])   # every 20 ms
+
+
+@needs_rope
+@pytest.mark.slow
+def test_radar_updates_move_the_navigated_altitude_to_the_truth(flown):
+    """A 300 m onboard altitude error at ignition: with the landing radar (V57 at data good, R12's
+    altitude updates) the navigated altitude converges on the truth; without it the error stays."""
+    on, off = flown
+    for r in (on, off):
+        h = r.history()
+        assert h[(h.t > 5) & (h.t < 60)].nav_alt_err_m.abs().min() > 250.0   # before the radar
+    h = on.history()
+    good = h[np.isfinite(h.lr_delta_h_m)]
+    assert len(good) > 100
+    assert abs(good.lr_delta_h_m.iloc[:20].median()) > 100.0               # Delta-H shows the error first
+    low = h[(h.altitude_m < 500.0) & (h.t > 300)]
+    assert low.nav_alt_err_m.abs().max() < 30.0
+    h = off.history()
+    assert not np.isfinite(h.lr_delta_h_m).any()
+    assert h[(h.altitude_m < 2000.0) & (h.t > 300)].nav_alt_err_m.abs().min() > 200.0
+    assert "lr_altitude_data_good" not in [e["name"] for e in off.events]
+
+
+@needs_rope
+@pytest.mark.slow
+def test_agc_flight_plots_and_record(flown, tmp_path):
+    r, _ = flown
+    files = api.save_flight(r, tmp_path / "a11", {"source": "apollo11"})
+    names = {Path(f).name for f in files}
+    assert {"history.parquet", "summary.json", "result.json", "profile.png", "navigation.png"} <= names
+    data = json.loads((tmp_path / "a11" / "result.json").read_text())
+    assert data["info"]["computer"] == "luminary099" and len(data["info"]["downlink"]["words"]) % 10 == 0
+    assert not math.isnan(data["touchdown"]["miss_distance_m"])
