@@ -133,7 +133,34 @@ def agree(quoted: str, computed: str) -> list[str]:
     return bad
 
 
-GENERATORS = {"typical": typical, "missions": missions, "campaign": campaign}
+def computers() -> str:
+    """The two flight computers on apollo11: the R-695 reconstruction and Luminary 099 in the emulated AGC
+    (``apollo-descent compare-computers apollo11``; needs the rope in ../shared/rope or $APOLLO_DESCENT_ROPES)."""
+    from apollo_descent import api
+
+    cmp = api.compare_computers("apollo11", "luminary099")
+
+    def f(x, d=1):
+        return "n/a" if x is None else f"{x:.{d}f}"
+
+    ig = cmp["ignition_after_keying_s"]
+    lines = ["| apollo11 (s from ignition) | R-695 reconstruction | Luminary 099 (emulated AGC) | difference |",
+             "|---|---|---|---|",
+             f"| ignition, s after P63 keying | {f(ig['r695'], 2)} | {f(ig['agc'], 2)} | "
+             f"{f(ig['agc'] - ig['r695'], 2)} |"]
+    for e in cmp["events"]:
+        if e["name"] in ("throttle_up", "throttle_recovery", "p64", "p65", "touchdown"):
+            lines.append(f"| {e['name']} | {f(e['r695'])} | {f(e['agc'])} | {f(e['difference'])} |")
+    td = {e["name"]: e for e in cmp["touchdown"]}
+    for k, label, d in (("mass_kg", "touchdown mass, kg", 0), ("vertical_velocity_mps", "touchdown vertical, m/s", 2),
+                        ("horizontal_velocity_mps", "touchdown horizontal, m/s", 2),
+                        ("miss_distance_m", "miss distance, m", 0)):
+        e = td[k]
+        lines.append(f"| {label} | {f(e['r695'], d)} | {f(e['agc'], d)} | {f(e['difference'], d)} |")
+    return "\n".join(lines) + "\n"
+
+
+GENERATORS = {"typical": typical, "missions": missions, "campaign": campaign, "computers": computers}
 
 
 def main(argv) -> int:
