@@ -195,7 +195,7 @@ def test_radar_updates_move_the_navigated_altitude_to_the_truth(flown):
     h = on.history()
     good = h[np.isfinite(h.lr_delta_h_m)]
     assert len(good) > 100
-    assert abs(good.lr_delta_h_m.iloc[:20].median()) > 100.0               # Delta-H shows the error first
+    assert good.lr_delta_h_m.iloc[:20].median() < -20.0          # Delta-H: the radar sees the LM lower first
     low = h[(h.altitude_m < 500.0) & (h.t > 300)]
     assert low.nav_alt_err_m.abs().max() < 30.0
     h = off.history()
@@ -214,3 +214,25 @@ def test_agc_flight_plots_and_record(flown, tmp_path):
     data = json.loads((tmp_path / "a11" / "result.json").read_text())
     assert data["info"]["computer"] == "luminary099" and len(data["info"]["downlink"]["words"]) % 10 == 0
     assert not math.isnan(data["touchdown"]["miss_distance_m"])
+
+
+@needs_rope
+@pytest.mark.slow
+def test_rendezvous_radar_cdu_load_raises_1202_and_1201_and_still_lands(flown):
+    """The RR CDU increments delivered continuously ([agc] rr_cdu_load, 2.5 ms slices) with Aldrin's
+    V16N68E (Apollo 11: keyed about TIG+295 s, first 1202 at TIG+317 s, 102:38:22 GET, PDI 102:33:05):
+    Luminary overloads, raises 1202 (executive: no core set) and 1201 (no VAC area), restarts
+    (REDOCTR, no hardware restart) and still lands. 9600/s per CDU (22.5 % of the machine): the
+    documented 6400/s (15 %) is not enough in this model, see docs/agc.md. Without the load (the
+    flights of the fixture): no alarm at all."""
+    for r in flown:
+        assert r.alarms == [] and r.info["program_restarts"] == 0
+    sc = api.load_scenario("apollo11", ["computer=luminary099", "agc.rr_cdu_load=9600",
+                                        'agc.crew_keys=[["881 s", "V16N68E"]]'])
+    r = api.fly(sc)
+    codes = [a["code"] for a in r.alarms]
+    assert "1202" in codes and "1201" in codes
+    first = next(a["t"] for a in r.alarms if a["code"] == "1202")
+    assert 295.0 < first < 420.0
+    assert r.info["program_restarts"] >= 2 and r.info["restarts"] == []
+    assert r.outcome == "landed"

@@ -26,6 +26,7 @@ import numpy as np
 from ..agc import cpu
 from ..agc.descent import RADAR_ACTIVITY, RADAR_DELAY_S
 from ..agc.dsky import parse_keys
+from ..jit import kernel
 
 CDUX, PIPAX, THRUST, RNRAD = 0o32, 0o37, 0o55, 0o46
 CDUXD = 0o3235
@@ -132,6 +133,7 @@ class LuminaryFlight:
             self.R += self.V * h
         self.t = self.c.clock() - self.clock0
         self.t_agc = self.c.time
+        self.redo0 = int(self.c.E[REDOCTR]) & 0o37777      # restarts before keying (the fresh start's)
         self.events.append((0.0, "p63_keyed"))
 
     # -- one step -----------------------------------------------------------------------------------
@@ -259,7 +261,8 @@ class LuminaryFlight:
         c = self.c
         return {"history": self.hist, "events": self.events, "alarms": c.alarms(), "restarts": c.restarts(),
                 "computer": c, "info": self.info, "R": self.R, "V": self.V, "mass": self.m,
-                "propellant": self.prop, "record": self.rec, "landed": self.landed, "t_end": self.t,
+                "propellant": self.prop, "record": self.rec, "redo0": getattr(self, "redo0", 0),
+                "landed": self.landed, "t_end": self.t,
                 "surface": relative_to_site(self.R, self.V, self.S, self.t, self.info["TLAND"])}
 
 
@@ -273,6 +276,7 @@ ONBOARD = {              # name: (address, words)
     "RGU": (0o2636, 6), "VGU": (0o3626, 6), "MODREG": (0o1011, 1),
 }
 PIPTIME = ONBOARD["PIPTIME"][0]
+REDOCTR = 0o320          # the count of restarts (software and hardware) since the fresh start
 _ONB_IDX = np.concatenate([np.arange(a, a + n) for a, n in ONBOARD.values()])
 _ONB_OFF = {}
 _o = 0
@@ -290,7 +294,7 @@ class Recorder:
         self.f, self.dt, self.next = flight, record_dt, 0.0
         self.truth, self.words, self.passes, self.pass_words = [], [], [], []
         self.downlink, self.n_down = [], 0
-        self.alarms, self.restarts, self.lr_good = [], 0, []
+        self.alarms, self.restarts, self.lr_good, self.alarm_key = [], 0, [], ()
         self.last_pip = -1
 
     def step(self, t: float) -> None:
@@ -310,9 +314,13 @@ class Recorder:
         self.truth.append(self._truth(t))
         self.words.append(c.E[_ONB_IDX].astype(np.int64))
         self.lr_good.append(self.f.radar is not None and self.f.radar.alt_good)
-        for a in c.alarms():
-            if a not in {x[0] for x in self.alarms}:
-                self.alarms.append((a, t))
+        # every alarm: a new word in FAILREG..+2 (first, second, latest) or a restart (REDOCTR) with the latest
+        key = (*(int(c.E[c.failreg + i]) for i in range(3)), int(c.E[REDOCTR])) if c.failreg >= 0 else ()
+        if key and key != self.alarm_key:
+            self.alarm_key = key
+            codes = c.alarms()
+            if codes:
+                self.alarms.append((codes[-1], t))
         n = int(c.S[cpu.NDOWN])
         if n > self.n_down:
             k = min(n - self.n_down, c.DL.shape[0])
@@ -361,6 +369,12 @@ LR_SELECT = 0o7          # channel 13 bits 1-3 (RADAR C, B, A): 4, 5, 6 = LR VX,
 CH33_LR_RANGE_GOOD, CH33_LR_VEL_GOOD, CH33_LR_LOW_SCALE = 0o20, 0o200, 0o400   # bits 5, 8, 9 (inverted)
 
 
+@kernel
+def _seed(n):
+    """Seed the compiled code's random generator (numba's, not NumPy's) as sim/loop.py does."""
+    np.random.seed(n)
+
+
 class LandingRadar:
     """world/radar.py's landing radar read as Luminary reads it: the select bits of channel 13 pick
     the quantity (VX, VY, VZ counts of the antenna axes, 12288 = zero [L099 LVELBIAS]; the range in
@@ -387,7 +401,7 @@ class LandingRadar:
         self.enabled = bool(sc.values["radar"]["enabled"])
         n = np.cross(flight.R, flight.V)
         self.NORB = tuple(n / np.linalg.norm(n))
-        np.random.seed(int(sc.values["sim"]["seed"]))
+        _seed(int(sc.values["sim"]["seed"]))     # world/radar's noise draws from the compiled generator
         self.alt_good = self.vel_good = False
         self.t_alt_good = self.t_vel_good = -1.0
         self.commanded = False
@@ -807,6 +821,7 @@ def agc_result(sc, out):
     info = {"computer": sc.computer, "constants": sc.constants_name, "rope": out.get("rope"),
             "padload": out.get("padload"), "TIG": t_ign, "TLAND": out["info"]["TLAND"] - t_ign,
             "agc_clock_at_keying_s": out["info"]["clock0"], "restarts": c.restarts(),
+            "program_restarts": (int(c.E[REDOCTR]) & 0o37777) - out["redo0"],
             "agc_events": [{"t": t - t_ign, "name": name} for t, name in ev],
             "mass_final_kg": out["mass"], "flight_time_s": out["t_end"] - t_ign,
             "mass_estimate_final_kg": float(onboard_values(rec.words[-1], out["info"]["clock0"], 1.0)["MASS"][0]),
