@@ -222,7 +222,8 @@ def test_rendezvous_radar_cdu_load_raises_1202_and_1201_and_still_lands(flown):
     """The RR CDU increments delivered continuously ([agc] rr_cdu_load, 2.5 ms slices) with Aldrin's
     V16N68E (Apollo 11: keyed about TIG+295 s, first 1202 at TIG+317 s, 102:38:22 GET, PDI 102:33:05):
     Luminary overloads, raises 1202 (executive: no core set) and 1201 (no VAC area), restarts
-    (REDOCTR, no hardware restart) and still lands. 9600/s per CDU (22.5 % of the machine): the
+    (BAILOUT: the executive flushed, the jobs restarted from the phase tables; no hardware restart)
+    and still lands. 9600/s per CDU (22.5 % of the machine): the
     documented 6400/s (15 %) is not enough in this model, see docs/agc.md. Without the load (the
     flights of the fixture): no alarm at all."""
     for r in flown:
@@ -234,5 +235,5 @@ def test_rendezvous_radar_cdu_load_raises_1202_and_1201_and_still_lands(flown):
     assert "1202" in codes and "1201" in codes
     first = next(a["t"] for a in r.alarms if a["code"] == "1202")
     assert 295.0 < first < 420.0
-    assert r.info["program_restarts"] >= 2 and r.info["restarts"] == []
+    assert len(r.alarms) >= 3 and r.info["restarts"] == []          # BAILOUTs, no hardware restart
     assert r.outcome == "landed"
