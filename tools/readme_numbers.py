@@ -138,7 +138,11 @@ def computers() -> str:
     (``apollo-descent compare-computers apollo11``; needs the rope in ../shared/rope or $APOLLO_DESCENT_ROPES)."""
     from apollo_descent import api
 
-    cmp = api.compare_computers("apollo11", "luminary099")
+    return computers_table(api.compare_computers("apollo11", "luminary099"))
+
+
+def computers_table(cmp: dict) -> str:
+    """The README table of a compare-computers comparison (``comparison.json`` of ``--out``)."""
 
     def f(x, d=1):
         return "n/a" if x is None else f"{x:.{d}f}"
