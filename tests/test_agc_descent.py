@@ -220,7 +220,8 @@ def test_luminary_lands_apollo11_in_the_closed_loop():
     pad load's ZOOMTIME 3422 = 05050 = 2600 cs) to the DPS's mechanical stop (FMAX 93 %, [L099
     FMAXPOS]); the antenna commanded to position 2 as P64 begins; no program alarm, no restart;
     the coast's truth on the Kepler orbit. P64 begins within 40 s of the project's (TIG + 500 s):
-    the interim attitude starts the burn pointing up and no LR data are given (docs/agc.md).
+    no LR data are given here (docs/agc.md; with them and the crew's ignition attitude, see
+    test_agc_loop.py, within a pass).
     Touchdown within the LM landing gear's design limits (10 ft/s = 3.05 m/s vertical, 4 ft/s =
     1.22 m/s horizontal) and, with no landing-radar update, within 500 m of the site."""
     from apollo_descent import api

@@ -237,3 +237,42 @@ def test_rendezvous_radar_cdu_load_raises_1202_and_1201_and_still_lands(flown):
     assert 295.0 < first < 420.0
     assert len(r.alarms) >= 3 and r.info["restarts"] == []          # BAILOUTs, no hardware restart
     assert r.outcome == "landed"
+
+
+@needs_rope
+@pytest.mark.slow
+def test_compare_computers_puts_the_two_computers_side_by_side(tmp_path, capsys):
+    """compare-computers apollo11: the event times of the reconstruction and the flown program within
+    a few seconds (P64 within one 2 s pass plus margin, touchdown within 15 s), the per-pass thrust
+    acceleration commands within 0.3 m/s^2 in P63; --json is one object, --out writes the plot."""
+    status = cli.main(["compare-computers", "apollo11", "--json", "--out", str(tmp_path / "cmp")])
+    out, err = capsys.readouterr()
+    assert status == 0, err
+    assert out.count("\n") == 1
+    cmp = json.loads(out)
+    assert set(cmp) == {"scenario", "computer", "ignition_after_keying_s", "events", "touchdown", "passes", "alarms"}
+    ig = cmp["ignition_after_keying_s"]
+    assert ig["agc"] == pytest.approx(ig["r695"], abs=0.15)
+    ev = {e["name"]: e for e in cmp["events"]}
+    assert abs(ev["p64"]["difference"]) < 5.0 and abs(ev["throttle_recovery"]["difference"]) < 10.0
+    assert abs(ev["touchdown"]["difference"]) < 15.0
+    afc = next(s for s in cmp["passes"] if s["quantity"] == "afc_mps2" and s["phase"] == "P63")
+    assert afc["passes"] > 150 and abs(afc["largest"]) < 0.3
+    assert (tmp_path / "cmp" / "compare_computers.png").stat().st_size > 20_000
+    saved = json.loads((tmp_path / "cmp" / "comparison.json").read_text())
+    assert len(saved["per_pass"]["t"]) > 150 and "agc.afc_mps2" in saved["per_pass"]
+
+
+@needs_rope
+@pytest.mark.slow
+def test_cli_fly_with_the_flown_computer_prints_the_json_contract(capsys):
+    """``fly apollo11 --computer luminary099 --json``: exactly the R-695 flight's summary contract."""
+    status = cli.main(["fly", "apollo11", "--computer", "luminary099", "--json"])
+    out, err = capsys.readouterr()
+    assert status == 0, err
+    assert out.count("\n") == 1
+    summary = json.loads(out)
+    assert set(summary) == SUMMARY_KEYS
+    assert set(summary["touchdown"]) == set(TOUCHDOWN_FIELDS)
+    assert all(set(e) == set(EVENT_FIELDS) for e in summary["events"])
+    assert summary["scenario"] == "apollo11" and summary["outcome"] == "landed"
