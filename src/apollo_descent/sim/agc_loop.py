@@ -700,6 +700,8 @@ def agc_history(sc, out, t_ign: float, t_up: float) -> dict:
     rec, info = out["record"], out["info"]
     T = np.array(rec.truth, float).reshape(-1, 15)
     ob = onboard_values(np.array(rec.words), info["clock0"], sc.K.PULSE, info["REFSMMAT"])
+    TP = np.array(rec.passes, float).reshape(-1, 15)     # truth at each pass (the step PIPTIME changed in)
+    pip_p = onboard_values(np.array(rec.pass_words), info["clock0"], 1.0)["PIPTIME"] if len(TP) else np.zeros(0)
     R0, V0, S, TLAND = initial_state(sc)
     P = plant_params(sc)
     xs, hs = terrain_arrays(sc)
@@ -719,14 +721,18 @@ def agc_history(sc, out, t_ign: float, t_up: float) -> dict:
         u = R / np.linalg.norm(R)
         H["altitude_above_site_radius_m"][i] = np.linalg.norm(R) - P.R_SITE
         H["pitch_deg"][i] = math.degrees(math.acos(max(-1.0, min(1.0, float(T[i, 11:14] @ u)))))
-        # navigated minus true state at PIPTIME (the navigated state's time): the truth of this row carried
-        # back by dt <= one 2 s SERVICER period with its own acceleration (thrust along XB, gravity)
+        # navigated minus true state at PIPTIME (the navigated state's time): the truth recorded in the step
+        # the pass's PIPA read happened in (else this row's), carried back by its dt with its acceleration
         if not np.linalg.norm(ob["RN"][i]) > 0.0:      # before the SERVICER's first pass: no navigated state
             continue
-        dt = t - ob["PIPTIME"][i]
-        acc = T[i, 9] / T[i, 7] * T[i, 11:14] - MU_MOON * R / np.linalg.norm(R) ** 3
+        j = int(np.searchsorted(pip_p, ob["PIPTIME"][i] - 1e-6))
+        src = TP[j] if j < len(pip_p) and abs(pip_p[j] - ob["PIPTIME"][i]) < 1e-6 else T[i]
+        R, V = src[1:4], src[4:7]
+        dt = src[0] - ob["PIPTIME"][i]
+        acc = src[9] / src[7] * src[11:14] - MU_MOON * R / np.linalg.norm(R) ** 3
         R = R - V * dt + 0.5 * acc * dt * dt
         V = V - acc * dt
+        dt = t - ob["PIPTIME"][i]
         u = R / np.linalg.norm(R)
         Rn = ob["RN"][i]
         un = Rn / np.linalg.norm(Rn)
