@@ -387,7 +387,7 @@ class LandingRadar:
     def __init__(self, flight):
         from ..lr_geometry import antenna_to_body, beams_antenna
         from ..world.radar import LAMBDA_BEAM, N_ANT, XI, antenna_init
-        from .run import radar_params, terrain_arrays
+        from .run import initial_state, radar_params, terrain_arrays
 
         sc = flight.sc
         self.f = flight
@@ -402,6 +402,8 @@ class LandingRadar:
         n = np.cross(flight.R, flight.V)
         self.NORB = tuple(n / np.linalg.norm(n))
         _seed(int(sc.values["sim"]["seed"]))     # world/radar's noise draws from the compiled generator
+        _, _, S, self.TLAND = initial_state(sc)
+        self.S_TLAND = np.array(S, float)
         self.alt_good = self.vel_good = False
         self.t_alt_good = self.t_vel_good = -1.0
         self.commanded = False
@@ -431,8 +433,6 @@ class LandingRadar:
             sample_altimeter,
             sample_velocity,
         )
-        from .run import initial_state
-
         sel = int(c.C[0o13]) & LR_SELECT
         f = self.f
         if not self.enabled or sel < 4:
@@ -442,9 +442,7 @@ class LandingRadar:
         C = body_matrix(*(_cdu_angle(c.E[CDUX + i]) for i in range(3)))
         R, V = f.R, f.V
         if sel == 7:
-            _, _, S, TLAND = initial_state(f.sc) if not hasattr(self, "_S") else (0, 0, self._S, self._TL)
-            self._S, self._TL = S, TLAND
-            Sn = np.array(site_now(tuple(S), t, TLAND, OMEGA_MOON))
+            Sn = np.array(site_now(tuple(self.S_TLAND), t, self.TLAND, OMEGA_MOON))
             cnt, low, inwin, _ = sample_altimeter(R, C, self.M, self.B, Sn, self.NORB, self.XS, self.HS,
                                                   f.P.R_SITE, usable, self.RDR)
             t_in, good = acquired(inwin, self.ANT[ANT_T_ALT_IN], t, self.RDR.ACQ)
