@@ -72,6 +72,10 @@ STEAL = 35         # MCTs to steal from the program (injected load), taken when 
 NRUPT = 36         # interrupts taken
 DSKYROW = 40       # S[40 + row] = the 11 relay bits last sent to that channel-10 row (1-12)
 RLOG = 64          # restart log: S[64 + 2k] cause, S[65 + 2k] MCT, k = 0..15 (the first 16)
+ONT = 96           # the tick up to which the on-times below are counted
+ONTIME = 97        # S[97 + k]: ticks each output bit was set, k = 0-7 channel 5 bits 1-8 (RCS jets), 8-15
+ONCOUNT = 117      # channel 6 bits 1-8 (jets), 16-19 channel 12 bits 9-12 (trim drives); S[117 + k]: its turn-ons
+N_ONBITS = 20
 NS = 256
 FAR = 1 << 60      # an event that is not scheduled
 
@@ -298,6 +302,13 @@ def wrch(E, C, S, ch, v):
         C[ch] = w
         if w & 0o1000:              # bit 10 CAUTION RESET turns the RESTART light off
             S[RESTARTLT] = 0
+    elif ch == 5 or ch == 6 or ch == 0o12:   # the jets and trim drives: their on-times, to the tick
+        account_on_times(C, S)
+        old = C[ch]
+        C[ch] = w
+        rise = w & ~old
+        if rise:
+            count_turn_ons(S, ch, rise)
     elif ch == 0o13 or ch == 0o14:
         C[ch] = w
         wake_timers(C, S)
@@ -310,6 +321,46 @@ def wrch(E, C, S, ch, v):
         pass
     else:
         C[ch] = w
+
+
+@kernel
+def account_on_times(C, S):
+    """Add the ticks since S[ONT] to the on-time of each RCS jet bit (channels 5, 6) and trim-gimbal
+    drive bit (channel 12 bits 9-12) now set, up to S[TICKS]. Called before those channels change
+    (a write, GOJAM) and by a closed loop before it reads the on-times (the jets' impulse to the
+    1.024 MHz tick, whatever the loop's step)."""
+    t = S[TICKS]
+    dt = t - S[ONT]
+    S[ONT] = t
+    if dt <= 0:
+        return
+    c5 = C[5]
+    c6 = C[6]
+    c12 = (C[0o12] >> 8) & 0o17
+    if c5 == 0 and c6 == 0 and c12 == 0:
+        return
+    for k in range(8):
+        if c5 & (1 << k):
+            S[ONTIME + k] += dt
+        if c6 & (1 << k):
+            S[ONTIME + 8 + k] += dt
+    for k in range(4):
+        if c12 & (1 << k):
+            S[ONTIME + 16 + k] += dt
+
+
+@kernel
+def count_turn_ons(S, ch, rise):
+    """Count the bits of ``rise`` (newly set in channel 5, 6 or 12) in S[ONCOUNT + k]."""
+    if ch == 0o12:
+        rise = (rise >> 8) & 0o17
+        base = 16
+    else:
+        rise = rise & 0o377
+        base = 0 if ch == 5 else 8
+    for k in range(8):
+        if rise & (1 << k):
+            S[ONCOUNT + base + k] += 1
 
 
 # ---- counters, interrupts, GOJAM ---------------------------------------------------------------
@@ -365,6 +416,7 @@ def gojam(E, C, S, cause):
     S[INISR] = 0
     S[INHINT] = 1
     S[RUPTS] = 0
+    account_on_times(C, S)
     for ch in (5, 6, 0o10, 0o11, 0o12, 0o13, 0o14, 0o34, 0o35):
         C[ch] = 0
     C[0o33] |= 0o76000

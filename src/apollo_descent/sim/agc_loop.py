@@ -53,14 +53,16 @@ def body_x_in_sm(cx: float, cy: float, cz: float) -> np.ndarray:
 
 
 def fly_luminary(sc, rope, padload, t_max: float = 1000.0, dt: float = 0.02, hist_dt: float = 1.0,
-                 dt_coast: float = 0.1, rr_cdu_pps: float = 0.0, crew_keys=()):
+                 dt_coast: float = 0.1, rr_cdu_pps: float = 0.0, crew_keys=(), attitude_model: str = "rigid"):
     """Fly ``sc`` with Luminary from P63 keying until touchdown (altitude above the site radius
     below zero), ``t_max`` or the computer's crash. ``dt``: the step while the engine or a jet
     burns; ``dt_coast``: the coast's (truth on the exact Kepler orbit, no PIPA counts). Returns a
     dict. ``rr_cdu_pps``: the rendezvous-radar CDUs' spurious counter increments per second and per
     CDU (Apollo 11: about 6400, see RR_CDU_PPS_APOLLO11), alternating in sign on CDUT and CDUS, each
     taking a memory cycle as the hardware's cycle steal did. ``crew_keys``: (scenario time, keys)
-    typed in flight, e.g. ((885.0, "V16N68E"),). Returns history rows (t, altitude, x, y,
+    typed in flight, e.g. ((885.0, "V16N68E"),). ``attitude_model``: "rigid" (the LM's rigid body
+    driven by the DAP's jets and trim gimbal, world/rigid_body.py) or "follow" (the interim model:
+    the CDUs follow the DAP's desired angles). Returns history rows (t, altitude, x, y,
     z, vx, vy, vz, mass, thrust N, PROG), events (t, name), the AGC's alarms and restarts."""
     from ..lgc.ignition import kepler
     from ..units import MU_MOON
@@ -74,6 +76,7 @@ def fly_luminary(sc, rope, padload, t_max: float = 1000.0, dt: float = 0.02, his
     R, V = np.array(R, float), np.array(V, float)
     P = plant_params(sc)
     m = float(P.MASS0)
+    att = _attitude_init(c, sc, P, attitude_model)
     F, N, pending = 0.0, 0.0, 0.0
     dv_sm = np.zeros(3)
     sent = np.zeros(3)
@@ -103,7 +106,7 @@ def fly_luminary(sc, rope, padload, t_max: float = 1000.0, dt: float = 0.02, his
         _radar_step(c, st)
         _crew_and_load_step(c, st, t, h)
         _antenna_step(c, st, t, events)
-        xb = _attitude_step(c, h)
+        xb = _attitude_step(c, h, att, F, m)
         # -- engine: THRUST pulses into the DECA, the engine-on discrete -------------------------
         pulses = c.take_pulses().get(THRUST, 0)
         pending += pulses
@@ -111,7 +114,7 @@ def fly_luminary(sc, rope, padload, t_max: float = 1000.0, dt: float = 0.02, his
         on = bool(c.channel(0o11) & ENGINE_ON)
         F = engine_step(F, N, on, math.exp(-h / P.ENG_TAU), P)
         f_ull = P.ULLAGE_F if (c.channel(5) & ULLAGE_BITS) == ULLAGE_BITS else 0.0
-        acc = (F + f_ull) / m * xb
+        acc = F / m * xb + att.force / m
         # -- truth: point-mass Moon, semi-implicit Euler at dt; Kepler's orbit in the coast -------
         # (with the RR CDU load the coast keeps the short step: a 0.1 s step would inject the
         # increments in 15 ms bursts, and the TC trap would fire)
@@ -123,7 +126,7 @@ def fly_luminary(sc, rope, padload, t_max: float = 1000.0, dt: float = 0.02, his
             r = np.linalg.norm(R)
             V += (acc - MU_MOON * R / r ** 3) * h
             R += V * h
-        m -= (F / P.VEX + f_ull / P.RCS_VEX) * h
+        m -= F / P.VEX * h + att.dm
         # -- PIPAs: stable-member axes = the platform frame ---------------------------------------
         dv_sm += acc * h
         _pipa_step(c, dv_sm, sent)
@@ -155,7 +158,7 @@ def fly_luminary(sc, rope, padload, t_max: float = 1000.0, dt: float = 0.02, his
             events.append((t, "touchdown"))
             break
     return {"history": hist, "events": events, "alarms": c.alarms(), "restarts": c.restarts(),
-            "computer": c, "info": info, "R": R, "V": V, "mass": m,
+            "computer": c, "info": info, "R": R, "V": V, "mass": m, "attitude": _attitude_summary(c, att),
             "surface": relative_to_site(R, V, S, t, info["TLAND"])}
 
 
@@ -200,9 +203,15 @@ def _antenna_step(c, st, t, events) -> None:
         events.append((t, "antenna_position_2"))
 
 
-def _attitude_step(c, h) -> np.ndarray:
-    """DEVIATION(attitude): the CDUs follow the DAP's desired CDUXD/YD/ZD at most ATT_RATE; returns
-    the thrust axis in stable-member axes."""
+def _attitude_step(c, h, att=None, F=0.0, m=0.0) -> np.ndarray:
+    """The body attitude over the step of h seconds the AGC just ran: the CDU counters, and the
+    thrust axis in stable-member axes (returned). ``att`` (from ``_attitude_init``) selects the
+    model and takes the RCS jets' force (att.force, N, stable member) and propellant (att.dm, kg)
+    of the step; ``F``: the descent engine's thrust (N, the last step's), ``m``: the mass (kg).
+    "rigid": ``_rigid_attitude_step``. "follow" (or no ``att``), DEVIATION(attitude): the CDUs
+    follow the DAP's desired CDUXD/YD/ZD at most ATT_RATE; only the +X ullage jets act."""
+    if att is not None and att.model == "rigid":
+        return _rigid_attitude_step(c, h, att, F, m)
     for i in range(3):
         err = (int(c.E[CDUXD + i]) - int(c.E[CDUX + i])) & 0o77777
         err = err - 32768 if err >= 16384 else err
@@ -210,7 +219,12 @@ def _attitude_step(c, h) -> np.ndarray:
         n = max(-lim, min(lim, err))
         if n:
             c.count(CDUX + i, n)
-    return body_x_in_sm(*(_cdu_angle(c.E[CDUX + i]) for i in range(3)))
+    xb = body_x_in_sm(*(_cdu_angle(c.E[CDUX + i]) for i in range(3)))
+    if att is not None:
+        f_ull = att.ullage_f if (c.channel(5) & ULLAGE_BITS) == ULLAGE_BITS else 0.0
+        att.force = f_ull * xb
+        att.dm = f_ull / att.rcs_vex * h
+    return xb
 
 
 def _pipa_step(c, dv_sm, sent) -> None:
@@ -258,3 +272,79 @@ def _answer(c, face, t, crew) -> str | None:
     if key:
         crew.update(last=prompt, t=t)
     return key
+
+
+# ---- the LM's rigid body under the DAP's jets and trim gimbal (world/rigid_body.py) ---------------
+
+ATTITUDE_MODELS = ("rigid", "follow")
+
+
+def _attitude_init(c, sc, P, model: str) -> SimpleNamespace:
+    """The attitude model's state for fly_luminary: "rigid" starts at rest at the CDUs' angles."""
+    from ..world import rigid_body as rb
+
+    if model not in ATTITUDE_MODELS:
+        raise ValueError(f"attitude_model: {model!r} is not one of {', '.join(ATTITUDE_MODELS)}")
+    att = SimpleNamespace(model=model, force=np.zeros(3), dm=0.0, ullage_f=float(P.ULLAGE_F),
+                          rcs_vex=float(P.RCS_VEX))
+    if model == "rigid":
+        X = rb.new_state(*(_cdu_angle(c.E[CDUX + i]) for i in range(3)))
+        cg_y, cg_z = rb.cg_offset(float(P.TRIM_Y), float(P.TRIM_Z), float(P.MASS0))
+        cpu.account_on_times(c.C, c.S)
+        c.S[cpu.ONTIME:cpu.ONTIME + cpu.N_ONBITS] = 0
+        att.__dict__.update(X=X, out=np.zeros(rb.NOUT), on=np.zeros(rb.N_ON), cg_y=cg_y, cg_z=cg_z, kg=0.0,
+                   count0=c.S[cpu.ONCOUNT:cpu.ONCOUNT + cpu.N_ONBITS].copy(), err_max=0.0, err_t=0.0,
+                   gim_max=0.0, err_hist=[], err_next=0.0)
+    return att
+
+
+def _rigid_attitude_step(c, h, att, F, m) -> np.ndarray:
+    """The rigid body over the step: the jets' and trim drives' on-times (to the AGC's tick, from
+    channels 5, 6, 12), Euler's equations, the CDU counters (PCDU/MCDU) to the new attitude's
+    gimbal angles relative to the stable member; returns the engine's thrust direction."""
+    from ..world import rigid_body as rb
+
+    S = c.S
+    cpu.account_on_times(c.C, S)
+    att.on[:] = S[cpu.ONTIME:cpu.ONTIME + cpu.N_ONBITS] * (1.0 / cpu.TICK_HZ)
+    S[cpu.ONTIME:cpu.ONTIME + cpu.N_ONBITS] = 0
+    X, out = att.X, att.out
+    rb.rigid_step(X, att.on, h, F, m, att.cg_y, att.cg_z, att.rcs_vex, out)
+    worst = 0.0
+    for i in range(3):
+        want = int(round(out[rb.O_CDU + i] / CDU_LSB)) & 0o77777
+        n = (want - int(c.E[CDUX + i])) & 0o77777
+        n = n - 32768 if n >= 16384 else n
+        if n:
+            c.count(CDUX + i, n)
+        e = (want - int(c.E[CDUXD + i])) & 0o77777           # against the DAP's desired angle
+        worst = max(worst, abs(e - 32768 if e >= 16384 else e))
+    if c.time >= att.err_next:
+        att.err_hist.append((c.time, worst * CDU_LSB, F))
+        att.err_next = c.time + 1.0
+    if F > 0.0 and worst * CDU_LSB > att.err_max:
+        att.err_max, att.err_t = worst * CDU_LSB, c.time
+    att.gim_max = max(att.gim_max, abs(X[rb.GP]), abs(X[rb.GR]))
+    att.force = out[rb.O_FORCE:rb.O_FORCE + 3]
+    att.dm = X[rb.RCS_KG] - att.kg
+    att.kg = X[rb.RCS_KG]
+    return out[rb.O_THRUST:rb.O_THRUST + 3].copy()
+
+
+def _attitude_summary(c, att) -> dict:
+    """The attitude model's record of the flight: for "rigid", the RCS jets' turn-ons (by jet
+    number), jet-seconds and propellant, the largest attitude error against the DAP's desired
+    angles while the engine burned, the trim gimbal's angles (final, largest)."""
+    from ..world import rigid_body as rb
+
+    if att.model != "rigid":
+        return {"model": att.model}
+    n = c.S[cpu.ONCOUNT:cpu.ONCOUNT + cpu.N_ONBITS] - att.count0
+    firings = {int(rb.BIT_JET[b]): int(n[b]) for b in range(16)}
+    return {"model": "rigid", "jet_firings": dict(sorted(firings.items())), "firings": int(n[:16].sum()),
+            "jet_seconds": float(att.X[rb.JET_S]), "rcs_propellant_kg": float(att.X[rb.RCS_KG]),
+            "attitude_error_max_deg": math.degrees(att.err_max), "attitude_error_max_at_s": att.err_t,
+            "gimbal_deg": (math.degrees(att.X[rb.GP]), math.degrees(att.X[rb.GR])),
+            "gimbal_max_deg": math.degrees(att.gim_max), "trim_drives": int(n[16:].sum()),
+            "rates_deg_s": tuple(math.degrees(w) for w in att.X[rb.W0:rb.W0 + 3]),
+            "error_history": att.err_hist}
