@@ -82,7 +82,7 @@ def fly_luminary(sc, rope, padload, t_max: float = 1000.0, dt: float = 0.02, his
     sent = np.zeros(3)
     hist, events = [], []
     seen = set()
-    crew = {}
+    crew = {"maneuver": attitude_model == "rigid"}   # rigid body: the crew lets R60 maneuver (V50N18 PRO)
     st = SimpleNamespace(pend=-1.0, was_act=False, act=False, t_pos2=-1.0, rr_pps=rr_cdu_pps, rr_acc=0.0,
                          rr_sign=1, keys=sorted(crew_keys), queue=[], t_key=0.0)
     for key in ("V", "3", "7", "E", "6", "3", "E"):   # V37E63E at scenario time 0 (truth coasts along)
@@ -257,8 +257,10 @@ def relative_to_site(R, V, S_TLAND, t, TLAND):
 def _answer(c, face, t, crew) -> str | None:
     """The crew in the closed loop: as agc.descent.answer_prompt (keys pressed, the loop's time
     running on), once per prompt and at most every 1.5 s. The maneuver to the ignition attitude
-    (V50N18) is bypassed as in the flown-sequence test: the interim attitude follows the DAP's
-    desired CDUs from the first guidance pass (DEVIATION: the crew let R60 maneuver)."""
+    (V50N18): with crew["maneuver"] (the rigid body) the crew keys PRO, as flown, and R60/KALCMANU
+    turns the LM to the ignition attitude with the RCS; ENTR when the prompt returns after the
+    maneuver. Otherwise it is bypassed as in the flown-sequence test: the interim attitude follows
+    the DAP's desired CDUs from the first guidance pass (DEVIATION: the crew let R60 maneuver)."""
     from ..agc.descent import answer_prompt
 
     if not face["flash"]:
@@ -268,6 +270,10 @@ def _answer(c, face, t, crew) -> str | None:
         return None
     if t - crew.get("t", -9.0) < 0.6:
         return None
+    if crew.get("maneuver") and (face["verb"], face["noun"]) == ("50", "18"):
+        c.press("PRO")                                # maneuver to the ignition attitude, once
+        crew.update(last=prompt, t=t, maneuver=False)
+        return "PRO"
     key = answer_prompt(c, face, press=c.press)
     if key:
         crew.update(last=prompt, t=t)
@@ -286,7 +292,7 @@ def _attitude_init(c, sc, P, model: str) -> SimpleNamespace:
     if model not in ATTITUDE_MODELS:
         raise ValueError(f"attitude_model: {model!r} is not one of {', '.join(ATTITUDE_MODELS)}")
     att = SimpleNamespace(model=model, force=np.zeros(3), dm=0.0, ullage_f=float(P.ULLAGE_F),
-                          rcs_vex=float(P.RCS_VEX))
+                          rcs_vex=float(P.RCS_VEX), t0=c.time)       # c.time at scenario time 0
     if model == "rigid":
         X = rb.new_state(*(_cdu_angle(c.E[CDUX + i]) for i in range(3)))
         cg_y, cg_z = rb.cg_offset(float(P.TRIM_Y), float(P.TRIM_Z), float(P.MASS0))
@@ -294,7 +300,7 @@ def _attitude_init(c, sc, P, model: str) -> SimpleNamespace:
         c.S[cpu.ONTIME:cpu.ONTIME + cpu.N_ONBITS] = 0
         att.__dict__.update(X=X, out=np.zeros(rb.NOUT), on=np.zeros(rb.N_ON), cg_y=cg_y, cg_z=cg_z, kg=0.0,
                    count0=c.S[cpu.ONCOUNT:cpu.ONCOUNT + cpu.N_ONBITS].copy(), err_max=0.0, err_t=0.0,
-                   gim_max=0.0, err_hist=[], err_next=0.0)
+                   gim_max=0.0, err_hist=[], err_next=0.0, at_ignition=None)
     return att
 
 
@@ -311,6 +317,7 @@ def _rigid_attitude_step(c, h, att, F, m) -> np.ndarray:
     X, out = att.X, att.out
     rb.rigid_step(X, att.on, h, F, m, att.cg_y, att.cg_z, att.rcs_vex, out)
     worst = 0.0
+    errs = [0.0, 0.0, 0.0]
     for i in range(3):
         want = int(round(out[rb.O_CDU + i] / CDU_LSB)) & 0o77777
         n = (want - int(c.E[CDUX + i])) & 0o77777
@@ -318,13 +325,16 @@ def _rigid_attitude_step(c, h, att, F, m) -> np.ndarray:
         if n:
             c.count(CDUX + i, n)
         e = (want - int(c.E[CDUXD + i])) & 0o77777           # against the DAP's desired angle
-        worst = max(worst, abs(e - 32768 if e >= 16384 else e))
+        errs[i] = (e - 32768 if e >= 16384 else e) * CDU_LSB
+        worst = max(worst, abs(errs[i]))
     if c.time >= att.err_next:
-        att.err_hist.append((c.time, worst * CDU_LSB, F))
+        att.err_hist.append((c.time - att.t0, *errs, F))
         att.err_next = c.time + 1.0
-    if F > 0.0 and worst * CDU_LSB > att.err_max:
-        att.err_max, att.err_t = worst * CDU_LSB, c.time
+    if F > 0.0 and worst > att.err_max:
+        att.err_max, att.err_t = worst, c.time - att.t0
     att.gim_max = max(att.gim_max, abs(X[rb.GP]), abs(X[rb.GR]))
+    if F > 0.0 and att.at_ignition is None:
+        att.at_ignition = (c.time - att.t0, tuple(out[rb.O_THRUST:rb.O_THRUST + 3]), errs)
     att.force = out[rb.O_FORCE:rb.O_FORCE + 3]
     att.dm = X[rb.RCS_KG] - att.kg
     att.kg = X[rb.RCS_KG]
@@ -334,7 +344,9 @@ def _rigid_attitude_step(c, h, att, F, m) -> np.ndarray:
 def _attitude_summary(c, att) -> dict:
     """The attitude model's record of the flight: for "rigid", the RCS jets' turn-ons (by jet
     number), jet-seconds and propellant, the largest attitude error against the DAP's desired
-    angles while the engine burned, the trim gimbal's angles (final, largest)."""
+    angles while the engine burned (and when, s), the trim gimbal's angles (final, largest), the
+    error history: (scenario time, CDU - CDUXD, CDUY - CDUYD, CDUZ - CDUZD in rad, engine thrust N)
+    every second; at the engine's first thrust: (time, thrust axis in stable-member axes, errors)."""
     from ..world import rigid_body as rb
 
     if att.model != "rigid":
@@ -347,4 +359,4 @@ def _attitude_summary(c, att) -> dict:
             "gimbal_deg": (math.degrees(att.X[rb.GP]), math.degrees(att.X[rb.GR])),
             "gimbal_max_deg": math.degrees(att.gim_max), "trim_drives": int(n[16:].sum()),
             "rates_deg_s": tuple(math.degrees(w) for w in att.X[rb.W0:rb.W0 + 3]),
-            "error_history": att.err_hist}
+            "error_history": att.err_hist, "at_ignition": att.at_ignition}
