@@ -23,6 +23,9 @@ import numpy as np
 from ..agc import cpu
 from ..agc.descent import RADAR_ACTIVITY, RADAR_DELAY_S
 from ..agc.dsky import parse_keys
+from ..jit import kernel
+from ..world.rigid_body import O_CDU as RB_O_CDU
+from ..world.rigid_body import rigid_step as rb_rigid_step
 
 CDUX, PIPAX, THRUST, RNRAD = 0o32, 0o37, 0o55, 0o46
 CDUXD = 0o3235
@@ -298,47 +301,65 @@ def _attitude_init(c, sc, P, model: str) -> SimpleNamespace:
         cg_y, cg_z = rb.cg_offset(float(P.TRIM_Y), float(P.TRIM_Z), float(P.MASS0))
         cpu.account_on_times(c.C, c.S)
         c.S[cpu.ONTIME:cpu.ONTIME + cpu.N_ONBITS] = 0
-        att.__dict__.update(X=X, out=np.zeros(rb.NOUT), on=np.zeros(rb.N_ON), cg_y=cg_y, cg_z=cg_z, kg=0.0,
-                   count0=c.S[cpu.ONCOUNT:cpu.ONCOUNT + cpu.N_ONBITS].copy(), err_max=0.0, err_t=0.0,
-                   gim_max=0.0, err_hist=[], err_next=0.0, at_ignition=None)
+        att.__dict__.update(X=X, out=np.zeros(rb.NOUT), on=np.zeros(rb.N_ON), errs=np.zeros(3), cg_y=cg_y,
+                            cg_z=cg_z, kg=0.0, count0=c.S[cpu.ONCOUNT:cpu.ONCOUNT + cpu.N_ONBITS].copy(),
+                            err_max=0.0, err_t=0.0, gim_max=0.0, err_hist=[], err_next=0.0, at_ignition=None)
     return att
 
 
 def _rigid_attitude_step(c, h, att, F, m) -> np.ndarray:
     """The rigid body over the step: the jets' and trim drives' on-times (to the AGC's tick, from
     channels 5, 6, 12), Euler's equations, the CDU counters (PCDU/MCDU) to the new attitude's
-    gimbal angles relative to the stable member; returns the engine's thrust direction."""
+    gimbal angles relative to the stable member (``_rigid_kernel``); returns the engine's thrust
+    direction and keeps the record (errors against the DAP's desired angles, the gimbal)."""
     from ..world import rigid_body as rb
 
-    S = c.S
-    cpu.account_on_times(c.C, S)
-    att.on[:] = S[cpu.ONTIME:cpu.ONTIME + cpu.N_ONBITS] * (1.0 / cpu.TICK_HZ)
-    S[cpu.ONTIME:cpu.ONTIME + cpu.N_ONBITS] = 0
-    X, out = att.X, att.out
-    rb.rigid_step(X, att.on, h, F, m, att.cg_y, att.cg_z, att.rcs_vex, out)
-    worst = 0.0
-    errs = [0.0, 0.0, 0.0]
-    for i in range(3):
-        want = int(round(out[rb.O_CDU + i] / CDU_LSB)) & 0o77777
-        n = (want - int(c.E[CDUX + i])) & 0o77777
-        n = n - 32768 if n >= 16384 else n
-        if n:
-            c.count(CDUX + i, n)
-        e = (want - int(c.E[CDUXD + i])) & 0o77777           # against the DAP's desired angle
-        errs[i] = (e - 32768 if e >= 16384 else e) * CDU_LSB
-        worst = max(worst, abs(errs[i]))
-    if c.time >= att.err_next:
-        att.err_hist.append((c.time - att.t0, *errs, F))
-        att.err_next = c.time + 1.0
-    if F > 0.0 and worst > att.err_max:
-        att.err_max, att.err_t = worst, c.time - att.t0
-    att.gim_max = max(att.gim_max, abs(X[rb.GP]), abs(X[rb.GR]))
-    if F > 0.0 and att.at_ignition is None:
-        att.at_ignition = (c.time - att.t0, tuple(out[rb.O_THRUST:rb.O_THRUST + 3]), errs)
+    X, out, errs = att.X, att.out, att.errs
+    worst = _rigid_kernel(c.E, c.C, c.S, c.P, X, att.on, out, errs, h, F, m, att.cg_y, att.cg_z, att.rcs_vex)
+    t = c.time - att.t0
+    if t >= att.err_next:
+        att.err_hist.append((t, float(errs[0]), float(errs[1]), float(errs[2]), F))
+        att.err_next = t + 1.0
+    if F > 0.0:
+        if worst > att.err_max:
+            att.err_max, att.err_t = worst, t
+        if att.at_ignition is None:
+            att.at_ignition = (t, tuple(float(x) for x in out[rb.O_THRUST:rb.O_THRUST + 3]), tuple(errs))
+    g = max(abs(X[rb.GP]), abs(X[rb.GR]))
+    if g > att.gim_max:
+        att.gim_max = float(g)
     att.force = out[rb.O_FORCE:rb.O_FORCE + 3]
     att.dm = X[rb.RCS_KG] - att.kg
     att.kg = X[rb.RCS_KG]
     return out[rb.O_THRUST:rb.O_THRUST + 3].copy()
+
+
+@kernel
+def _rigid_kernel(E, C, S, P, X, on, out, errs, h, F, m, cg_y, cg_z, rcs_vex):
+    """One compiled call per step: the on-times out of the emulator's S (seconds, then zeroed), the
+    rigid body (world.rigid_body.rigid_step), the CDU increments queued in P as Computer.count
+    does, the errors CDU - CDUXD/YD/ZD (rad) in ``errs``; returns the largest."""
+    cpu.account_on_times(C, S)
+    for k in range(cpu.N_ONBITS):
+        on[k] = S[cpu.ONTIME + k] / cpu.TICK_HZ
+        S[cpu.ONTIME + k] = 0
+    rb_rigid_step(X, on, h, F, m, cg_y, cg_z, rcs_vex, out)
+    worst = 0.0
+    for i in range(3):
+        want = int(math.floor(out[RB_O_CDU + i] / CDU_LSB + 0.5)) & 0o77777
+        n = (want - E[CDUX + i]) & 0o77777
+        if n >= 16384:
+            n -= 32768
+        if n != 0:
+            P[CDUX + i] += n
+            S[cpu.NPEND] = 1
+        e = (want - E[CDUXD + i]) & 0o77777            # against the DAP's desired angle
+        if e >= 16384:
+            e -= 32768
+        errs[i] = e * CDU_LSB
+        if abs(errs[i]) > worst:
+            worst = abs(errs[i])
+    return worst
 
 
 def _attitude_summary(c, att) -> dict:
