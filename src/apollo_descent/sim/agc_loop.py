@@ -8,9 +8,12 @@ THRUST output counter (0055) into the project's DECA and engine model (world/eng
 landing radar's reads answered (agc.descent.run_to_ignition's responder) with no data-good
 discretes; the crew's prompt answers.
 
-DEVIATION(issue 17, attitude): no rigid-body RCS dynamics yet. The body attitude follows the
-DAP's desired CDU angles CDUXD, CDUYD, CDUZD (3235-3237, written by the steering FINDCDUW and
-KALCMANU) at most ``ATT_RATE`` per axis, and the jets (channels 5, 6) only give the +X ullage.
+Attitude: by default (``attitude_model="rigid"``) the LM's rigid body (world/rigid_body.py) under
+the DAP's RCS jets (channels 5, 6) and trim gimbal (channel 12), the CDUs from its true attitude.
+DEVIATION(issue 17, attitude), ``attitude_model="follow"``: the interim model, no rigid-body RCS
+dynamics; the body attitude follows the DAP's desired CDU angles CDUXD, CDUYD, CDUZD (3235-3237,
+written by the steering FINDCDUW and KALCMANU) at most ``ATT_RATE`` per axis, and the jets only
+give the +X ullage.
 """
 
 from __future__ import annotations
