@@ -285,8 +285,8 @@ def test_luminary_lands_apollo11_on_the_rigid_body():
     """Luminary 099 flies apollo11 from P63 keying to touchdown with the rigid body: the DAP's jets
     and trim gimbal hold the commanded attitude (95 % of the time within 1.5 deg of CDUXD/YD/ZD
     from 60 s after ignition: the powered-flight deadband is 1 deg, PFLITEDB; the P64 pitch-up's
-    lag below 6 deg), the crew's V50N18 PRO turns the LM to the braking attitude before ignition
-    with the RCS, no alarm or restart, touchdown inside
+    lag below 6 deg; no NO ATT, NO DAP or GIMBAL LOCK lamp), the crew's V50N18 PRO turns the LM to
+    the braking attitude before ignition with the RCS, no alarm or restart, touchdown inside
     the landing gear's limits, P64/P65 in order; RCS firings and propellant counted, the gimbal
     trimmed and within its travel."""
     from apollo_descent import api
@@ -305,7 +305,7 @@ def test_luminary_lands_apollo11_on_the_rigid_body():
     assert -3.05 < td["vertical_speed"] < 0.0 and td["horizontal_speed"] < 1.22
     assert td["distance_to_site"] < 500.0
     a = out["attitude"]
-    assert a["model"] == "rigid"
+    assert a["model"] == "rigid" and a["lamps_lit"] == []          # no NO ATT, NO DAP, GIMBAL LOCK
     t_ign, axis, err = a["at_ignition"]
     assert t_ign == pytest.approx(ev["ignition"], abs=0.2)
     assert axis[2] < -0.8 and max(abs(e) for e in err) < math.radians(1.5)   # braking attitude, held
@@ -316,3 +316,10 @@ def test_luminary_lands_apollo11_on_the_rigid_body():
     assert a["firings"] > 10 and 0.5 < a["rcs_propellant_kg"] < 100.0
     assert a["trim_drives"] > 10 and a["gimbal_max_deg"] <= 6.0
     assert all(np.isfinite(x) for x in a["rates_deg_s"])
+
+
+def test_unknown_attitude_model_is_a_one_line_error():
+    from apollo_descent.sim.agc_loop import _attitude_init
+
+    with pytest.raises(ValueError, match=r"^attitude_model: 'rigidd' is not one of rigid, follow$"):
+        _attitude_init(None, None, None, "rigidd")

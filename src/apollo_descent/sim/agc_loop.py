@@ -289,6 +289,7 @@ def _answer(c, face, t, crew) -> str | None:
 # ---- the LM's rigid body under the DAP's jets and trim gimbal (world/rigid_body.py) ---------------
 
 ATTITUDE_MODELS = ("rigid", "follow")
+ATT_LAMPS = 0o52       # DSKY relay row 12: bit 2 NO DAP, bit 4 NO ATT, bit 6 GIMBAL LOCK (agc/dsky.py)
 
 
 def _attitude_init(c, sc, P, model: str) -> SimpleNamespace:
@@ -306,7 +307,8 @@ def _attitude_init(c, sc, P, model: str) -> SimpleNamespace:
         c.S[cpu.ONTIME:cpu.ONTIME + cpu.N_ONBITS] = 0
         att.__dict__.update(X=X, out=np.zeros(rb.NOUT), on=np.zeros(rb.N_ON), errs=np.zeros(3), cg_y=cg_y,
                             cg_z=cg_z, kg=0.0, count0=c.S[cpu.ONCOUNT:cpu.ONCOUNT + cpu.N_ONBITS].copy(),
-                            err_max=0.0, err_t=0.0, gim_max=0.0, err_hist=[], err_next=0.0, at_ignition=None)
+                            err_max=0.0, err_t=0.0, gim_max=0.0, err_hist=[], err_next=0.0, at_ignition=None,
+                            lamps=0)
     return att
 
 
@@ -328,6 +330,7 @@ def _rigid_attitude_step(c, h, att, F, m) -> np.ndarray:
             att.err_max, att.err_t = worst, t
         if att.at_ignition is None:
             att.at_ignition = (t, tuple(float(x) for x in out[rb.O_THRUST:rb.O_THRUST + 3]), tuple(errs))
+    att.lamps |= int(c.S[cpu.DSKYROW + 12]) & ATT_LAMPS
     g = max(abs(X[rb.GP]), abs(X[rb.GR]))
     if g > att.gim_max:
         att.gim_max = float(g)
@@ -370,7 +373,8 @@ def _attitude_summary(c, att) -> dict:
     number), jet-seconds and propellant, the largest attitude error against the DAP's desired
     angles while the engine burned (and when, s), the trim gimbal's angles (final, largest), the
     error history: (scenario time, CDU - CDUXD, CDUY - CDUYD, CDUZ - CDUZD in rad, engine thrust N)
-    every second; at the engine's first thrust: (time, thrust axis in stable-member axes, errors)."""
+    every second; at the engine's first thrust: (time, thrust axis in stable-member axes, errors);
+    which of the NO DAP, NO ATT, GIMBAL LOCK lamps were ever lit."""
     from ..world import rigid_body as rb
 
     if att.model != "rigid":
@@ -383,4 +387,5 @@ def _attitude_summary(c, att) -> dict:
             "gimbal_deg": (math.degrees(att.X[rb.GP]), math.degrees(att.X[rb.GR])),
             "gimbal_max_deg": math.degrees(att.gim_max), "trim_drives": int(n[16:].sum()),
             "rates_deg_s": tuple(math.degrees(w) for w in att.X[rb.W0:rb.W0 + 3]),
-            "error_history": att.err_hist, "at_ignition": att.at_ignition}
+            "error_history": att.err_hist, "at_ignition": att.at_ignition,
+            "lamps_lit": [n for n, b in (("NO DAP", 0o2), ("NO ATT", 0o10), ("GIMBAL LOCK", 0o40)) if att.lamps & b]}
