@@ -288,9 +288,10 @@ def test_luminary_lands_apollo11_on_the_rigid_body():
     lag below 6 deg; no NO ATT, NO DAP or GIMBAL LOCK lamp), the crew's V50N18 PRO turns the LM to
     the braking attitude before ignition with the RCS, no alarm or restart, touchdown inside
     the landing gear's limits, P64/P65 in order; RCS firings and propellant counted, the gimbal
-    trimmed and within its travel."""
+    within its travel and trimmed through the centre of mass."""
     from apollo_descent import api
     from apollo_descent.sim.agc_loop import fly_luminary
+    from apollo_descent.sim.run import plant_params
 
     sc = api.load_scenario("apollo11")
     out = fly_luminary(sc, ROPE, PAD, t_max=1400.0, attitude_model="rigid")
@@ -315,6 +316,13 @@ def test_luminary_lands_apollo11_on_the_rigid_body():
     assert late[int(0.95 * len(late))] < math.radians(1.5) and late[-1] < math.radians(6.0)
     assert a["firings"] > 10 and 0.5 < a["rcs_propellant_kg"] < 100.0
     assert a["trim_drives"] > 10 and a["gimbal_max_deg"] <= 6.0
+    # the DAP's trim loop keeps the thrust through the centre of mass: at touchdown the gimbal lies
+    # within 0.15 deg of the angles that point it there (c.m. from the scenario's trim offset)
+    P = plant_params(sc)
+    cg_y, cg_z = rb.cg_offset(P.TRIM_Y, P.TRIM_Z, P.MASS0)
+    L = float(rb.pivot_to_cg(out["mass"]))
+    assert a["gimbal_deg"][0] == pytest.approx(-math.degrees(math.asin(cg_z / L)), abs=0.15)
+    assert a["gimbal_deg"][1] == pytest.approx(math.degrees(math.asin(cg_y / L)), abs=0.15)
     assert all(np.isfinite(x) for x in a["rates_deg_s"])
 
 
