@@ -331,3 +331,34 @@ def test_unknown_attitude_model_is_a_one_line_error():
 
     with pytest.raises(ValueError, match=r"^attitude_model: 'rigidd' is not one of rigid, follow$"):
         _attitude_init(None, None, None, "rigidd")
+
+
+def test_loop_kernel_counts_cdus_and_takes_the_on_times():
+    """sim/agc_loop._rigid_kernel on bare AGC arrays: the CDU increments queued in P take the
+    counters from zero to the body's gimbal angles (two's complement, 2^15 = 360 deg), the errors
+    are against CDUXD/YD/ZD, and 20 ms of ullage bits (channel 5 = 210) become 0.02 s on jets 6, 14
+    with their force along the body X axis in stable-member axes."""
+    from apollo_descent.sim.agc_loop import CDU_LSB, CDUX, CDUXD, _rigid_kernel
+
+    fixed = np.zeros(36 * 1024, dtype=np.int32)
+    E, F, C, S, P, OUT, DL = cpu.new_state(fixed)
+    ang = (0.1, -0.2, 0.3)
+    want_d = (0.1, -0.19, 0.28)
+    for i in range(3):
+        E[CDUXD + i] = round(want_d[i] / CDU_LSB) & 0o77777
+    X = rb.new_state(*ang)
+    C[5] = 0o210
+    S[cpu.ONT] = 0
+    S[cpu.TICKS] = 20480
+    on, out, errs = np.zeros(rb.N_ON), np.zeros(rb.NOUT), np.zeros(3)
+    worst = _rigid_kernel(E, C, S, P, X, on, out, errs, 0.02, 0.0, 12000.0, 0.0, 0.0, 2844.0)
+    assert on[3] == pytest.approx(0.02) and on[7] == pytest.approx(0.02) and on.sum() == pytest.approx(0.04)
+    assert S[cpu.ONTIME:cpu.ONTIME + cpu.N_ONBITS].sum() == 0 and S[cpu.NPEND] == 1
+    got = rb.cdu_angles(*X[:4])
+    for i in range(3):
+        n = int(P[CDUX + i])
+        assert n == round(got[i] / CDU_LSB)
+        assert errs[i] == pytest.approx(got[i] - want_d[i], abs=2 * CDU_LSB)
+    assert worst == pytest.approx(max(abs(e) for e in errs))
+    bx = rb.quat_rotate(*X[:4], 1.0, 0.0, 0.0)
+    assert out[rb.O_FORCE:rb.O_FORCE + 3] == pytest.approx(2 * rb.JET_THRUST * np.array(bx), abs=1e-3)
