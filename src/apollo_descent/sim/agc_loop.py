@@ -88,7 +88,8 @@ def fly_luminary(sc, rope, padload, t_max: float = 1000.0, dt: float = 0.02, his
     sent = np.zeros(3)
     hist, events = [], []
     seen = set()
-    crew = {"maneuver": attitude_model == "rigid"}   # rigid body: the crew lets R60 maneuver (V50N18 PRO)
+    rigid = attitude_model == "rigid"
+    crew = {"maneuver": rigid, "maneuvered": rigid}  # rigid body: R60 flies the maneuver (V50N18 PRO), never set
     st = SimpleNamespace(pend=-1.0, was_act=False, act=False, t_pos2=-1.0, rr_pps=rr_cdu_pps, rr_acc=0.0,
                          rr_sign=1, keys=sorted(crew_keys), queue=[], t_key=0.0)
     for key in ("V", "3", "7", "E", "6", "3", "E"):   # V37E63E at scenario time 0 (truth coasts along)
