@@ -8,9 +8,12 @@ THRUST output counter (0055) into the project's DECA and engine model (world/eng
 landing radar's reads answered (agc.descent.run_to_ignition's responder) with no data-good
 discretes; the crew's prompt answers.
 
-DEVIATION(issue 17, attitude): no rigid-body RCS dynamics yet. The body attitude follows the
-DAP's desired CDU angles CDUXD, CDUYD, CDUZD (3235-3237, written by the steering FINDCDUW and
-KALCMANU) at most ``ATT_RATE`` per axis, and the jets (channels 5, 6) only give the +X ullage.
+Attitude: by default (``attitude_model="rigid"``) the LM's rigid body (world/rigid_body.py) under
+the DAP's RCS jets (channels 5, 6) and trim gimbal (channel 12), the CDUs from its true attitude.
+DEVIATION(issue 17, attitude), ``attitude_model="follow"``: the interim model, no rigid-body RCS
+dynamics; the body attitude follows the DAP's desired CDU angles CDUXD, CDUYD, CDUZD (3235-3237,
+written by the steering FINDCDUW and KALCMANU) at most ``ATT_RATE`` per axis, and the jets only
+give the +X ullage.
 """
 
 from __future__ import annotations
@@ -27,6 +30,8 @@ from ..agc import cpu
 from ..agc.descent import RADAR_ACTIVITY, RADAR_DELAY_S
 from ..agc.dsky import parse_keys
 from ..jit import kernel
+from ..world.rigid_body import O_CDU as RB_O_CDU
+from ..world.rigid_body import rigid_step as rb_rigid_step
 
 CDUX, PIPAX, THRUST, RNRAD = 0o32, 0o37, 0o55, 0o46
 CDUXD = 0o3235
@@ -58,20 +63,22 @@ def body_x_in_sm(cx: float, cy: float, cz: float) -> np.ndarray:
 
 def fly_luminary(sc, rope, padload, t_max: float = 1000.0, dt: float = 0.02, hist_dt: float = 1.0,
                  dt_coast: float = 0.1, rr_cdu_pps: float = 0.0, crew_keys=(), record_dt: float = 0.0,
-                 landing_radar: bool = False, v57_at_data_good: bool = False):
+                 landing_radar: bool = False, v57_at_data_good: bool = False, attitude_model: str = "rigid"):
     """Fly ``sc`` with Luminary from P63 keying until touchdown (altitude above the site radius
     below zero), ``t_max`` or the computer's crash. ``dt``: the step while the engine or a jet
     burns; ``dt_coast``: the coast's (truth on the exact Kepler orbit, no PIPA counts). Returns a
     dict. ``rr_cdu_pps``: the rendezvous-radar CDUs' spurious counter increments per second and per
     CDU (Apollo 11: about 6400, see RR_CDU_PPS_APOLLO11), alternating in sign on CDUT and CDUS, each
     taking a memory cycle as the hardware's cycle steal did. ``crew_keys``: (scenario time, keys)
-    typed in flight, e.g. ((885.0, "V16N68E"),). Returns history rows (t, altitude, x, y,
+    typed in flight, e.g. ((885.0, "V16N68E"),). ``attitude_model``: "rigid" (the LM's rigid body
+    driven by the DAP's jets and trim gimbal, world/rigid_body.py) or "follow" (the interim model:
+    the CDUs follow the DAP's desired angles). Returns history rows (t, altitude, x, y,
     z, vx, vy, vz, mass, thrust N, PROG), events (t, name), the AGC's alarms and restarts; with
     ``record_dt`` > 0 also ``record`` (:class:`Recorder`: the rows of the Result's history every
     ``record_dt``, the guidance passes, the downlink)."""
     f = LuminaryFlight(sc, rope, padload, dt=dt, hist_dt=hist_dt, dt_coast=dt_coast, rr_cdu_pps=rr_cdu_pps,
                        crew_keys=crew_keys, record_dt=record_dt, landing_radar=landing_radar,
-                       v57_at_data_good=v57_at_data_good)
+                       v57_at_data_good=v57_at_data_good, attitude_model=attitude_model)
     f.key_p63()
     while f.t < t_max and not f.landed:
         f.step()
@@ -85,7 +92,7 @@ class LuminaryFlight:
 
     def __init__(self, sc, rope, padload, dt: float = 0.02, hist_dt: float = 1.0, dt_coast: float = 0.1,
                  rr_cdu_pps: float = 0.0, crew_keys=(), record_dt: float = 0.0, landing_radar: bool = False,
-                 v57_at_data_good: bool = False):
+                 v57_at_data_good: bool = False, attitude_model: str = "rigid"):
         from .agc_setup import p63_computer
         from .run import initial_state, plant_params
 
@@ -97,10 +104,13 @@ class LuminaryFlight:
         self.P = plant_params(sc)
         self.m = float(self.P.MASS0)
         self.prop = float(self.P.PROP0)
+        self.att = _attitude_init(self.c, sc, self.P, attitude_model)
         self.F, self.N, self.pending = 0.0, 0.0, 0.0
         self.dv_sm, self.sent = np.zeros(3), np.zeros(3)
         self.hist, self.events = [], []
-        self.seen, self.crew = set(), {}
+        rigid = attitude_model == "rigid"
+        # rigid body: R60 flies the maneuver to the ignition attitude (the crew's V50N18 PRO), never set at once
+        self.seen, self.crew = set(), {"maneuver": rigid, "maneuvered": rigid}
         self.dt, self.dt_coast, self.hist_dt = dt, dt_coast, hist_dt
         self.st = SimpleNamespace(pend=-1.0, was_act=False, act=False, t_pos2=-1.0, rr_pps=rr_cdu_pps,
                                   rr_acc=0.0, rr_sign=1, keys=sorted(crew_keys), queue=[], t_key=0.0)
@@ -162,7 +172,7 @@ class LuminaryFlight:
                 self.v57_at_data_good = False      # the crew's V57 once the radar's data are good
                 bisect.insort(st.keys, (t, "V57E"))
                 self.events.append((t, "v57_lr_permit"))
-        xb = self.xb = _attitude_step(c, h)
+        xb = self.xb = _attitude_step(c, h, self.att, self.F, self.m)
         # -- engine: THRUST pulses into the DECA, the engine-on discrete; the crew's engine stop ---
         pulses = c.take_pulses().get(THRUST, 0)
         self.pending += pulses
@@ -172,7 +182,7 @@ class LuminaryFlight:
         self.F = engine_step(self.F, self.N, burning, math.exp(-h / P.ENG_TAU), P)
         ull = (c.channel(5) & ULLAGE_BITS) == ULLAGE_BITS
         f_ull = P.ULLAGE_F if ull else 0.0
-        acc = (self.F + f_ull) / self.m * xb
+        acc = self.F / self.m * xb + self.att.force / self.m   # the RCS jets' force (ullage) from the attitude model
         # -- truth: point-mass Moon, semi-implicit Euler at dt; Kepler's orbit in the coast -------
         # (with the RR CDU load the coast keeps the short step: a 0.1 s step would inject the
         # increments in 15 ms bursts, and the TC trap would fire)
@@ -185,8 +195,7 @@ class LuminaryFlight:
             r = np.linalg.norm(self.R)
             self.V += (acc - MU_MOON * self.R / r ** 3) * h
             self.R += self.V * h
-        dm = (self.F / P.VEX + f_ull / P.RCS_VEX) * h
-        self.m -= dm
+        self.m -= self.F / P.VEX * h + self.att.dm
         self.prop -= self.F / P.VEX * h
         # -- PIPAs: stable-member axes = the platform frame ---------------------------------------
         self.dv_sm += acc * h
@@ -262,7 +271,7 @@ class LuminaryFlight:
         return {"history": self.hist, "events": self.events, "alarms": c.alarms(), "restarts": c.restarts(),
                 "computer": c, "info": self.info, "R": self.R, "V": self.V, "mass": self.m,
                 "propellant": self.prop, "record": self.rec, "redo0": getattr(self, "redo0", 0),
-                "landed": self.landed, "t_end": self.t,
+                "landed": self.landed, "t_end": self.t, "attitude": _attitude_summary(c, self.att),
                 "surface": relative_to_site(self.R, self.V, self.S, self.t, self.info["TLAND"])}
 
 
@@ -506,9 +515,15 @@ def _antenna_step(c, st, t, events) -> None:
         events.append((t, "antenna_position_2"))
 
 
-def _attitude_step(c, h) -> np.ndarray:
-    """DEVIATION(attitude): the CDUs follow the DAP's desired CDUXD/YD/ZD at most ATT_RATE; returns
-    the thrust axis in stable-member axes."""
+def _attitude_step(c, h, att=None, F=0.0, m=0.0) -> np.ndarray:
+    """The body attitude over the step of h seconds the AGC just ran: the CDU counters, and the
+    thrust axis in stable-member axes (returned). ``att`` (from ``_attitude_init``) selects the
+    model and takes the RCS jets' force (att.force, N, stable member) and propellant (att.dm, kg)
+    of the step; ``F``: the descent engine's thrust (N, the last step's), ``m``: the mass (kg).
+    "rigid": ``_rigid_attitude_step``. "follow" (or no ``att``), DEVIATION(attitude): the CDUs
+    follow the DAP's desired CDUXD/YD/ZD at most ATT_RATE; only the +X ullage jets act."""
+    if att is not None and att.model == "rigid":
+        return _rigid_attitude_step(c, h, att, F, m)
     for i in range(3):
         err = (int(c.E[CDUXD + i]) - int(c.E[CDUX + i])) & 0o77777
         err = err - 32768 if err >= 16384 else err
@@ -516,7 +531,12 @@ def _attitude_step(c, h) -> np.ndarray:
         n = max(-lim, min(lim, err))
         if n:
             c.count(CDUX + i, n)
-    return body_x_in_sm(*(_cdu_angle(c.E[CDUX + i]) for i in range(3)))
+    xb = body_x_in_sm(*(_cdu_angle(c.E[CDUX + i]) for i in range(3)))
+    if att is not None:
+        f_ull = att.ullage_f if (c.channel(5) & ULLAGE_BITS) == ULLAGE_BITS else 0.0
+        att.force = f_ull * xb
+        att.dm = f_ull / att.rcs_vex * h
+    return xb
 
 
 def _pipa_step(c, dv_sm, sent) -> None:
@@ -563,8 +583,10 @@ def ignition_attitude(c) -> None:
 def _answer(c, face, t, crew) -> str | None:
     """The crew in the closed loop: as agc.descent.answer_prompt (keys pressed, the loop's time
     running on), once per prompt and at most every 1.5 s. The maneuver to the ignition attitude
-    (V50N18) is bypassed as in the flown-sequence test: the interim attitude follows the DAP's
-    desired CDUs from the first guidance pass (DEVIATION: the crew let R60 maneuver)."""
+    (V50N18): with crew["maneuver"] (the rigid body) the crew keys PRO, as flown, and R60/KALCMANU
+    turns the LM to the ignition attitude with the RCS; ENTR when the prompt returns after the
+    maneuver. Otherwise it is bypassed as in the flown-sequence test: the interim attitude follows
+    the DAP's desired CDUs from the first guidance pass (DEVIATION: the crew let R60 maneuver)."""
     from ..agc.descent import answer_prompt
 
     if not face["flash"]:
@@ -574,6 +596,10 @@ def _answer(c, face, t, crew) -> str | None:
         return None
     if t - crew.get("t", -9.0) < 0.6:
         return None
+    if crew.get("maneuver") and (face["verb"], face["noun"]) == ("50", "18"):
+        c.press("PRO")                                # maneuver to the ignition attitude, once
+        crew.update(last=prompt, t=t, maneuver=False)
+        return "PRO"
     if (face["verb"], face["noun"]) == ("50", "18") and not crew.get("maneuvered"):
         ignition_attitude(c)
         crew["maneuvered"] = True
@@ -853,3 +879,108 @@ def agc_passes(sc, out, t_ign: float) -> dict:
             "vn_x": ob["VN"][:, 0], "vn_y": ob["VN"][:, 1], "vn_z": ob["VN"][:, 2],
             "pip_t": ob["PIPTIME"] - t_ign, "mass_est_kg": ob["MASS"]}
     return {k: [float(x) for x in np.asarray(v)[keep]] for k, v in cols.items()}
+
+
+# ---- the LM's rigid body under the DAP's jets and trim gimbal (world/rigid_body.py) ---------------
+
+ATTITUDE_MODELS = ("rigid", "follow")
+ATT_LAMPS = 0o52       # DSKY relay row 12: bit 2 NO DAP, bit 4 NO ATT, bit 6 GIMBAL LOCK (agc/dsky.py)
+
+
+def _attitude_init(c, sc, P, model: str) -> SimpleNamespace:
+    """The attitude model's state for fly_luminary: "rigid" starts at rest at the CDUs' angles."""
+    from ..world import rigid_body as rb
+
+    if model not in ATTITUDE_MODELS:
+        raise ValueError(f"attitude_model: {model!r} is not one of {', '.join(ATTITUDE_MODELS)}")
+    att = SimpleNamespace(model=model, force=np.zeros(3), dm=0.0, ullage_f=float(P.ULLAGE_F),
+                          rcs_vex=float(P.RCS_VEX), t0=c.time)       # c.time at scenario time 0
+    if model == "rigid":
+        X = rb.new_state(*(_cdu_angle(c.E[CDUX + i]) for i in range(3)))
+        cg_y, cg_z = rb.cg_offset(float(P.TRIM_Y), float(P.TRIM_Z), float(P.MASS0))
+        cpu.account_on_times(c.C, c.S)
+        c.S[cpu.ONTIME:cpu.ONTIME + cpu.N_ONBITS] = 0
+        att.__dict__.update(X=X, out=np.zeros(rb.NOUT), on=np.zeros(rb.N_ON), errs=np.zeros(3), cg_y=cg_y,
+                            cg_z=cg_z, kg=0.0, count0=c.S[cpu.ONCOUNT:cpu.ONCOUNT + cpu.N_ONBITS].copy(),
+                            err_max=0.0, err_t=0.0, gim_max=0.0, err_hist=[], err_next=0.0, at_ignition=None,
+                            lamps=0)
+    return att
+
+
+def _rigid_attitude_step(c, h, att, F, m) -> np.ndarray:
+    """The rigid body over the step: the jets' and trim drives' on-times (to the AGC's tick, from
+    channels 5, 6, 12), Euler's equations, the CDU counters (PCDU/MCDU) to the new attitude's
+    gimbal angles relative to the stable member (``_rigid_kernel``); returns the engine's thrust
+    direction and keeps the record (errors against the DAP's desired angles, the gimbal)."""
+    from ..world import rigid_body as rb
+
+    X, out, errs = att.X, att.out, att.errs
+    worst = _rigid_kernel(c.E, c.C, c.S, c.P, X, att.on, out, errs, h, F, m, att.cg_y, att.cg_z, att.rcs_vex)
+    t = c.time - att.t0
+    if t >= att.err_next:
+        att.err_hist.append((t, float(errs[0]), float(errs[1]), float(errs[2]), F))
+        att.err_next = t + 1.0
+    if F > 0.0:
+        if worst > att.err_max:
+            att.err_max, att.err_t = worst, t
+        if att.at_ignition is None:
+            att.at_ignition = (t, tuple(float(x) for x in out[rb.O_THRUST:rb.O_THRUST + 3]), tuple(errs))
+    att.lamps |= int(c.S[cpu.DSKYROW + 12]) & ATT_LAMPS
+    g = max(abs(X[rb.GP]), abs(X[rb.GR]))
+    if g > att.gim_max:
+        att.gim_max = float(g)
+    att.force = out[rb.O_FORCE:rb.O_FORCE + 3]
+    att.dm = X[rb.RCS_KG] - att.kg
+    att.kg = X[rb.RCS_KG]
+    return out[rb.O_THRUST:rb.O_THRUST + 3].copy()
+
+
+@kernel
+def _rigid_kernel(E, C, S, P, X, on, out, errs, h, F, m, cg_y, cg_z, rcs_vex):
+    """One compiled call per step: the on-times out of the emulator's S (seconds, then zeroed), the
+    rigid body (world.rigid_body.rigid_step), the CDU increments queued in P as Computer.count
+    does, the errors CDU - CDUXD/YD/ZD (rad) in ``errs``; returns the largest."""
+    cpu.account_on_times(C, S)
+    for k in range(cpu.N_ONBITS):
+        on[k] = S[cpu.ONTIME + k] / cpu.TICK_HZ
+        S[cpu.ONTIME + k] = 0
+    rb_rigid_step(X, on, h, F, m, cg_y, cg_z, rcs_vex, out)
+    worst = 0.0
+    for i in range(3):
+        want = int(math.floor(out[RB_O_CDU + i] / CDU_LSB + 0.5)) & 0o77777
+        n = (want - E[CDUX + i]) & 0o77777
+        if n >= 16384:
+            n -= 32768
+        if n != 0:
+            P[CDUX + i] += n
+            S[cpu.NPEND] = 1
+        e = (want - E[CDUXD + i]) & 0o77777            # against the DAP's desired angle
+        if e >= 16384:
+            e -= 32768
+        errs[i] = e * CDU_LSB
+        if abs(errs[i]) > worst:
+            worst = abs(errs[i])
+    return worst
+
+
+def _attitude_summary(c, att) -> dict:
+    """The attitude model's record of the flight: for "rigid", the RCS jets' turn-ons (by jet
+    number), jet-seconds and propellant, the largest attitude error against the DAP's desired
+    angles while the engine burned (and when, s), the trim gimbal's angles (final, largest), the
+    error history: (scenario time, CDU - CDUXD, CDUY - CDUYD, CDUZ - CDUZD in rad, engine thrust N)
+    every second; at the engine's first thrust: (time, thrust axis in stable-member axes, errors);
+    which of the NO DAP, NO ATT, GIMBAL LOCK lamps were ever lit."""
+    from ..world import rigid_body as rb
+
+    if att.model != "rigid":
+        return {"model": att.model}
+    n = c.S[cpu.ONCOUNT:cpu.ONCOUNT + cpu.N_ONBITS] - att.count0
+    firings = {int(rb.BIT_JET[b]): int(n[b]) for b in range(16)}
+    return {"model": "rigid", "jet_firings": dict(sorted(firings.items())), "firings": int(n[:16].sum()),
+            "jet_seconds": float(att.X[rb.JET_S]), "rcs_propellant_kg": float(att.X[rb.RCS_KG]),
+            "attitude_error_max_deg": math.degrees(att.err_max), "attitude_error_max_at_s": att.err_t,
+            "gimbal_deg": (math.degrees(att.X[rb.GP]), math.degrees(att.X[rb.GR])),
+            "gimbal_max_deg": math.degrees(att.gim_max), "trim_drives": int(n[16:].sum()),
+            "rates_deg_s": tuple(math.degrees(w) for w in att.X[rb.W0:rb.W0 + 3]),
+            "error_history": att.err_hist, "at_ignition": att.at_ignition,
+            "lamps_lit": [n for n, b in (("NO DAP", 0o2), ("NO ATT", 0o10), ("GIMBAL LOCK", 0o40)) if att.lamps & b]}
