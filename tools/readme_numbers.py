@@ -3,6 +3,7 @@
     .venv/bin/python tools/readme_numbers.py            # print the blocks
     .venv/bin/python tools/readme_numbers.py --write    # rewrite them in README.md
     .venv/bin/python tools/readme_numbers.py --check    # exit 1 where README and the flights disagree
+    .venv/bin/python tools/readme_numbers.py --write --only computers   # only the named blocks (comma list)
 
 Each block sits between ``<!-- numbers:NAME -->`` and ``<!-- /numbers -->`` in README.md and is
 generated whole by the function ``NAME`` below from real flights and campaigns. ``tests/test_readme.py``
@@ -172,9 +173,14 @@ GENERATORS = {"typical": typical, "missions": missions, "campaign": campaign, "c
 def main(argv) -> int:
     text = README.read_text(encoding="utf-8")
     quoted = blocks(text)
-    computed = {name: GENERATORS[name]() for name in quoted}
+    only = argv[argv.index("--only") + 1].split(",") if "--only" in argv else list(quoted)
+    unknown = [n for n in only if n not in quoted]
+    if unknown:
+        print(f"--only: {unknown[0]!r} is not a README block; allowed: {', '.join(quoted)}", file=sys.stderr)
+        return 2
+    computed = {name: GENERATORS[name]() for name in quoted if name in only}
     if "--write" in argv:
-        new = BLOCK.sub(lambda m: m.group(1) + computed[m.group(2)] + m.group(4), text)
+        new = BLOCK.sub(lambda m: m.group(1) + computed.get(m.group(2), m.group(3)) + m.group(4), text)
         README.write_text(new, encoding="utf-8")
         print(f"rewrote {len(computed)} blocks in {README}")
         return 0

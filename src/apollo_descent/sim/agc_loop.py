@@ -32,6 +32,7 @@ from ..agc.dsky import parse_keys
 from ..jit import kernel
 from ..world.rigid_body import O_CDU as RB_O_CDU
 from ..world.rigid_body import rigid_step as rb_rigid_step
+from .scenario import ATTITUDE_MODELS
 
 CDUX, PIPAX, THRUST, RNRAD = 0o32, 0o37, 0o55, 0o46
 CDUXD = 0o3235
@@ -663,7 +664,8 @@ def fly_agc(sc, rope=None, padload=None, t_max: float | None = None):
     permit = sc.values["navigation"]["lr_permitted"]
     out = fly_luminary(sc, rope, padload, t_max=T_MAX if t_max is None else t_max, hist_dt=1e9,
                        rr_cdu_pps=a["rr_cdu_load"], crew_keys=tuple(a["crew_keys"]),
-                       record_dt=sc.values["sim"]["history_interval"], landing_radar=True, v57_at_data_good=permit)
+                       record_dt=sc.values["sim"]["history_interval"], landing_radar=True, v57_at_data_good=permit,
+                       attitude_model=a["attitude_model"])
     out["rope"], out["padload"] = str(rope), str(padload)
     return agc_result(sc, out)
 
@@ -883,7 +885,6 @@ def agc_passes(sc, out, t_ign: float) -> dict:
 
 # ---- the LM's rigid body under the DAP's jets and trim gimbal (world/rigid_body.py) ---------------
 
-ATTITUDE_MODELS = ("rigid", "follow")
 ATT_LAMPS = 0o52       # DSKY relay row 12: bit 2 NO DAP, bit 4 NO ATT, bit 6 GIMBAL LOCK (agc/dsky.py)
 
 

@@ -167,10 +167,14 @@ SCHEMA: dict[str, dict[str, tuple[str, object]]] = {
         # rendezvous-radar CDU counter load: true = Apollo 11's 6400 pulses/s per CDU, or a rate
         "rr_cdu_load": ("rr_load", 0.0),
         "crew_keys": ("keys", []),  # [["896 s", "V16N68E"], ...]: DSKY keys typed at s after P63 keying
+        # "rigid": the LM's rigid body under the DAP's jets and trim gimbal (world/rigid_body.py);
+        # "follow": the interim model, the CDUs follow the DAP's desired angles (DEVIATION)
+        "attitude_model": ("attitude_model", "rigid"),
     },
 }
 #: the flight computers a scenario may select (``computer = ...``): the R-695 reconstruction or a flown rope
 COMPUTERS = ("r695", "luminary099", "luminary116", "luminary210")
+ATTITUDE_MODELS = ("rigid", "follow")  # the emulated AGC's attitude models (sim/agc_loop.py)
 RR_CDU_PPS_APOLLO11 = 6400.0  # pulses/s per RR CDU (sim/agc_loop.py says where the number comes from)
 
 #: targets keys that may be absent whatever the target set (the full reference quartic)
@@ -345,6 +349,10 @@ def _convert(section: str, key: str, value, kind: str):
         return out
     if kind == "trigger":
         return None if value is None else _trigger(name, value)
+    if kind == "attitude_model":
+        if value in ATTITUDE_MODELS:
+            return value
+        raise InputError(f"{name}: {value!r} is not an attitude model; allowed: {', '.join(ATTITUDE_MODELS)}")
     if kind == "rr_load":
         if isinstance(value, bool):
             return RR_CDU_PPS_APOLLO11 if value else 0.0
