@@ -293,3 +293,35 @@ def test_the_agc_dsky_in_a_terminal():
         tmux("send-keys", "-t", session, "q")
     finally:
         tmux("kill-session", "-t", session)
+
+
+@pytest.mark.slow
+def test_the_live_view_flies_the_flown_program_and_its_keys_reach_it(capsys):
+    """``fly --live --computer luminary099``: the emulated AGC flies the descent while the view
+    runs (AGCLiveFlight); keys typed through the live view's key handling reach the running
+    program (V16N68E puts up noun 68 in P63, as Aldrin keyed it), and the flight still lands with
+    the same Result as ``fly``; the command line (lines mode) ends on the landed DSKY frame."""
+    if not ROPE.is_file():
+        pytest.skip(f"the flown rope is not at {ROPE}")
+    from apollo_descent import api, cli
+    from apollo_descent.cli.live import AGCLiveFlight, run_live_agc
+
+    sc = api.load_scenario("apollo11", overrides=api.computer_overrides("luminary099"))
+    flight = AGCLiveFlight(sc)
+    flight.advance_to(30.0, wall_budget_s=120.0)
+    assert 29.9 <= flight.t <= 30.2 and flight.face()["prog"] == "63"
+    assert (flight.face()["verb"], flight.face()["noun"]) == ("06", "63")
+    for ch in "v16n68e":
+        flight.press(dsky_key(ch))
+        flight.advance_to(flight.t + 0.3, wall_budget_s=30.0)
+    flight.advance_to(flight.t + 2.0, wall_budget_s=30.0)
+    f = flight.face()
+    assert (f["prog"], f["verb"], f["noun"]) == ("63", "16", "68")
+    assert len(flight.keys) == 7 and flight.keys[-1][1] == "ENTR"
+    run_live_agc(flight, speed=1000.0, t_start=flight.t, stream=open("/dev/null", "w"), tty=False)
+    assert flight.result.outcome == "landed" and flight.result.alarms == []
+    assert [k["key"] for k in flight.result.info["crew_inputs"]] == ["VERB", "1", "6", "NOUN", "6", "8", "ENTR"]
+    code = cli.main(["fly", "apollo11", "--computer", "luminary099", "--live", "--speed", "1000", "--from", "700"])
+    out = capsys.readouterr().out
+    assert code == 0
+    assert "event touchdown" in out and "flight ended: landed" in out and "VERB 06    NOUN 60" in out

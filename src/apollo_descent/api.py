@@ -588,6 +588,25 @@ def compare_computers(scenario: Scenario | str = "apollo11", computer: str | Non
     return out
 
 
+def agc_flight(scenario: Scenario):
+    """The emulated AGC's closed loop for a scenario with a flown computer, P63 keyed, to step by
+    hand (``flight.step()``, ``flight.press(key)``, ``flight.face()``, ``flight.t`` in s after P63
+    keying, ``flight.landed``); :func:`agc_flight_result` makes its Result. The live view uses it."""
+    from .sim.agc_loop import agc_flight as _flight
+
+    if getattr(scenario, "computer", "r695") == "r695":
+        raise InputError("computer: 'r695' is not a flown computer; give computer = 'luminary099' (or --computer)")
+    agc_files(scenario)
+    return _flight(scenario)
+
+
+def agc_flight_result(scenario: Scenario, flight) -> Result:
+    """The Result of an :func:`agc_flight` (the same outputs as :func:`fly`)."""
+    from .sim.agc_loop import agc_flight_result as _result
+
+    return _result(scenario, flight)
+
+
 def compare_computers_text(comparison: dict) -> str:
     from .sim.agc_compare import compare_text
 

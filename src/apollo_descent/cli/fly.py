@@ -146,12 +146,12 @@ def run(args, out, err) -> int:
         over = list(args.set) + a.computer_overrides(args.computer, args.rope, args.padload)
         scenario = a.load_scenario(args.scenario, overrides=over or None, targets=args.targets)
         if getattr(scenario, "computer", "r695") != "r695":
-            if args.live:
-                raise InputError("--live: not yet with a flown computer (the live view flies the R-695 computer)")
             a.agc_files(scenario)          # a missing rope or pad load: one line before any flight
         elif args.rope or args.padload:
             raise InputError("--rope/--padload: only with a flown computer (--computer luminary099 ...)")
     if args.live:
+        if getattr(scenario, "computer", "r695") != "r695":
+            return _fly_live_agc(args, scenario, outdir, out, err)
         return _fly_live(args, scenario, outdir, out, err)
     result = a.fly(scenario)
     summary = result.summary
@@ -207,6 +207,26 @@ def _fly_live(args, scenario, outdir, out, err) -> int:
         out.write(f"crew inputs: {len(result.info['crew_inputs'])} recorded"
                   + (f"; replay with: {PROG} replay {Path(outdir) / 'result.json'}\n" if outdir else
                      " (add --out DIR to keep them for replay)\n"))
+    out.flush()
+    return 0
+
+
+def _fly_live_agc(args, scenario, outdir, out, err) -> int:
+    """--live with a flown computer: the emulated AGC flies while the view runs; typed keys reach it."""
+    from .live import AGCLiveFlight, run_live_agc
+
+    tty = out.isatty() and sys.stdin.isatty()
+    err.write(f"{PROG}: keying P63 on the emulated AGC ({scenario.computer}); the coast to --from runs at full speed\n")
+    flight = AGCLiveFlight(scenario)
+    run_live_agc(flight, speed=1.0 if args.speed is None else args.speed,
+                 t_start=-10.0 if args.t_from is None else args.t_from, stream=out, tty=tty)
+    result = flight.result
+    meta = {"source": scenario.source, "description": scenario.description, "constants": scenario.constants_name,
+            "scenario_raw": scenario.raw}
+    files = api().save_flight(result, outdir, meta) if outdir is not None else []
+    out.write(render_text(result.summary, constant_set_name(scenario, result), outdir, files))
+    if flight.keys:
+        out.write(f"keys typed: {len(flight.keys)} (recorded in the result's info.crew_inputs)\n")
     out.flush()
     return 0
 

@@ -29,7 +29,7 @@ import time
 
 import numpy as np
 
-from ..units import FT
+from ..units import F_RATED, FT
 
 DSKY_HELP = "DSKY: v(VERB) n(NOUN) 0-9 + - e(ENTR) c(CLR) p(PRO) k(KEY REL) r(RSET)"
 FLIGHT_HELP = "arrows: LPD (P64), ROD switch (P66) | t: take over | < >: speed | q: quit"
@@ -654,3 +654,160 @@ def run_dsky(provider, title: str = "", clock=time.monotonic) -> None:
             time.sleep(0.05)
 
     curses.wrapper(main)
+
+
+# ---- the live view with the emulated AGC (``fly --live --computer luminary099``) ------------------------
+class AGCLiveFlight:
+    """The flown program flying the descent live: the emulated AGC's closed loop (``api.agc_flight``)
+    stepped forward as the wall clock runs (times ``speed``), its own DSKY on the screen and the
+    typed keys pressed into it (the real program's KEYRUPT and PRO). Not flown again on a key: the
+    keys act on the running computer, as the crew's did. The scenario's scripted crew (the prompts'
+    answers, ``[agc] crew_keys``) acts as well."""
+
+    name = "emulated AGC"
+
+    def __init__(self, scenario):
+        from .common import api
+
+        self.scenario = scenario
+        self.f = api().agc_flight(scenario)
+        self.t_ign0 = float(scenario.values["orbit"]["keyed_before_ignition"])  # expected TIG after keying
+        self.keys: list[tuple[float, str]] = []
+        self.result = None
+
+    # -- time: s from ignition (the expected ignition until the engine lights, then the real one) --------
+    @property
+    def t_ign(self) -> float:
+        return self.f.t_ign if self.f.t_ign is not None else self.t_ign0
+
+    @property
+    def t(self) -> float:
+        return self.f.t - self.t_ign
+
+    @property
+    def done(self) -> bool:
+        return self.f.landed or self.f.t >= self.f.t_max
+
+    def advance_to(self, t: float, wall_budget_s: float = 0.25) -> None:
+        """Step the loop until ``t`` (s from ignition), the end, or ``wall_budget_s`` of wall time."""
+        t0 = time.perf_counter()
+        while not self.done and self.t < t and time.perf_counter() - t0 < wall_budget_s:
+            self.f.step()
+
+    # -- the face-provider interface of the live view ------------------------------------------------------
+    def face(self, t: float | None = None, flash_on: bool = True) -> dict:
+        return self.f.c.dsky(flash_on)
+
+    def press(self, key: str, t: float | None = None) -> str:
+        self.f.press(key)
+        self.keys.append((self.f.t, key))
+        return f"key {key} to the AGC"
+
+    # -- what the crew sees besides the DSKY ---------------------------------------------------------------
+    def status(self) -> dict:
+        f = self.f
+        r = float(np.linalg.norm(f.R))
+        alt = r - float(np.linalg.norm(f.S))
+        up = f.R / r
+        return {"altitude_m": alt, "altitude_rate_mps": float(np.dot(f.V, up)), "thrust_pct": 100.0 * f.F / F_RATED,
+                "propellant_kg": f.prop, "events": [(t - self.t_ign, name) for t, name in f.events]}
+
+    def finish(self):
+        """The Result of the flight so far (the same outputs as ``fly``), with the typed keys recorded."""
+        from .common import api
+
+        self.result = api().agc_flight_result(self.scenario, self.f)
+        self.result.info["crew_inputs"] = [{"t": round(t, 2), "kind": "key", "key": k} for t, k in self.keys]
+        return self.result
+
+
+def agc_screen_lines(flight: AGCLiveFlight, speed: float, message: str, flash_on: bool = True) -> list[str]:
+    st = flight.status()
+    last = st["events"][-1][1] if st["events"] else ""
+    return [
+        f" APOLLO-DESCENT LIVE (emulated AGC)   t = {flight.t:+8.1f} s from ignition   speed x{speed:g}",
+        f" {message}",
+        f" {DSKY_HELP} | < > speed | q quit",
+        *dsky_frame(flight.face(None, flash_on)),
+        f" altitude {_f(st['altitude_m'], 8.1)} m [{_f(st['altitude_m'] / FT, 7.0)} ft]"
+        f"   rate {_f(st['altitude_rate_mps'], 6.2)} m/s",
+        f" thrust {_f(st['thrust_pct'], 5.1)} %   propellant {_f(st['propellant_kg'], 6.0)} kg",
+        f" program alarms: {', '.join(flight.f.c.alarms()) or 'none'}   last event: {last}",
+    ]
+
+
+def run_live_agc(flight: AGCLiveFlight, speed: float = 1.0, t_start: float = -10.0, stream=None, tty: bool = True,
+                 clock=time.monotonic) -> AGCLiveFlight:
+    """The live view over the emulated AGC: the coast up to ``t_start`` (s from ignition) at full
+    speed, then ``speed`` times real time to touchdown; curses with key entry on a terminal, lines
+    (every 10 simulated seconds and the events) otherwise. Ends with :meth:`AGCLiveFlight.finish`."""
+    while not flight.done and flight.t < t_start:
+        flight.advance_to(t_start, wall_budget_s=1.0)
+    if not tty:
+        return _run_lines_agc(flight, speed, stream, clock)
+    import curses
+
+    def main(scr):
+        curses.curs_set(0)
+        scr.nodelay(True)
+        sp, wall, t_sim = speed, clock(), flight.t
+        message, end_wall = "Luminary running", None
+        while True:
+            now = clock()
+            t_sim += (now - wall) * sp
+            wall = now
+            flight.advance_to(t_sim)
+            if flight.done and end_wall is None:
+                end_wall = now
+                message = "flight ended (any key: the summary)"
+            scr.erase()
+            rows, cols = scr.getmaxyx()
+            for r, line in enumerate(agc_screen_lines(flight, sp, message, flash_phase(now))[: rows - 1]):
+                try:
+                    scr.addstr(r, 0, line[: cols - 1])
+                except curses.error:
+                    pass
+            scr.refresh()
+            ch = scr.getch()
+            if ch in (ord("q"), ord("Q")):
+                return
+            if end_wall is not None and (ch != -1 or now - end_wall > LANDED_HOLD_S):
+                return
+            if ch in (ord(">"), ord(".")):
+                sp = min(sp * 2, 512.0)
+            elif ch in (ord("<"), ord(",")):
+                sp = max(sp / 2, 0.125)
+            elif ch != -1:
+                key = dsky_key(chr(ch) if 0 <= ch < 256 else "")
+                if key is not None:
+                    message = flight.press(key)
+            time.sleep(0.03)
+
+    curses.wrapper(main)
+    flight.finish()
+    return flight
+
+
+def _run_lines_agc(flight, speed, stream, clock):
+    import sys
+
+    out = stream or sys.stdout
+    t_next, n_ev = flight.t, 0
+    wall0, t0 = clock(), flight.t
+    while True:
+        flight.advance_to(t0 + (clock() - wall0) * speed)
+        st = flight.status()
+        for t, name in st["events"][n_ev:]:
+            out.write(f"t {t:+8.1f} s  event {name}\n")
+        n_ev = len(st["events"])
+        if flight.t >= t_next or flight.done:
+            out.write(f"t {flight.t:+8.1f} s  {dsky_line(flight.face())}  alt {_f(st['altitude_m'], 8.1)} m  "
+                      f"thrust {_f(st['thrust_pct'], 5.1)} %\n")
+            out.flush()
+            t_next += 10.0
+        if flight.done:
+            out.write("\n".join(dsky_frame(flight.face())) + "\n")
+            flight.finish()
+            out.write(f"flight ended: {flight.result.outcome}\n")
+            return flight
+        time.sleep(0.02)

@@ -651,23 +651,42 @@ def agc_files(sc) -> tuple[Path, Path]:
     return rope, pad
 
 
+def agc_flight(sc, rope=None, padload=None) -> LuminaryFlight:
+    """The closed loop of scenario ``sc`` with its flown rope (``sc.computer``), P63 keyed and ready to
+    :meth:`~LuminaryFlight.step` (the live view steps it in real time; :func:`fly_agc` to the end).
+    ``rope``/``padload``: files (default :func:`agc_files`). ``flight.t_max``: the scenario's end
+    (s after P63 keying)."""
+    if rope is None or padload is None:
+        r, p = agc_files(sc)
+        rope, padload = rope or r, padload or p
+    a = sc.values["agc"]
+    permit = sc.values["navigation"]["lr_permitted"]
+    f = LuminaryFlight(sc, rope, padload, hist_dt=1e9, rr_cdu_pps=a["rr_cdu_load"], crew_keys=tuple(a["crew_keys"]),
+                       record_dt=sc.values["sim"]["history_interval"], landing_radar=True, v57_at_data_good=permit,
+                       attitude_model=a["attitude_model"])
+    f.rope, f.padload = str(rope), str(padload)
+    f.t_max = sc.values["sim"]["max_flight_time"] + sc.values["orbit"]["keyed_before_ignition"]
+    f.key_p63()
+    return f
+
+
+def agc_flight_result(sc, f: LuminaryFlight):
+    """The Result of an :func:`agc_flight` flown as far as it went."""
+    out = f.outputs()
+    out["rope"], out["padload"] = f.rope, f.padload
+    return agc_result(sc, out)
+
+
 def fly_agc(sc, rope=None, padload=None, t_max: float | None = None):
     """Fly scenario ``sc`` with its flown rope (``sc.computer``) from P63 keying to touchdown and return
     the same :class:`~apollo_descent.sim.result.Result` as the R-695 flight (times from DPS ignition,
     sim/outputs.py's event names and history columns). ``rope``/``padload``: files (default
     :func:`agc_files`)."""
-    if rope is None or padload is None:
-        r, p = agc_files(sc)
-        rope, padload = rope or r, padload or p
-    a = sc.values["agc"]
-    T_MAX = sc.values["sim"]["max_flight_time"] + sc.values["orbit"]["keyed_before_ignition"]
-    permit = sc.values["navigation"]["lr_permitted"]
-    out = fly_luminary(sc, rope, padload, t_max=T_MAX if t_max is None else t_max, hist_dt=1e9,
-                       rr_cdu_pps=a["rr_cdu_load"], crew_keys=tuple(a["crew_keys"]),
-                       record_dt=sc.values["sim"]["history_interval"], landing_radar=True, v57_at_data_good=permit,
-                       attitude_model=a["attitude_model"])
-    out["rope"], out["padload"] = str(rope), str(padload)
-    return agc_result(sc, out)
+    f = agc_flight(sc, rope, padload)
+    t_max = f.t_max if t_max is None else t_max
+    while f.t < t_max and not f.landed:
+        f.step()
+    return agc_flight_result(sc, f)
 
 
 def _dp(W, name, i=0, scale=0):
