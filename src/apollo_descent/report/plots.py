@@ -16,7 +16,7 @@ import numpy as np
 
 from apollo_descent.units import FT, LBM
 
-from .style import decimate_indices, save_png
+from .style import decimate_curve, save_png
 from .style import figure as _new_figure
 
 PLOT_FILES = ("profile.png", "thrust.png", "altitude_rate.png", "attitude.png", "propellant.png",
@@ -84,34 +84,49 @@ def plot_workers() -> int:
     return n if n > 1 and safe else 1
 
 
-def _draw(job):
-    """Draw the named figures of a result, write their PNGs and/or return their SVG text."""
-    result, names, png_dir, svg = job
+#: heaviest first (measured): each process takes the next figure not yet taken, so they finish together
+_DRAW_ORDER = ("profile.png", "altitude_rate.png", "navigation.png", "radar.png", "propellant.png", "attitude.png",
+               "thrust.png")
+_SHARE: dict = {}  # the drawing in progress, set before forking: the workers inherit it (nothing is pickled)
+
+
+def _draw_one(h: _History, name: str, png_dir, svg: bool) -> tuple[str, str | None]:
+    """Draw one figure once; write its PNG (if ``png_dir``) and give its SVG text (if ``svg``) from
+    the same Figure object."""
     from .style import svg_text
 
-    h = _History(result)
+    fig = _MAKERS[PLOT_FILES.index(name)](h)
+    if png_dir is not None:
+        save_png(fig, Path(png_dir) / name)
+    return name, (svg_text(fig) if svg else None)
+
+
+def _draw_shared(_=None) -> list:
+    """Draw figures of ``_SHARE`` until none is left (in the parent and in each forked worker)."""
+    job = _SHARE
+    h = _History(job["result"])
     out = []
-    for name in names:
-        fig = _MAKERS[PLOT_FILES.index(name)](h)
-        if png_dir is not None:
-            save_png(fig, Path(png_dir) / name)
-        out.append((name, svg_text(fig) if svg else None))
-    return out
+    while True:
+        with job["next"].get_lock():
+            i = job["next"].value
+            job["next"].value = i + 1
+        if i >= len(_DRAW_ORDER):
+            return out
+        out.append(_draw_one(h, _DRAW_ORDER[i], job["png_dir"], job["svg"]))
 
 
 def render_flight(result, png_dir=None, svg: bool = False, workers: int | None = None) -> dict:
     """Draw every flight figure once; write its PNG into ``png_dir`` (if given) and return
-    {file name: SVG text or None}. The figures are shared among :func:`plot_workers` forked
-    processes (matplotlib's drawing is the cost: one figure ~0.3 s; benchmarks/pictures.py)."""
+    {file name: SVG text or None}. With :func:`plot_workers` > 1 the figures are shared out among
+    this process and forked workers, each taking the next figure left (matplotlib's drawing is the
+    cost: 0.2-0.5 s of CPU a figure; benchmarks/pictures.py)."""
     workers = plot_workers() if workers is None else max(1, int(workers))
+    workers = min(workers, len(_DRAW_ORDER))
     if png_dir is not None:
         Path(png_dir).mkdir(parents=True, exist_ok=True)
-    # heaviest first, dealt round-robin: each worker gets a similar share
-    order = ["profile.png", "navigation.png", "radar.png", "attitude.png", "propellant.png", "altitude_rate.png",
-             "thrust.png"]
-    chunks = [order[i::workers] for i in range(workers) if order[i::workers]]
-    if len(chunks) == 1:
-        done = _draw((result, chunks[0], png_dir, svg))
+    if workers == 1:
+        h = _History(result)
+        done = [_draw_one(h, name, png_dir, svg) for name in _DRAW_ORDER]
     else:
         import multiprocessing as mp
 
@@ -124,10 +139,15 @@ def render_flight(result, png_dir=None, svg: bool = False, workers: int | None =
         from .style import apply_style
 
         apply_style()
-        jobs = [(result, c, None if png_dir is None else str(png_dir), svg) for c in chunks]
-        with mp.get_context("fork").Pool(len(chunks)) as pool:
-            first = pool.map_async(_draw, jobs[1:])
-            done = _draw(jobs[0]) + [x for part in first.get() for x in part]  # this process draws a share too
+        ctx = mp.get_context("fork")
+        _SHARE.update(result=result, png_dir=None if png_dir is None else str(png_dir), svg=svg,
+                      next=ctx.Value("i", 0))
+        try:
+            with ctx.Pool(workers - 1) as pool:
+                others = pool.map_async(_draw_shared, range(workers - 1), chunksize=1)
+                done = _draw_shared() + [x for part in others.get() for x in part]  # this process draws too
+        finally:
+            _SHARE.clear()
     svgs = dict(done)
     if svg:
         _SVG[:] = [result, svgs]
@@ -157,24 +177,20 @@ def flight_plots(result, outdir, svg: bool = False) -> list[Path]:
 
 
 class _History:
-    """Float arrays of the history columns (NaN-filled where a column is missing), phase runs, events."""
+    """Float arrays of the history columns (NaN-filled where a column is missing), phase runs, events.
+
+    The arrays are the full history: program changes, events (:meth:`at`), radar readings and
+    estimate updates are found and placed on it. Only the curves are thinned when drawn
+    (:func:`_line`, with ``decimate``): each curve on its own, keeping the extremes of every bucket
+    of samples (:func:`~apollo_descent.report.style.decimate_curve`), so no peak is lost and no
+    event marker moves."""
 
     def __init__(self, result, decimate: bool = True):
         arrays = {k: np.asarray(v, dtype=float).ravel() for k, v in result.history_arrays.items()}
         n = len(arrays["t"]) if "t" in arrays else 0
         arrays = {k: v for k, v in arrays.items() if len(v) == n}
-        if decimate and n:
-            # keep every program change, estimate update and new radar reading: what the plots show
-            keep = []
-            for col in ("phase", "mass_est_kg", "lr_delta_h_m"):
-                if col in arrays:
-                    a = np.nan_to_num(arrays[col], nan=-1.0e300)
-                    ch = np.flatnonzero(np.diff(a) != 0.0) + 1
-                    keep.append(ch)
-            idx = decimate_indices(n, keep)
-            if idx.size < n:
-                arrays = {k: v[idx] for k, v in arrays.items()}
-        self.n = len(arrays["t"]) if "t" in arrays else 0
+        self.decimate = decimate
+        self.n = n
         self._arrays = arrays
         self.scenario = result.scenario
         self.events = [e for e in result.events if _finite(e.get("t"))]
@@ -249,11 +265,18 @@ def _color(phase: int) -> str:
     return PHASE_COLORS.get(phase, _UNKNOWN_COLOR)
 
 
+def _line(ax, h: _History, x, y, *args, **kw):
+    """``ax.plot(x, y, ...)`` of one curve, thinned for drawing when ``h.decimate`` (min/max kept)."""
+    if h.decimate:
+        x, y = decimate_curve(x, y)
+    return ax.plot(x, y, *args, **kw)
+
+
 def _by_phase(ax, h: _History, x, y, lw: float = 1.8, **kw) -> None:
     """Plot y(x) in segments coloured by program (each joined to the first sample of the next)."""
     for phase, a, b in h.runs:
         stop = min(b + 1, h.n)
-        ax.plot(x[a:stop], y[a:stop], color=_color(phase), lw=lw, **kw)
+        _line(ax, h, x[a:stop], y[a:stop], color=_color(phase), lw=lw, **kw)
 
 
 def _phase_legend(fig, h: _History, title: str = "program in control") -> None:
@@ -420,7 +443,7 @@ def _thrust(h: _History):
     ax.text(0.01, LOWCRIT_PCT, f"LOWCRIT {LOWCRIT_PCT:.0f} %", transform=ax.get_yaxis_transform(),
             va="top", fontsize=8)
     _by_phase(ax, h, t, fa, lw=2.0)
-    ax.plot(t, fc, color="black", lw=0.9, ls="--", label="guidance thrust command FC (THROT)")
+    _line(ax, h, t, fc, color="black", lw=0.9, ls="--", label="guidance thrust command FC (THROT)")
     top = np.nanmax(np.concatenate((fa, fc, [100.0]))) if h.n else 100.0
     ax.set_ylim(0.0, min(max(110.0, 1.05 * top), 250.0))
     _time_axis(ax, h)
@@ -497,7 +520,7 @@ def _attitude(h: _History):
         lpd_ax.text(0.01, LPD_VISIBILITY_DEG, "65 deg: site hidden above",
                     transform=lpd_ax.get_yaxis_transform(), va="bottom", fontsize=8)
         _by_phase(lpd_ax, h, t, lpd, lw=2.0)
-        lpd_ax.plot(t, pitch, color="0.35", lw=0.9, ls="--", label="pitch")
+        _line(lpd_ax, h, t, pitch, color="0.35", lw=0.9, ls="--", label="pitch")
         lpd_ax.set_xlim(lo - pad, hi + pad)
         lpd_ax.set_ylim(0.0, 90.0)
         _phase_lines(lpd_ax, h)
@@ -525,8 +548,8 @@ def _propellant(h: _History):
     _time_axis(mass_ax, h)  # shared with prop_ax
     _phase_lines(prop_ax, h)
 
-    mass_ax.plot(t, m, color="black", lw=1.6, label="mass (truth)")
-    mass_ax.plot(t, m_est, color="#9467bd", lw=1.2, ls="--", label="mass estimate (LGC)")
+    _line(mass_ax, h, t, m, color="black", lw=1.6, label="mass (truth)")
+    _line(mass_ax, h, t, m_est, color="#9467bd", lw=1.2, ls="--", label="mass estimate (LGC)")
     mass_ax.set_ylabel("mass [kg]")
     # The LGC updates its estimate once per 2-s pass; between updates the difference to the
     # continuously falling truth is a sawtooth. Show the difference at the updates only.
@@ -564,9 +587,9 @@ def _radar(h: _History):
         dh_ax.set_xlabel("navigated altitude HCALC [km]  (the descent runs left to right)")
         dh_ax.set_ylabel("Delta-H [m]")
         _feet_axis(dh_ax, FT, "Delta-H [ft]")
-        alt_ax.plot(h["t"], true_alt, color="black", lw=1.4, label="true altitude above site radius")
+        _line(alt_ax, h, h["t"], true_alt, color="black", lw=1.4, label="true altitude above site radius")
         alt_ax.plot(h["t"][new], lr_alt[new], ".", ms=3.0, color="#17becf", label="radar altitude (each reading)")
-        alt_ax.plot(h["t"], nav_alt, color="#9467bd", lw=1.0, ls="--", label="navigated altitude (LGC)")
+        _line(alt_ax, h, h["t"], nav_alt, color="#9467bd", lw=1.0, ls="--", label="navigated altitude (LGC)")
         alt_ax.set_yscale("symlog", linthresh=100.0)
         alt_ax.legend(loc="lower left", fontsize=8)  # the curve falls to the right: lower left is free
     else:
@@ -620,9 +643,9 @@ def comparison_plot(runs, path) -> Path:
         h = _History(result)
         c = palette[i % len(palette)]
         t = h["t"]
-        alt_ax.plot(t, h["altitude_m"] / 1000.0, color=c, lw=1.5, label=f"{label}: {result.outcome}")
-        err_ax.plot(t, h["nav_alt_err_m"], color=c, lw=1.3, label=label)
-        rate_ax.plot(t, h["nav_alt_rate_err_mps"], color=c, lw=1.3, label=label)
+        _line(alt_ax, h, t, h["altitude_m"] / 1000.0, color=c, lw=1.5, label=f"{label}: {result.outcome}")
+        _line(err_ax, h, t, h["nav_alt_err_m"], color=c, lw=1.3, label=label)
+        _line(rate_ax, h, t, h["nav_alt_rate_err_mps"], color=c, lw=1.3, label=label)
         for e in h.events:
             if e["name"] in ("touchdown", "impact", "propellant_depleted") and _finite(e["t"]):
                 alt_ax.plot([float(e["t"])], [h.at("altitude_m", float(e["t"])) / 1000.0], "x", color=c, ms=8)

@@ -6,9 +6,11 @@ and colours. :func:`save` writes PNG (and, for the HTML report, SVG) from the ve
 so a figure is drawn once however many files it goes to.
 
 Why the settings are what they are (measured with ``benchmarks/pictures.py``): the cost of a
-``savefig`` grows with the pixels and the vertices drawn, so histories are decimated before
-drawing (:func:`decimate_indices`), PNGs are written at 90 dpi (a 10-inch figure is 900 px wide)
-and ``bbox_inches`` is never "tight" (a tight box draws the figure twice).
+``savefig`` is mostly matplotlib's per-artist work (ticks, tick labels, legends: 0.2-0.5 s of CPU a
+figure) and grows with the pixels and the vertices drawn, so curves are thinned before drawing
+(:func:`decimate_curve`, min/max-preserving: no peak is dropped), PNGs are written at 90 dpi (a
+10-inch figure is 900 px wide), no layout engine runs (fixed margins: a layout engine draws the
+figure an extra time) and ``bbox_inches`` is never "tight" (a tight box draws the figure twice).
 """
 
 from __future__ import annotations
@@ -96,6 +98,44 @@ def decimate_indices(n: int, keep=(), max_points: int = MAX_POINTS) -> np.ndarra
         k = np.asarray(k, dtype=int).ravel()
         parts.append(k[(k >= 0) & (k < n)])
     return np.unique(np.concatenate(parts))
+
+
+def extrema_indices(columns, max_points: int = MAX_POINTS) -> np.ndarray:
+    """Sorted indices of a min/max-preserving decimation of equally long ``columns`` (the x and y
+    of one curve): the samples are cut into about ``max_points / 4`` consecutive buckets and each
+    bucket keeps its first and last sample and, of every column, the sample with the smallest and
+    the largest finite value. A drawn line therefore reaches every peak and trough of the full
+    history (nothing between two kept samples goes beyond them in a bucket a pixel or two wide).
+    Either side of every change between a finite and a non-finite value is kept too, so that a gap
+    (NaN: a value that does not apply) starts and ends where it does in the full history."""
+    cols = [np.asarray(c, dtype=float).ravel() for c in columns]
+    n = len(cols[0]) if cols else 0
+    if n <= max_points:
+        return np.arange(n)
+    step = int(np.ceil(n / max(1, max_points // 4)))
+    nb = int(np.ceil(n / step))
+    first = np.arange(nb) * step
+    parts = [first, np.minimum(first + step - 1, n - 1), np.array([n - 1])]
+    pad = nb * step - n
+    for c in cols:
+        ok = np.isfinite(c)
+        lo = np.concatenate((np.where(ok, c, np.inf), np.full(pad, np.inf))).reshape(nb, step)
+        hi = np.concatenate((np.where(ok, c, -np.inf), np.full(pad, -np.inf))).reshape(nb, step)
+        parts += [first + lo.argmin(axis=1), first + hi.argmax(axis=1)]
+        edge = np.flatnonzero(ok[1:] != ok[:-1])
+        parts += [edge, edge + 1]
+    idx = np.unique(np.concatenate(parts))
+    return idx[idx < n]
+
+
+def decimate_curve(x, y, max_points: int = MAX_POINTS) -> tuple[np.ndarray, np.ndarray]:
+    """``x`` and ``y`` of one curve reduced to about ``max_points`` samples by :func:`extrema_indices`
+    (the extremes of both kept: a trajectory drawn as altitude over downrange keeps its turns)."""
+    x, y = np.asarray(x, dtype=float).ravel(), np.asarray(y, dtype=float).ravel()
+    if len(x) <= max_points:
+        return x, y
+    idx = extrema_indices((x, y), max_points)
+    return x[idx], y[idx]
 
 
 def finite(x) -> float | None:
