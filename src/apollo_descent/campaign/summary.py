@@ -272,7 +272,10 @@ def figures(df, s: dict) -> list:
         v = np.abs(v) if absval else v
         v = v[np.isfinite(v)]
         if v.size:
-            ax.hist(v, bins=min(40, max(5, v.size // 10)), color="#1f77b4", alpha=0.85)
+            # the bars of ax.hist as one filled outline (one artist instead of one patch a bin)
+            counts, edges = np.histogram(v, bins=min(40, max(5, v.size // 10)))
+            ax.stairs(counts, edges, fill=True, color="#1f77b4", alpha=0.85, lw=0)
+            ax.set_ylim(bottom=0.0)
         ax.set_xlabel(label)
         ax.set_ylabel("runs")
         ax.grid(True, color="0.85")
