@@ -403,7 +403,12 @@ def _profile(h: _History):
     else:
         low = np.flatnonzero(ok & (alt > 150.0))
         tfirst = int(low[-1]) if low.size else first
-    tfirst = max(0, tfirst - 2)  # a little of the program before, for context
+    # a little of the program before, for context: 1.2 s (in time, not samples: the same whatever
+    # the history's sampling; the panel has shown this much since the histories were drawn thinned)
+    t = h["t"]
+    t0 = t[tfirst] - 1.2 if np.isfinite(t[tfirst]) else np.nan
+    before = np.flatnonzero(np.isfinite(t[:tfirst]) & (t[:tfirst] >= t0))
+    tfirst = int(before[0]) if before.size else tfirst
     _panel(term, h, tfirst, ok, 1.0, "downrange to the landing site [m]")
     term.set_title("terminal descent (P65/P66), metres" if terminal else "last 150 m of altitude", fontsize=10)
     _feet_axis(term, FT, "altitude [ft]")
