@@ -161,3 +161,68 @@ def test_empty_history_still_gives_plots(tmp_path):
 def test_phase_colours_are_distinct(phase):
     others = {c for p, c in PHASE_COLORS.items() if p != phase}
     assert PHASE_COLORS[phase] not in others
+
+
+def test_curve_decimation_keeps_every_peak_and_gap():
+    """A one-sample spike, a one-sample dip and a NaN gap in a long noisy curve all survive the
+    thinning, and no more than about MAX_POINTS samples are drawn."""
+    from apollo_descent.report.style import MAX_POINTS, decimate_curve
+
+    rng = np.random.default_rng(3)
+    n = 20_000
+    t = np.linspace(0.0, 700.0, n)
+    y = np.sin(t / 40.0) + 0.05 * rng.standard_normal(n)
+    y[7_777] = 9.0  # spike
+    y[12_345] = -7.0  # dip
+    y[15_000:15_010] = np.nan  # a value that does not apply
+    xd, yd = decimate_curve(t, y)
+    assert len(xd) <= MAX_POINTS + 50 and np.all(np.diff(xd) > 0)
+    assert np.nanmax(yd) == 9.0 and np.nanmin(yd) == -7.0
+    assert 7_777 in np.searchsorted(t, xd) and t[7_777] in xd
+    # the gap starts and ends where it does in the full history
+    gap = np.flatnonzero(np.isnan(yd))
+    assert gap.size and xd[gap[0] - 1] == t[14_999] and xd[gap[-1] + 1] == t[15_010]
+    # every bucket's extremes are kept: the thinned curve's envelope equals the full one's
+    for lo, hi in ((0, 5_000), (5_000, 14_000), (16_000, n)):
+        sel = (xd >= t[lo]) & (xd <= t[hi - 1])
+        assert np.nanmax(yd[sel]) == np.nanmax(y[lo:hi]) and np.nanmin(yd[sel]) == np.nanmin(y[lo:hi])
+    # short curves are drawn as they are
+    xs, ys = decimate_curve(t[:100], y[:100])
+    assert np.array_equal(xs, t[:100]) and np.array_equal(ys, y[:100])
+
+
+def test_trajectory_decimation_keeps_the_turns_in_x_too():
+    """Altitude over downrange: the extremes of x are kept as well as those of y."""
+    from apollo_descent.report.style import decimate_curve
+
+    n = 10_000
+    s = np.linspace(0.0, 1.0, n)
+    x = np.sin(40.0 * np.pi * s)  # back and forth: the turns are extremes of x only
+    y = 1.0 - s
+    xd, yd = decimate_curve(x, y)
+    assert xd.max() == x.max() and xd.min() == x.min() and len(xd) < n / 4
+
+
+def test_drawn_curves_are_thinned_and_events_stay_on_the_full_history(tmp_path):
+    """The thrust figure draws no more than about MAX_POINTS samples a curve yet reaches the
+    history's peak thrust; event markers and program lines are placed with the full history."""
+    from apollo_descent.report import plots
+    from apollo_descent.report.style import MAX_POINTS
+
+    r = fake_result(dt=0.05)  # 13 921 samples
+    r.history_arrays["thrust_pct"][5_001] = 181.5  # a one-sample spike (not on any decimation grid)
+    h = plots._History(r)
+    assert h.n == len(r.history_arrays["t"])
+    fig = plots._thrust(h)
+    ax = fig.axes[0]
+    drawn = [ln for ln in ax.get_lines() if len(ln.get_xdata()) > 10]
+    assert drawn and all(len(ln.get_xdata()) <= MAX_POINTS + 50 for ln in drawn)
+    assert max(np.nanmax(ln.get_ydata()) for ln in drawn) == 181.5
+    # the event positions come from the full history: exact at a sample time
+    e = next(x for x in r.events if x["name"] == "throttle_recovery")
+    assert h.at("altitude_m", float(e["t"])) == pytest.approx(float(e["altitude_m"]), abs=1e-9)
+    # a program line at the first sample of P64 (exact time, not a thinned neighbour)
+    p64 = [ln for ln in ax.get_lines() if ln.get_linestyle() == "--" and ln.get_color() == PHASE_COLORS[64]]
+    assert p64 and p64[0].get_xdata()[0] == 500.0
+    undecimated = plots._thrust(plots._History(r, decimate=False))
+    assert max(len(ln.get_xdata()) for ln in undecimated.axes[0].get_lines()) > 5_000
