@@ -256,18 +256,23 @@ def save_flight(result: Result, outdir, meta: dict | None = None, svg: bool = Fa
     import json
 
     from .report.html import save_flight as save_record
-    from .report.plots import flight_plots
+    from .report.plots import PLOT_FILES, start_flight_plots
 
     outdir = Path(outdir)
     outdir.mkdir(parents=True, exist_ok=True)
-    history = result.history()
-    parquet, csv, summary = (outdir / name for name in FLIGHT_DATA_FILES)
-    history.to_parquet(parquet, index=False)
-    history.to_csv(csv, index=False)
-    summary.write_text(json.dumps(result.summary, indent=2) + "\n", encoding="utf-8")
-    saved = save_record(result, outdir, meta or {})
     with _plain_text():
-        return [parquet, csv, summary, saved, *flight_plots(result, outdir, svg=svg)]
+        drawing = start_flight_plots(result, outdir, svg=svg)  # forked workers draw while the data is written
+        try:
+            history = result.history()
+            parquet, csv, summary = (outdir / name for name in FLIGHT_DATA_FILES)
+            history.to_parquet(parquet, index=False)
+            history.to_csv(csv, index=False)
+            summary.write_text(json.dumps(result.summary, indent=2) + "\n", encoding="utf-8")
+            saved = save_record(result, outdir, meta or {})
+            drawing.finish()
+        finally:
+            drawing.close()
+    return [parquet, csv, summary, saved, *(outdir / name for name in PLOT_FILES)]
 
 
 def _plain_text():

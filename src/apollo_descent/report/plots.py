@@ -115,43 +115,71 @@ def _draw_shared(_=None) -> list:
         out.append(_draw_one(h, _DRAW_ORDER[i], job["png_dir"], job["svg"]))
 
 
+class Drawing:
+    """The flight figures being drawn: begun by :func:`start_render` (forked workers start on them at
+    once), ended by :meth:`finish` (this process draws what is left, then collects the rest)."""
+
+    def __init__(self, result, png_dir=None, svg: bool = False, workers: int | None = None):
+        workers = plot_workers() if workers is None else max(1, int(workers))
+        self.result, self.png_dir, self.svg = result, png_dir, svg
+        self.workers = 1 if _SHARE else min(workers, len(_DRAW_ORDER))  # one drawing shared at a time
+        self._pool = self._others = None
+        if png_dir is not None:
+            Path(png_dir).mkdir(parents=True, exist_ok=True)
+        if self.workers > 1:
+            import multiprocessing as mp
+
+            # import matplotlib before forking: the workers inherit it instead of each importing it
+            import matplotlib.backends.backend_agg  # noqa: F401
+            import matplotlib.backends.backend_svg  # noqa: F401
+            import matplotlib.figure  # noqa: F401
+            import matplotlib.lines  # noqa: F401
+
+            from .style import apply_style
+
+            apply_style()
+            ctx = mp.get_context("fork")
+            _SHARE.update(result=result, png_dir=None if png_dir is None else str(png_dir), svg=svg,
+                          next=ctx.Value("i", 0))
+            self._pool = ctx.Pool(self.workers - 1)
+            self._others = self._pool.map_async(_draw_shared, range(self.workers - 1), chunksize=1)
+
+    def finish(self) -> dict:
+        """Draw the figures no worker has taken, wait for the workers; {file name: SVG text or None}."""
+        try:
+            if self._pool is None:
+                h = _History(self.result)
+                done = [_draw_one(h, name, self.png_dir, self.svg) for name in _DRAW_ORDER]
+            else:
+                done = _draw_shared() + [x for part in self._others.get() for x in part]
+        finally:
+            self.close()
+        svgs = dict(done)
+        if self.svg:
+            _SVG[:] = [self.result, svgs]
+        return {name: svgs[name] for name in PLOT_FILES}
+
+    def close(self) -> None:
+        """Stop the workers (after :meth:`finish`, or instead of it when the caller gave up)."""
+        if self._pool is not None:
+            self._pool.terminate()
+            self._pool.join()
+            self._pool = None
+            _SHARE.clear()
+
+
+def start_render(result, png_dir=None, svg: bool = False, workers: int | None = None) -> Drawing:
+    """Begin drawing every flight figure (:class:`Drawing`); the caller may do other work (write
+    the data files) while forked workers draw, then calls ``finish()``."""
+    return Drawing(result, png_dir, svg, workers)
+
+
 def render_flight(result, png_dir=None, svg: bool = False, workers: int | None = None) -> dict:
     """Draw every flight figure once; write its PNG into ``png_dir`` (if given) and return
     {file name: SVG text or None}. With :func:`plot_workers` > 1 the figures are shared out among
     this process and forked workers, each taking the next figure left (matplotlib's drawing is the
     cost: 0.2-0.5 s of CPU a figure; benchmarks/pictures.py)."""
-    workers = plot_workers() if workers is None else max(1, int(workers))
-    workers = min(workers, len(_DRAW_ORDER))
-    if png_dir is not None:
-        Path(png_dir).mkdir(parents=True, exist_ok=True)
-    if workers == 1:
-        h = _History(result)
-        done = [_draw_one(h, name, png_dir, svg) for name in _DRAW_ORDER]
-    else:
-        import multiprocessing as mp
-
-        # import matplotlib before forking: the workers inherit it instead of each importing it
-        import matplotlib.backends.backend_agg  # noqa: F401
-        import matplotlib.backends.backend_svg  # noqa: F401
-        import matplotlib.figure  # noqa: F401
-        import matplotlib.lines  # noqa: F401
-
-        from .style import apply_style
-
-        apply_style()
-        ctx = mp.get_context("fork")
-        _SHARE.update(result=result, png_dir=None if png_dir is None else str(png_dir), svg=svg,
-                      next=ctx.Value("i", 0))
-        try:
-            with ctx.Pool(workers - 1) as pool:
-                others = pool.map_async(_draw_shared, range(workers - 1), chunksize=1)
-                done = _draw_shared() + [x for part in others.get() for x in part]  # this process draws too
-        finally:
-            _SHARE.clear()
-    svgs = dict(done)
-    if svg:
-        _SVG[:] = [result, svgs]
-    return {name: svgs[name] for name in PLOT_FILES}
+    return start_render(result, png_dir, svg, workers).finish()
 
 
 def flight_svgs(result) -> list[tuple[str, str, str]]:
@@ -171,6 +199,13 @@ def flight_plots(result, outdir, svg: bool = False) -> list[Path]:
     outdir = Path(outdir)
     render_flight(result, outdir, svg=svg)
     return [outdir / name for name in PLOT_FILES]
+
+
+def start_flight_plots(result, outdir, svg: bool = False) -> Drawing:
+    """:func:`flight_plots` begun: forked workers draw while the caller writes its other files;
+    ``finish()`` then completes the PNGs (``finish()`` returns {name: SVG}; the paths are
+    ``outdir / name`` for each of :data:`PLOT_FILES`)."""
+    return start_render(result, Path(outdir), svg=svg)
 
 
 # -- data -----------------------------------------------------------------------------------------
