@@ -313,7 +313,25 @@ def write_report(outdir, path=None, result=None, meta=None, interactive: bool = 
     else:
         if result is None:
             result, meta = load_flight(d)
-        text = flight_html(result, meta or {})
+        from .plots import start_render, svgs_drawn
+
+        # forked workers draw the figures while this process builds the interactive page
+        drawing = None if svgs_drawn(result) else start_render(result, svg=True)
+        page = None
+        try:
+            if interactive:
+                from .interactive import flight_interactive_html
+
+                page = flight_interactive_html(result, meta)
+            if drawing is not None:
+                drawing.finish()
+        finally:
+            if drawing is not None:
+                drawing.close()
+        path.write_text(flight_html(result, meta or {}), encoding="utf-8")
+        if page is not None:
+            interactive_path(path).write_text(page, encoding="utf-8")
+        return path
     path.write_text(text, encoding="utf-8")
     if interactive:
         from .interactive import write_interactive

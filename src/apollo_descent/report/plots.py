@@ -182,6 +182,11 @@ def render_flight(result, png_dir=None, svg: bool = False, workers: int | None =
     return start_render(result, png_dir, svg, workers).finish()
 
 
+def svgs_drawn(result) -> bool:
+    """True when the SVG text of this very result is at hand (drawn with its PNGs)."""
+    return _SVG[0] is result
+
+
 def flight_svgs(result) -> list[tuple[str, str, str]]:
     """(file name, title, SVG text) of each flight plot: those drawn with the PNGs when
     ``flight_plots(..., svg=True)`` drew this very result, else drawn now."""
