@@ -205,16 +205,24 @@ def _readable_lines(s: dict) -> list[str]:
     return lines
 
 
-def plots(df, s: dict, outdir) -> list[Path]:
-    """landing.png (scatter with the ellipses over the site), histograms.png, influence.png."""
+def plots(df, s: dict, outdir, workers: int | None = None) -> list[Path]:
+    """landing.png (scatter with the ellipses over the site), histograms.png, influence.png.
+
+    Each figure is drawn once; with more than one worker (:func:`~apollo_descent.report.plots.plot_workers`)
+    forked workers draw and write some of them while this process draws the rest."""
+    from ..report.plots import plot_workers
+    from ..report.style import save_png, share_out
+
     outdir = Path(outdir)
     outdir.mkdir(parents=True, exist_ok=True)
-    paths = []
-    for name, _caption, fig in figures(df, s):
-        paths.append(outdir / f"{name}.png")
-        from ..report.style import save_png
+    df = complete_rows(df)
+    paths = [outdir / f"{name}.png" for name in FIGURE_NAMES]
 
-        save_png(fig, paths[-1])
+    def draw(i):
+        save_png(_MAKERS[i](df, s), paths[i])
+
+    # the influence figure (several panels of every run) first: it costs the most
+    share_out([lambda i=i: draw(i) for i in (2, 0, 1)], plot_workers() if workers is None else workers)
     return paths
 
 
@@ -223,18 +231,25 @@ FIGURE_CAPTIONS = {"landing": "landing points with the 1- and 3-sigma ellipses o
                    "influence": "outcome against the most influential dispersed inputs"}
 
 
+FIGURE_NAMES = ("landing", "histograms", "influence")
+_OUTCOME_COLORS = {"landed": "#2ca02c", "hard_landing": "#ff7f0e", "crashed": "#d62728",
+                   "out_of_propellant": "#9467bd", "aborted": "#7f7f7f", "error": "#000000"}
+
+
 def figures(df, s: dict) -> list:
     """(name, caption, Figure) of the campaign plots."""
     df = complete_rows(df)
+    return [(name, FIGURE_CAPTIONS[name], make(df, s)) for name, make in zip(FIGURE_NAMES, _MAKERS, strict=True)]
+
+
+def _landing(df, s: dict):
+    """Landing points by outcome, the 1- and 3-sigma ellipses and the CEP over the site."""
     from matplotlib.patches import Ellipse
 
     from ..report.style import figure as _figure
     from ..report.style import fixed_margins
-    from .sensitivity import with_unit
 
-    colors = {"landed": "#2ca02c", "hard_landing": "#ff7f0e", "crashed": "#d62728", "out_of_propellant": "#9467bd",
-              "aborted": "#7f7f7f", "error": "#000000"}
-    figs = []
+    colors = _OUTCOME_COLORS
     fig = _figure(8.5, 7.5, layout=None)
     ax = fig.subplots()
     fixed_margins(fig, right=0.4, top=0.5)
@@ -257,7 +272,13 @@ def figures(df, s: dict) -> list:
     ax.grid(True, color="0.85")
     ax.legend(loc="best", fontsize=8)
     ax.set_title(f"landing dispersion, {s['runs']} runs: {100 * s['success_rate']:.1f} % landed safely")
-    figs.append(("landing", FIGURE_CAPTIONS["landing"], fig))
+    return fig
+
+
+def _histograms(df, s: dict):
+    """Propellant, vertical and horizontal velocity and miss distance of the landed runs."""
+    from ..report.style import figure as _figure
+    from ..report.style import fixed_margins
 
     fig = _figure(10, 7, layout=None)
     axes = fig.subplots(2, 2).ravel()
@@ -280,15 +301,24 @@ def figures(df, s: dict) -> list:
         ax.set_ylabel("runs")
         ax.grid(True, color="0.85")
     fig.suptitle("touchdown statistics of the landed runs")
-    figs.append(("histograms", FIGURE_CAPTIONS["histograms"], fig))
+    return fig
 
+
+def _influence(df, s: dict):
+    """Miss distance against each of the (up to four) most influential numeric inputs, by outcome."""
+    from ..report.style import figure as _figure
+    from ..report.style import fixed_margins
+    from .sensitivity import with_unit
+
+    colors = _OUTCOME_COLORS
     infl = [r for r in s["influence"] if df[f"in.{r['input']}"].dtype.kind in "fiu"][:4]
     fig = _figure(10, 3.2 * max(1, (len(infl) + 1) // 2), layout=None)
     axes = np.atleast_1d(fig.subplots(max(1, (len(infl) + 1) // 2), 2)).ravel()
     fixed_margins(fig, top=0.75, hgap=0.85)
+    groups = list(df.groupby("outcome"))
     for ax, r in zip(axes, infl, strict=False):
         x = df[f"in.{r['input']}"].to_numpy(float)
-        for outcome, g in df.groupby("outcome"):
+        for outcome, g in groups:
             ax.plot(g[f"in.{r['input']}"], g["miss_distance_m"], ".", ms=3, color=colors.get(outcome, "c"),
                     label=outcome)
         ax.set_yscale("symlog", linthresh=10.0)
@@ -303,5 +333,7 @@ def figures(df, s: dict) -> list:
     for ax in axes[len(infl):]:
         ax.set_visible(False)
     fig.suptitle("outcome against the most influential dispersed inputs")
-    figs.append(("influence", FIGURE_CAPTIONS["influence"], fig))
-    return figs
+    return fig
+
+
+_MAKERS = (_landing, _histograms, _influence)

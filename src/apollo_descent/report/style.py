@@ -184,3 +184,45 @@ def fixed_margins(fig, left: float = 0.85, right: float = 0.3, top: float = 0.65
     ax_w = (w - left - right - (ncols - 1) * wgap) / ncols
     fig.subplots_adjust(left=left / w, right=1.0 - right / w, top=1.0 - top / h, bottom=bottom / h,
                         hspace=hgap / ax_h if nrows > 1 else 0.2, wspace=wgap / ax_w if ncols > 1 else 0.2)
+
+
+_TASKS: dict = {}  # the tasks being shared out, set before forking: the workers inherit them (nothing pickled)
+
+
+def _take_tasks(_=None) -> list:
+    """Run tasks of ``_TASKS`` until none is left; [(index, result)] (in the parent and each worker)."""
+    job = _TASKS
+    out = []
+    while True:
+        with job["next"].get_lock():
+            i = job["next"].value
+            job["next"].value = i + 1
+        if i >= len(job["tasks"]):
+            return out
+        out.append((i, job["tasks"][i]()))
+
+
+def share_out(tasks, workers: int) -> list:
+    """Run zero-argument callables (each drawing and writing one figure) shared out among this
+    process and ``workers - 1`` forked workers, each taking the next task left; their results
+    (picklable, small) in the order of ``tasks``. With one worker, or while another sharing is
+    under way, they run here one after the other. Give the costliest first."""
+    tasks = list(tasks)
+    workers = min(max(1, int(workers)), len(tasks))
+    if workers == 1 or _TASKS:
+        return [t() for t in tasks]
+    import multiprocessing as mp
+
+    import matplotlib.backends.backend_agg  # noqa: F401 - imported once, before forking
+    import matplotlib.figure  # noqa: F401
+
+    apply_style()
+    ctx = mp.get_context("fork")
+    _TASKS.update(tasks=tasks, next=ctx.Value("i", 0))
+    try:
+        with ctx.Pool(workers - 1) as pool:
+            others = pool.map_async(_take_tasks, range(workers - 1), chunksize=1)
+            done = dict(_take_tasks() + [x for part in others.get() for x in part])
+    finally:
+        _TASKS.clear()
+    return [done[i] for i in range(len(tasks))]
