@@ -208,10 +208,9 @@ def _readable_lines(s: dict) -> list[str]:
 def plots(df, s: dict, outdir, workers: int | None = None) -> list[Path]:
     """landing.png (scatter with the ellipses over the site), histograms.png, influence.png.
 
-    Each figure is drawn once; with more than one worker (:func:`~apollo_descent.report.plots.plot_workers`)
+    Each figure is drawn once; with more than one worker (:func:`~apollo_descent.report.style.plot_workers`)
     forked workers draw and write some of them while this process draws the rest."""
-    from ..report.plots import plot_workers
-    from ..report.style import save_png, share_out
+    from ..report.style import plot_workers, save_png, share_out
 
     outdir = Path(outdir)
     outdir.mkdir(parents=True, exist_ok=True)

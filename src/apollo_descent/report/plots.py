@@ -16,7 +16,7 @@ import numpy as np
 
 from apollo_descent.units import FT, LBM
 
-from .style import decimate_curve, save_png
+from .style import decimate_curve, plot_workers, save_png
 from .style import figure as _new_figure
 
 PLOT_FILES = ("profile.png", "thrust.png", "altitude_rate.png", "attitude.png", "propellant.png",
@@ -58,30 +58,6 @@ def flight_figures(result) -> list:
     figs = [(name, title, make(h)) for name, title, make in zip(PLOT_FILES, PLOT_TITLES, _MAKERS, strict=True)]
     _LAST[:] = [result, figs]
     return figs
-
-
-def plot_workers() -> int:
-    """Processes that draw a flight's figures: ``$APOLLO_DESCENT_PLOT_WORKERS``, else up to 4 of the
-    CPUs this process may use; 1 (in this process) where forking is not safe or not possible."""
-    import multiprocessing as mp
-    import os
-
-    env = os.environ.get("APOLLO_DESCENT_PLOT_WORKERS", "").strip()
-    if env.isdigit() and int(env) >= 1:
-        n = int(env)
-    else:
-        try:
-            n = len(os.sched_getaffinity(0))
-        except (AttributeError, OSError):
-            n = os.cpu_count() or 1
-        n = min(n, 4)
-    # fork only a plain program: not a notebook kernel (its zmq threads), not from a side thread
-    import sys
-    import threading
-
-    safe = ("ipykernel" not in sys.modules and threading.current_thread() is threading.main_thread()
-            and "fork" in mp.get_all_start_methods())
-    return n if n > 1 and safe else 1
 
 
 #: heaviest first (measured): each process takes the next figure not yet taken, so they finish together
@@ -176,7 +152,7 @@ def start_render(result, png_dir=None, svg: bool = False, workers: int | None = 
 
 def render_flight(result, png_dir=None, svg: bool = False, workers: int | None = None) -> dict:
     """Draw every flight figure once; write its PNG into ``png_dir`` (if given) and return
-    {file name: SVG text or None}. With :func:`plot_workers` > 1 the figures are shared out among
+    {file name: SVG text or None}. With :func:`~.style.plot_workers` > 1 the figures are shared out among
     this process and forked workers, each taking the next figure left (matplotlib's drawing is the
     cost: 0.2-0.5 s of CPU a figure; benchmarks/pictures.py)."""
     return start_render(result, png_dir, svg, workers).finish()

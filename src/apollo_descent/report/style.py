@@ -186,6 +186,30 @@ def fixed_margins(fig, left: float = 0.85, right: float = 0.3, top: float = 0.65
                         hspace=hgap / ax_h if nrows > 1 else 0.2, wspace=wgap / ax_w if ncols > 1 else 0.2)
 
 
+def plot_workers() -> int:
+    """Processes that draw a flight's figures: ``$APOLLO_DESCENT_PLOT_WORKERS``, else up to 4 of the
+    CPUs this process may use; 1 (in this process) where forking is not safe or not possible."""
+    import multiprocessing as mp
+    import os
+
+    env = os.environ.get("APOLLO_DESCENT_PLOT_WORKERS", "").strip()
+    if env.isdigit() and int(env) >= 1:
+        n = int(env)
+    else:
+        try:
+            n = len(os.sched_getaffinity(0))
+        except (AttributeError, OSError):
+            n = os.cpu_count() or 1
+        n = min(n, 4)
+    # fork only a plain program: not a notebook kernel (its zmq threads), not from a side thread
+    import sys
+    import threading
+
+    safe = ("ipykernel" not in sys.modules and threading.current_thread() is threading.main_thread()
+            and "fork" in mp.get_all_start_methods())
+    return n if n > 1 and safe else 1
+
+
 _TASKS: dict = {}  # the tasks being shared out, set before forking: the workers inherit them (nothing pickled)
 
 
