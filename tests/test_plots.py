@@ -226,3 +226,22 @@ def test_drawn_curves_are_thinned_and_events_stay_on_the_full_history(tmp_path):
     assert p64 and p64[0].get_xdata()[0] == 500.0
     undecimated = plots._thrust(plots._History(r, decimate=False))
     assert max(len(ln.get_xdata()) for ln in undecimated.axes[0].get_lines()) > 5_000
+
+
+def test_log_axis_tick_labels_render_while_user_text_stays_plain(tmp_path):
+    """api draws under text.parse_math=False (a '$' in a scenario name is a dollar sign). The
+    symlog axes' tick labels ('10^1', mathtext) must still render, not show '$\\mathdefault{...}$'."""
+    import matplotlib
+
+    from apollo_descent.report.plots import render_flight
+
+    r = fake_result()
+    r.scenario = r"my $\frac$ mission"
+    r.history_arrays["nav_alt_err_m"] = np.linspace(-300.0, 300.0, len(r.history_arrays["t"]))
+    with matplotlib.rc_context({"text.parse_math": False}):
+        svgs = render_flight(r, tmp_path, svg=True, workers=1)
+    import re
+
+    texts = re.findall(r"<text[^>]*>([^<]*)</text>", svgs["navigation.png"])  # the text drawn (SVG text stays text)
+    assert texts and not [t for t in texts if "mathdefault" in t or "$" in t and "mission" not in t]
+    assert any(t.startswith(r"my $\frac$ mission") for t in texts)  # the name as the user wrote it

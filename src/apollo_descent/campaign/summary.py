@@ -210,7 +210,7 @@ def plots(df, s: dict, outdir, workers: int | None = None) -> list[Path]:
 
     Each figure is drawn once; with more than one worker (:func:`~apollo_descent.report.style.plot_workers`)
     forked workers draw and write some of them while this process draws the rest."""
-    from ..report.style import plot_workers, save_png, share_out
+    from ..report.style import mathtext_on, plot_workers, save_png, share_out
 
     outdir = Path(outdir)
     outdir.mkdir(parents=True, exist_ok=True)
@@ -218,7 +218,8 @@ def plots(df, s: dict, outdir, workers: int | None = None) -> list[Path]:
     paths = [outdir / f"{name}.png" for name in FIGURE_NAMES]
 
     def draw(i):
-        save_png(_MAKERS[i](df, s), paths[i])
+        with mathtext_on():  # the symlog tick labels are mathtext; input names are drawn as plain text
+            save_png(_MAKERS[i](df, s), paths[i])
 
     # the influence figure (several panels of every run) first: it costs the most
     share_out([lambda i=i: draw(i) for i in (2, 0, 1)], plot_workers() if workers is None else workers)
@@ -321,7 +322,7 @@ def _influence(df, s: dict):
             ax.plot(g[f"in.{r['input']}"], g["miss_distance_m"], ".", ms=3, color=colors.get(outcome, "c"),
                     label=outcome)
         ax.set_yscale("symlog", linthresh=10.0)
-        ax.set_xlabel(with_unit(r["input"]))
+        ax.set_xlabel(with_unit(r["input"]), parse_math=False)
         ax.set_ylabel("miss distance [m]")
         ax.set_title(f"mutual information: outcome {r['mi_outcome_bits']:.3f} bits, miss {r['mi_miss_bits']:.3f} bits",
                      fontsize=9)

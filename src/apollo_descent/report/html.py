@@ -210,8 +210,11 @@ def campaign_html(outdir) -> str:
                       for k in ("mean", "std", "p99", "max")])]
     parts += _campaign_readable(s)
     parts.append("<h2>Plots</h2>")
-    for name, cap, fig in figures(df, s):
-        parts.append(f'<figure id="{esc(name)}">{_svg(fig)}<figcaption>{esc(cap)}</figcaption></figure>')
+    from .style import mathtext_on
+
+    with mathtext_on():  # the symlog tick labels are mathtext (user text is drawn with parse_math=False)
+        for name, cap, fig in figures(df, s):
+            parts.append(f'<figure id="{esc(name)}">{_svg(fig)}<figcaption>{esc(cap)}</figcaption></figure>')
     return _page(title, "".join(parts))
 
 

@@ -69,12 +69,13 @@ _SHARE: dict = {}  # the drawing in progress, set before forking: the workers in
 def _draw_one(h: _History, name: str, png_dir, svg: bool) -> tuple[str, str | None]:
     """Draw one figure once; write its PNG (if ``png_dir``) and give its SVG text (if ``svg``) from
     the same Figure object."""
-    from .style import svg_text
+    from .style import mathtext_on, svg_text
 
-    fig = _MAKERS[PLOT_FILES.index(name)](h)
-    if png_dir is not None:
-        save_png(fig, Path(png_dir) / name)
-    return name, (svg_text(fig) if svg else None)
+    with mathtext_on():  # log-axis tick labels are mathtext; the scenario name is drawn as plain text
+        fig = _MAKERS[PLOT_FILES.index(name)](h)
+        if png_dir is not None:
+            save_png(fig, Path(png_dir) / name)
+        return name, (svg_text(fig) if svg else None)
 
 
 def _draw_shared(_=None) -> list:
@@ -384,7 +385,7 @@ def _profile(h: _History):
     term = fig.add_subplot(gs[1, 1])
     x, alt = h["downrange_m"], h["altitude_m"]
     fig.suptitle(f"{h.scenario}: descent profile, altitude over downrange to the landing site "
-                 "(cf. R-695 Fig 2)")
+                 "(cf. R-695 Fig 2)", parse_math=False)
     ok = np.isfinite(x) & np.isfinite(alt)
     if not ok.any():
         for ax in (full, near, term):
@@ -455,7 +456,7 @@ def _thrust(h: _History):
     """Actual thrust and THROT's thrust command, % of rated, with the forbidden band (cf. R-695 Fig 5)."""
     fig, (ax,) = _figure(1, 5.2)
     t, fa, fc = h["t"], h["thrust_pct"], h["thrust_cmd_pct"]
-    fig.suptitle(f"{h.scenario}: thrust, % of the 46 706 N rated DPS thrust (cf. R-695 Fig 5)")
+    fig.suptitle(f"{h.scenario}: thrust, % of the 46 706 N rated DPS thrust (cf. R-695 Fig 5)", parse_math=False)
     lo, hi = FORBIDDEN_BAND_PCT
     ax.axhspan(lo, hi, color="#d62728", alpha=0.10, lw=0)
     ax.text(0.01, (lo + hi) / 2, f"forbidden region {lo:.0f}-{hi:.0f} %", transform=ax.get_yaxis_transform(),
@@ -480,7 +481,7 @@ def _thrust(h: _History):
 def _altitude_rate(h: _History):
     fig, (alt_ax, rate_ax) = _figure(2, 7.5, sharex=True)
     t = h["t"]
-    fig.suptitle(f"{h.scenario}: altitude and altitude rate (truth)")
+    fig.suptitle(f"{h.scenario}: altitude and altitude rate (truth)", parse_math=False)
     _by_phase(alt_ax, h, t, h["altitude_m"])
     alt_ax.set_ylabel("altitude [m]")
     alt_ax.set_ylim(bottom=0.0)
@@ -523,7 +524,7 @@ def _attitude(h: _History):
     """Pitch of the thrust axis from the local vertical, and the LPD angle in P64 (65 deg visibility)."""
     fig, (pitch_ax, lpd_ax) = _figure(2, 7.5)
     t, pitch, lpd = h["t"], h["pitch_deg"], h["lpd_deg"]
-    fig.suptitle(f"{h.scenario}: attitude, pitch and landing point designator (LPD) angle")
+    fig.suptitle(f"{h.scenario}: attitude, pitch and landing point designator (LPD) angle", parse_math=False)
     _by_phase(pitch_ax, h, t, pitch)
     pitch_ax.set_ylabel("pitch of XB from vertical [deg]")
     _phase_legend(fig, h)
@@ -560,7 +561,7 @@ def _attitude(h: _History):
 def _propellant(h: _History):
     fig, (prop_ax, mass_ax) = _figure(2, 7.5, sharex=True)
     t, m, m_est = h["t"], h["mass_kg"], h["mass_est_kg"]
-    fig.suptitle(f"{h.scenario}: propellant remaining and the LGC mass estimate")
+    fig.suptitle(f"{h.scenario}: propellant remaining and the LGC mass estimate", parse_math=False)
     _by_phase(prop_ax, h, t, h["propellant_kg"])
     prop_ax.set_ylabel("propellant remaining [kg]")
     prop_ax.set_ylim(bottom=0.0)
@@ -593,7 +594,7 @@ def _propellant(h: _History):
 def _radar(h: _History):
     """Landing radar: displayed Delta-H against navigated altitude, and radar against true altitude."""
     fig, (dh_ax, alt_ax) = _figure(2, 8.0)
-    fig.suptitle(f"{h.scenario}: landing radar (Delta-H = LR minus computed altitude, Noun 63)")
+    fig.suptitle(f"{h.scenario}: landing radar (Delta-H = LR minus computed altitude, Noun 63)", parse_math=False)
     nav_alt, dh, lr_alt = h["nav_altitude_m"], h["lr_delta_h_m"], h["lr_altitude_m"]
     true_alt = h["altitude_above_site_radius_m"]
     # one point per new reading (the history repeats the last reading between passes)
@@ -626,7 +627,7 @@ def _radar(h: _History):
 def _navigation(h: _History):
     """Navigated minus true altitude, altitude rate and horizontal velocity over time."""
     fig, (a_ax, r_ax, v_ax) = _figure(3, 9.0, sharex=True)
-    fig.suptitle(f"{h.scenario}: navigation errors (navigated minus true, at each PIPA time)")
+    fig.suptitle(f"{h.scenario}: navigation errors (navigated minus true, at each PIPA time)", parse_math=False)
     t = h["t"]
     _by_phase(a_ax, h, t, h["nav_alt_err_m"])
     a_ax.set_yscale("symlog", linthresh=10.0)

@@ -44,21 +44,21 @@ RC = {
 COLORS = ("#1f77b4", "#ff7f0e", "#2ca02c", "#d62728", "#9467bd", "#8c564b", "#e377c2", "#7f7f7f", "#bcbd22",
           "#17becf")
 
-_applied = False
+_RC: dict = {}  # RC with its colour cycle, made on first use
 
 
 def apply_style() -> None:
-    """Set the package's matplotlib rcParams once per process."""
-    global _applied
-    if _applied:
-        return
+    """Set the package's matplotlib rcParams (again wherever they are not in force: a caller's
+    ``rc_context`` ending puts back what was there before, the package style included)."""
     import matplotlib as mpl
-    from cycler import cycler
 
-    rc = dict(RC)
-    rc["axes.prop_cycle"] = cycler(color=list(COLORS))
-    mpl.rcParams.update(rc)
-    _applied = True
+    if not _RC:
+        from cycler import cycler
+
+        _RC.update(RC, **{"axes.prop_cycle": cycler(color=list(COLORS))})
+    params = mpl.rcParams
+    if any(params[k] != v for k, v in _RC.items()):
+        params.update(_RC)
 
 
 def figure(width: float, height: float, layout: str | None = "constrained"):
@@ -70,6 +70,16 @@ def figure(width: float, height: float, layout: str | None = "constrained"):
     fig = Figure(figsize=(width, height), dpi=PNG_DPI, layout=layout)
     FigureCanvasAgg(fig)
     return fig
+
+
+def mathtext_on():
+    """rcParams under which matplotlib's own mathtext renders: the tick labels of a log or symlog
+    axis ('10^4') are mathtext, so a figure is built and drawn inside this even where the caller
+    turned mathtext off for the user's text (api._plain_text); text from the user's files (a
+    scenario name) is given ``parse_math=False`` where it is drawn."""
+    import matplotlib
+
+    return matplotlib.rc_context({"text.parse_math": True})
 
 
 def save_png(fig, path) -> None:
