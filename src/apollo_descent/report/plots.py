@@ -16,7 +16,7 @@ import numpy as np
 
 from apollo_descent.units import FT, LBM
 
-from .style import decimate_indices, save_png
+from .style import decimate_curve, plot_workers, save_png
 from .style import figure as _new_figure
 
 PLOT_FILES = ("profile.png", "thrust.png", "altitude_rate.png", "attitude.png", "propellant.png",
@@ -60,78 +60,108 @@ def flight_figures(result) -> list:
     return figs
 
 
-def plot_workers() -> int:
-    """Processes that draw a flight's figures: ``$APOLLO_DESCENT_PLOT_WORKERS``, else up to 4 of the
-    CPUs this process may use; 1 (in this process) where forking is not safe or not possible."""
-    import multiprocessing as mp
-    import os
-
-    env = os.environ.get("APOLLO_DESCENT_PLOT_WORKERS", "").strip()
-    if env.isdigit() and int(env) >= 1:
-        n = int(env)
-    else:
-        try:
-            n = len(os.sched_getaffinity(0))
-        except (AttributeError, OSError):
-            n = os.cpu_count() or 1
-        n = min(n, 4)
-    # fork only a plain program: not a notebook kernel (its zmq threads), not from a side thread
-    import sys
-    import threading
-
-    safe = ("ipykernel" not in sys.modules and threading.current_thread() is threading.main_thread()
-            and "fork" in mp.get_all_start_methods())
-    return n if n > 1 and safe else 1
+#: heaviest first (measured): each process takes the next figure not yet taken, so they finish together
+_DRAW_ORDER = ("profile.png", "altitude_rate.png", "navigation.png", "radar.png", "propellant.png", "attitude.png",
+               "thrust.png")
+_SHARE: dict = {}  # the drawing in progress, set before forking: the workers inherit it (nothing is pickled)
 
 
-def _draw(job):
-    """Draw the named figures of a result, write their PNGs and/or return their SVG text."""
-    result, names, png_dir, svg = job
-    from .style import svg_text
+def _draw_one(h: _History, name: str, png_dir, svg: bool) -> tuple[str, str | None]:
+    """Draw one figure once; write its PNG (if ``png_dir``) and give its SVG text (if ``svg``) from
+    the same Figure object."""
+    from .style import mathtext_on, svg_text
 
-    h = _History(result)
-    out = []
-    for name in names:
+    with mathtext_on():  # log-axis tick labels are mathtext; the scenario name is drawn as plain text
         fig = _MAKERS[PLOT_FILES.index(name)](h)
         if png_dir is not None:
             save_png(fig, Path(png_dir) / name)
-        out.append((name, svg_text(fig) if svg else None))
-    return out
+        return name, (svg_text(fig) if svg else None)
+
+
+def _draw_shared(_=None) -> list:
+    """Draw figures of ``_SHARE`` until none is left (in the parent and in each forked worker)."""
+    job = _SHARE
+    h = _History(job["result"])
+    out = []
+    while True:
+        with job["next"].get_lock():
+            i = job["next"].value
+            job["next"].value = i + 1
+        if i >= len(_DRAW_ORDER):
+            return out
+        out.append(_draw_one(h, _DRAW_ORDER[i], job["png_dir"], job["svg"]))
+
+
+class Drawing:
+    """The flight figures being drawn: begun by :func:`start_render` (forked workers start on them at
+    once), ended by :meth:`finish` (this process draws what is left, then collects the rest)."""
+
+    def __init__(self, result, png_dir=None, svg: bool = False, workers: int | None = None):
+        workers = plot_workers() if workers is None else max(1, int(workers))
+        self.result, self.png_dir, self.svg = result, png_dir, svg
+        self.workers = 1 if _SHARE else min(workers, len(_DRAW_ORDER))  # one drawing shared at a time
+        self._pool = self._others = None
+        if png_dir is not None:
+            Path(png_dir).mkdir(parents=True, exist_ok=True)
+        if self.workers > 1:
+            import multiprocessing as mp
+
+            # import matplotlib before forking: the workers inherit it instead of each importing it
+            import matplotlib.backends.backend_agg  # noqa: F401
+            import matplotlib.backends.backend_svg  # noqa: F401
+            import matplotlib.figure  # noqa: F401
+            import matplotlib.lines  # noqa: F401
+
+            from .style import apply_style
+
+            apply_style()
+            ctx = mp.get_context("fork")
+            _SHARE.update(result=result, png_dir=None if png_dir is None else str(png_dir), svg=svg,
+                          next=ctx.Value("i", 0))
+            self._pool = ctx.Pool(self.workers - 1)
+            self._others = self._pool.map_async(_draw_shared, range(self.workers - 1), chunksize=1)
+
+    def finish(self) -> dict:
+        """Draw the figures no worker has taken, wait for the workers; {file name: SVG text or None}."""
+        try:
+            if self._pool is None:
+                h = _History(self.result)
+                done = [_draw_one(h, name, self.png_dir, self.svg) for name in _DRAW_ORDER]
+            else:
+                done = _draw_shared() + [x for part in self._others.get() for x in part]
+        finally:
+            self.close()
+        svgs = dict(done)
+        if self.svg:
+            _SVG[:] = [self.result, svgs]
+        return {name: svgs[name] for name in PLOT_FILES}
+
+    def close(self) -> None:
+        """Stop the workers (after :meth:`finish`, or instead of it when the caller gave up)."""
+        if self._pool is not None:
+            self._pool.terminate()
+            self._pool.join()
+            self._pool = None
+            _SHARE.clear()
+
+
+def start_render(result, png_dir=None, svg: bool = False, workers: int | None = None) -> Drawing:
+    """Begin drawing every flight figure (:class:`Drawing`); the caller may do other work (write
+    the data files) while forked workers draw, then calls ``finish()``."""
+    return Drawing(result, png_dir, svg, workers)
 
 
 def render_flight(result, png_dir=None, svg: bool = False, workers: int | None = None) -> dict:
     """Draw every flight figure once; write its PNG into ``png_dir`` (if given) and return
-    {file name: SVG text or None}. The figures are shared among :func:`plot_workers` forked
-    processes (matplotlib's drawing is the cost: one figure ~0.3 s; benchmarks/pictures.py)."""
-    workers = plot_workers() if workers is None else max(1, int(workers))
-    if png_dir is not None:
-        Path(png_dir).mkdir(parents=True, exist_ok=True)
-    # heaviest first, dealt round-robin: each worker gets a similar share
-    order = ["profile.png", "navigation.png", "radar.png", "attitude.png", "propellant.png", "altitude_rate.png",
-             "thrust.png"]
-    chunks = [order[i::workers] for i in range(workers) if order[i::workers]]
-    if len(chunks) == 1:
-        done = _draw((result, chunks[0], png_dir, svg))
-    else:
-        import multiprocessing as mp
+    {file name: SVG text or None}. With :func:`~.style.plot_workers` > 1 the figures are shared out among
+    this process and forked workers, each taking the next figure left (matplotlib's drawing is the
+    cost: 0.2-0.5 s of CPU a figure; benchmarks/pictures.py)."""
+    return start_render(result, png_dir, svg, workers).finish()
 
-        # import matplotlib before forking: the workers inherit it instead of each importing it
-        import matplotlib.backends.backend_agg  # noqa: F401
-        import matplotlib.backends.backend_svg  # noqa: F401
-        import matplotlib.figure  # noqa: F401
-        import matplotlib.lines  # noqa: F401
 
-        from .style import apply_style
-
-        apply_style()
-        jobs = [(result, c, None if png_dir is None else str(png_dir), svg) for c in chunks]
-        with mp.get_context("fork").Pool(len(chunks)) as pool:
-            first = pool.map_async(_draw, jobs[1:])
-            done = _draw(jobs[0]) + [x for part in first.get() for x in part]  # this process draws a share too
-    svgs = dict(done)
-    if svg:
-        _SVG[:] = [result, svgs]
-    return {name: svgs[name] for name in PLOT_FILES}
+def svgs_drawn(result) -> bool:
+    """True when the SVG text of this very result is at hand (drawn with its PNGs)."""
+    return _SVG[0] is result
 
 
 def flight_svgs(result) -> list[tuple[str, str, str]]:
@@ -153,28 +183,31 @@ def flight_plots(result, outdir, svg: bool = False) -> list[Path]:
     return [outdir / name for name in PLOT_FILES]
 
 
+def start_flight_plots(result, outdir, svg: bool = False) -> Drawing:
+    """:func:`flight_plots` begun: forked workers draw while the caller writes its other files;
+    ``finish()`` then completes the PNGs (``finish()`` returns {name: SVG}; the paths are
+    ``outdir / name`` for each of :data:`PLOT_FILES`)."""
+    return start_render(result, Path(outdir), svg=svg)
+
+
 # -- data -----------------------------------------------------------------------------------------
 
 
 class _History:
-    """Float arrays of the history columns (NaN-filled where a column is missing), phase runs, events."""
+    """Float arrays of the history columns (NaN-filled where a column is missing), phase runs, events.
+
+    The arrays are the full history: program changes, events (:meth:`at`), radar readings and
+    estimate updates are found and placed on it. Only the curves are thinned when drawn
+    (:func:`_line`, with ``decimate``): each curve on its own, keeping the extremes of every bucket
+    of samples (:func:`~apollo_descent.report.style.decimate_curve`), so no peak is lost and no
+    event marker moves."""
 
     def __init__(self, result, decimate: bool = True):
         arrays = {k: np.asarray(v, dtype=float).ravel() for k, v in result.history_arrays.items()}
         n = len(arrays["t"]) if "t" in arrays else 0
         arrays = {k: v for k, v in arrays.items() if len(v) == n}
-        if decimate and n:
-            # keep every program change, estimate update and new radar reading: what the plots show
-            keep = []
-            for col in ("phase", "mass_est_kg", "lr_delta_h_m"):
-                if col in arrays:
-                    a = np.nan_to_num(arrays[col], nan=-1.0e300)
-                    ch = np.flatnonzero(np.diff(a) != 0.0) + 1
-                    keep.append(ch)
-            idx = decimate_indices(n, keep)
-            if idx.size < n:
-                arrays = {k: v[idx] for k, v in arrays.items()}
-        self.n = len(arrays["t"]) if "t" in arrays else 0
+        self.decimate = decimate
+        self.n = n
         self._arrays = arrays
         self.scenario = result.scenario
         self.events = [e for e in result.events if _finite(e.get("t"))]
@@ -249,11 +282,18 @@ def _color(phase: int) -> str:
     return PHASE_COLORS.get(phase, _UNKNOWN_COLOR)
 
 
+def _line(ax, h: _History, x, y, *args, **kw):
+    """``ax.plot(x, y, ...)`` of one curve, thinned for drawing when ``h.decimate`` (min/max kept)."""
+    if h.decimate:
+        x, y = decimate_curve(x, y)
+    return ax.plot(x, y, *args, **kw)
+
+
 def _by_phase(ax, h: _History, x, y, lw: float = 1.8, **kw) -> None:
     """Plot y(x) in segments coloured by program (each joined to the first sample of the next)."""
     for phase, a, b in h.runs:
         stop = min(b + 1, h.n)
-        ax.plot(x[a:stop], y[a:stop], color=_color(phase), lw=lw, **kw)
+        _line(ax, h, x[a:stop], y[a:stop], color=_color(phase), lw=lw, **kw)
 
 
 def _phase_legend(fig, h: _History, title: str = "program in control") -> None:
@@ -345,7 +385,7 @@ def _profile(h: _History):
     term = fig.add_subplot(gs[1, 1])
     x, alt = h["downrange_m"], h["altitude_m"]
     fig.suptitle(f"{h.scenario}: descent profile, altitude over downrange to the landing site "
-                 "(cf. R-695 Fig 2)")
+                 "(cf. R-695 Fig 2)", parse_math=False)
     ok = np.isfinite(x) & np.isfinite(alt)
     if not ok.any():
         for ax in (full, near, term):
@@ -380,7 +420,12 @@ def _profile(h: _History):
     else:
         low = np.flatnonzero(ok & (alt > 150.0))
         tfirst = int(low[-1]) if low.size else first
-    tfirst = max(0, tfirst - 2)  # a little of the program before, for context
+    # a little of the program before, for context: 1.2 s (in time, not samples: the same whatever
+    # the history's sampling; the panel has shown this much since the histories were drawn thinned)
+    t = h["t"]
+    t0 = t[tfirst] - 1.2 if np.isfinite(t[tfirst]) else np.nan
+    before = np.flatnonzero(np.isfinite(t[:tfirst]) & (t[:tfirst] >= t0))
+    tfirst = int(before[0]) if before.size else tfirst
     _panel(term, h, tfirst, ok, 1.0, "downrange to the landing site [m]")
     term.set_title("terminal descent (P65/P66), metres" if terminal else "last 150 m of altitude", fontsize=10)
     _feet_axis(term, FT, "altitude [ft]")
@@ -411,7 +456,7 @@ def _thrust(h: _History):
     """Actual thrust and THROT's thrust command, % of rated, with the forbidden band (cf. R-695 Fig 5)."""
     fig, (ax,) = _figure(1, 5.2)
     t, fa, fc = h["t"], h["thrust_pct"], h["thrust_cmd_pct"]
-    fig.suptitle(f"{h.scenario}: thrust, % of the 46 706 N rated DPS thrust (cf. R-695 Fig 5)")
+    fig.suptitle(f"{h.scenario}: thrust, % of the 46 706 N rated DPS thrust (cf. R-695 Fig 5)", parse_math=False)
     lo, hi = FORBIDDEN_BAND_PCT
     ax.axhspan(lo, hi, color="#d62728", alpha=0.10, lw=0)
     ax.text(0.01, (lo + hi) / 2, f"forbidden region {lo:.0f}-{hi:.0f} %", transform=ax.get_yaxis_transform(),
@@ -420,7 +465,7 @@ def _thrust(h: _History):
     ax.text(0.01, LOWCRIT_PCT, f"LOWCRIT {LOWCRIT_PCT:.0f} %", transform=ax.get_yaxis_transform(),
             va="top", fontsize=8)
     _by_phase(ax, h, t, fa, lw=2.0)
-    ax.plot(t, fc, color="black", lw=0.9, ls="--", label="guidance thrust command FC (THROT)")
+    _line(ax, h, t, fc, color="black", lw=0.9, ls="--", label="guidance thrust command FC (THROT)")
     top = np.nanmax(np.concatenate((fa, fc, [100.0]))) if h.n else 100.0
     ax.set_ylim(0.0, min(max(110.0, 1.05 * top), 250.0))
     _time_axis(ax, h)
@@ -436,7 +481,7 @@ def _thrust(h: _History):
 def _altitude_rate(h: _History):
     fig, (alt_ax, rate_ax) = _figure(2, 7.5, sharex=True)
     t = h["t"]
-    fig.suptitle(f"{h.scenario}: altitude and altitude rate (truth)")
+    fig.suptitle(f"{h.scenario}: altitude and altitude rate (truth)", parse_math=False)
     _by_phase(alt_ax, h, t, h["altitude_m"])
     alt_ax.set_ylabel("altitude [m]")
     alt_ax.set_ylim(bottom=0.0)
@@ -479,7 +524,7 @@ def _attitude(h: _History):
     """Pitch of the thrust axis from the local vertical, and the LPD angle in P64 (65 deg visibility)."""
     fig, (pitch_ax, lpd_ax) = _figure(2, 7.5)
     t, pitch, lpd = h["t"], h["pitch_deg"], h["lpd_deg"]
-    fig.suptitle(f"{h.scenario}: attitude, pitch and landing point designator (LPD) angle")
+    fig.suptitle(f"{h.scenario}: attitude, pitch and landing point designator (LPD) angle", parse_math=False)
     _by_phase(pitch_ax, h, t, pitch)
     pitch_ax.set_ylabel("pitch of XB from vertical [deg]")
     _phase_legend(fig, h)
@@ -497,7 +542,7 @@ def _attitude(h: _History):
         lpd_ax.text(0.01, LPD_VISIBILITY_DEG, "65 deg: site hidden above",
                     transform=lpd_ax.get_yaxis_transform(), va="bottom", fontsize=8)
         _by_phase(lpd_ax, h, t, lpd, lw=2.0)
-        lpd_ax.plot(t, pitch, color="0.35", lw=0.9, ls="--", label="pitch")
+        _line(lpd_ax, h, t, pitch, color="0.35", lw=0.9, ls="--", label="pitch")
         lpd_ax.set_xlim(lo - pad, hi + pad)
         lpd_ax.set_ylim(0.0, 90.0)
         _phase_lines(lpd_ax, h)
@@ -516,7 +561,7 @@ def _attitude(h: _History):
 def _propellant(h: _History):
     fig, (prop_ax, mass_ax) = _figure(2, 7.5, sharex=True)
     t, m, m_est = h["t"], h["mass_kg"], h["mass_est_kg"]
-    fig.suptitle(f"{h.scenario}: propellant remaining and the LGC mass estimate")
+    fig.suptitle(f"{h.scenario}: propellant remaining and the LGC mass estimate", parse_math=False)
     _by_phase(prop_ax, h, t, h["propellant_kg"])
     prop_ax.set_ylabel("propellant remaining [kg]")
     prop_ax.set_ylim(bottom=0.0)
@@ -525,8 +570,8 @@ def _propellant(h: _History):
     _time_axis(mass_ax, h)  # shared with prop_ax
     _phase_lines(prop_ax, h)
 
-    mass_ax.plot(t, m, color="black", lw=1.6, label="mass (truth)")
-    mass_ax.plot(t, m_est, color="#9467bd", lw=1.2, ls="--", label="mass estimate (LGC)")
+    _line(mass_ax, h, t, m, color="black", lw=1.6, label="mass (truth)")
+    _line(mass_ax, h, t, m_est, color="#9467bd", lw=1.2, ls="--", label="mass estimate (LGC)")
     mass_ax.set_ylabel("mass [kg]")
     # The LGC updates its estimate once per 2-s pass; between updates the difference to the
     # continuously falling truth is a sawtooth. Show the difference at the updates only.
@@ -549,7 +594,7 @@ def _propellant(h: _History):
 def _radar(h: _History):
     """Landing radar: displayed Delta-H against navigated altitude, and radar against true altitude."""
     fig, (dh_ax, alt_ax) = _figure(2, 8.0)
-    fig.suptitle(f"{h.scenario}: landing radar (Delta-H = LR minus computed altitude, Noun 63)")
+    fig.suptitle(f"{h.scenario}: landing radar (Delta-H = LR minus computed altitude, Noun 63)", parse_math=False)
     nav_alt, dh, lr_alt = h["nav_altitude_m"], h["lr_delta_h_m"], h["lr_altitude_m"]
     true_alt = h["altitude_above_site_radius_m"]
     # one point per new reading (the history repeats the last reading between passes)
@@ -564,9 +609,9 @@ def _radar(h: _History):
         dh_ax.set_xlabel("navigated altitude HCALC [km]  (the descent runs left to right)")
         dh_ax.set_ylabel("Delta-H [m]")
         _feet_axis(dh_ax, FT, "Delta-H [ft]")
-        alt_ax.plot(h["t"], true_alt, color="black", lw=1.4, label="true altitude above site radius")
+        _line(alt_ax, h, h["t"], true_alt, color="black", lw=1.4, label="true altitude above site radius")
         alt_ax.plot(h["t"][new], lr_alt[new], ".", ms=3.0, color="#17becf", label="radar altitude (each reading)")
-        alt_ax.plot(h["t"], nav_alt, color="#9467bd", lw=1.0, ls="--", label="navigated altitude (LGC)")
+        _line(alt_ax, h, h["t"], nav_alt, color="#9467bd", lw=1.0, ls="--", label="navigated altitude (LGC)")
         alt_ax.set_yscale("symlog", linthresh=100.0)
         alt_ax.legend(loc="lower left", fontsize=8)  # the curve falls to the right: lower left is free
     else:
@@ -582,7 +627,7 @@ def _radar(h: _History):
 def _navigation(h: _History):
     """Navigated minus true altitude, altitude rate and horizontal velocity over time."""
     fig, (a_ax, r_ax, v_ax) = _figure(3, 9.0, sharex=True)
-    fig.suptitle(f"{h.scenario}: navigation errors (navigated minus true, at each PIPA time)")
+    fig.suptitle(f"{h.scenario}: navigation errors (navigated minus true, at each PIPA time)", parse_math=False)
     t = h["t"]
     _by_phase(a_ax, h, t, h["nav_alt_err_m"])
     a_ax.set_yscale("symlog", linthresh=10.0)
@@ -620,9 +665,9 @@ def comparison_plot(runs, path) -> Path:
         h = _History(result)
         c = palette[i % len(palette)]
         t = h["t"]
-        alt_ax.plot(t, h["altitude_m"] / 1000.0, color=c, lw=1.5, label=f"{label}: {result.outcome}")
-        err_ax.plot(t, h["nav_alt_err_m"], color=c, lw=1.3, label=label)
-        rate_ax.plot(t, h["nav_alt_rate_err_mps"], color=c, lw=1.3, label=label)
+        _line(alt_ax, h, t, h["altitude_m"] / 1000.0, color=c, lw=1.5, label=f"{label}: {result.outcome}")
+        _line(err_ax, h, t, h["nav_alt_err_m"], color=c, lw=1.3, label=label)
+        _line(rate_ax, h, t, h["nav_alt_rate_err_mps"], color=c, lw=1.3, label=label)
         for e in h.events:
             if e["name"] in ("touchdown", "impact", "propellant_depleted") and _finite(e["t"]):
                 alt_ax.plot([float(e["t"])], [h.at("altitude_m", float(e["t"])) / 1000.0], "x", color=c, ms=8)

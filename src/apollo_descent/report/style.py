@@ -6,9 +6,11 @@ and colours. :func:`save` writes PNG (and, for the HTML report, SVG) from the ve
 so a figure is drawn once however many files it goes to.
 
 Why the settings are what they are (measured with ``benchmarks/pictures.py``): the cost of a
-``savefig`` grows with the pixels and the vertices drawn, so histories are decimated before
-drawing (:func:`decimate_indices`), PNGs are written at 90 dpi (a 10-inch figure is 900 px wide)
-and ``bbox_inches`` is never "tight" (a tight box draws the figure twice).
+``savefig`` is mostly matplotlib's per-artist work (ticks, tick labels, legends: 0.2-0.5 s of CPU a
+figure) and grows with the pixels and the vertices drawn, so curves are thinned before drawing
+(:func:`decimate_curve`, min/max-preserving: no peak is dropped), PNGs are written at 90 dpi (a
+10-inch figure is 900 px wide), no layout engine runs (fixed margins: a layout engine draws the
+figure an extra time) and ``bbox_inches`` is never "tight" (a tight box draws the figure twice).
 """
 
 from __future__ import annotations
@@ -42,21 +44,21 @@ RC = {
 COLORS = ("#1f77b4", "#ff7f0e", "#2ca02c", "#d62728", "#9467bd", "#8c564b", "#e377c2", "#7f7f7f", "#bcbd22",
           "#17becf")
 
-_applied = False
+_RC: dict = {}  # RC with its colour cycle, made on first use
 
 
 def apply_style() -> None:
-    """Set the package's matplotlib rcParams once per process."""
-    global _applied
-    if _applied:
-        return
+    """Set the package's matplotlib rcParams (again wherever they are not in force: a caller's
+    ``rc_context`` ending puts back what was there before, the package style included)."""
     import matplotlib as mpl
-    from cycler import cycler
 
-    rc = dict(RC)
-    rc["axes.prop_cycle"] = cycler(color=list(COLORS))
-    mpl.rcParams.update(rc)
-    _applied = True
+    if not _RC:
+        from cycler import cycler
+
+        _RC.update(RC, **{"axes.prop_cycle": cycler(color=list(COLORS))})
+    params = mpl.rcParams
+    if any(params[k] != v for k, v in _RC.items()):
+        params.update(_RC)
 
 
 def figure(width: float, height: float, layout: str | None = "constrained"):
@@ -68,6 +70,16 @@ def figure(width: float, height: float, layout: str | None = "constrained"):
     fig = Figure(figsize=(width, height), dpi=PNG_DPI, layout=layout)
     FigureCanvasAgg(fig)
     return fig
+
+
+def mathtext_on():
+    """rcParams under which matplotlib's own mathtext renders: the tick labels of a log or symlog
+    axis ('10^4') are mathtext, so a figure is built and drawn inside this even where the caller
+    turned mathtext off for the user's text (api._plain_text); text from the user's files (a
+    scenario name) is given ``parse_math=False`` where it is drawn."""
+    import matplotlib
+
+    return matplotlib.rc_context({"text.parse_math": True})
 
 
 def save_png(fig, path) -> None:
@@ -96,6 +108,44 @@ def decimate_indices(n: int, keep=(), max_points: int = MAX_POINTS) -> np.ndarra
         k = np.asarray(k, dtype=int).ravel()
         parts.append(k[(k >= 0) & (k < n)])
     return np.unique(np.concatenate(parts))
+
+
+def extrema_indices(columns, max_points: int = MAX_POINTS) -> np.ndarray:
+    """Sorted indices of a min/max-preserving decimation of equally long ``columns`` (the x and y
+    of one curve): the samples are cut into about ``max_points / 4`` consecutive buckets and each
+    bucket keeps its first and last sample and, of every column, the sample with the smallest and
+    the largest finite value. A drawn line therefore reaches every peak and trough of the full
+    history (nothing between two kept samples goes beyond them in a bucket a pixel or two wide).
+    Either side of every change between a finite and a non-finite value is kept too, so that a gap
+    (NaN: a value that does not apply) starts and ends where it does in the full history."""
+    cols = [np.asarray(c, dtype=float).ravel() for c in columns]
+    n = len(cols[0]) if cols else 0
+    if n <= max_points:
+        return np.arange(n)
+    step = int(np.ceil(n / max(1, max_points // 4)))
+    nb = int(np.ceil(n / step))
+    first = np.arange(nb) * step
+    parts = [first, np.minimum(first + step - 1, n - 1), np.array([n - 1])]
+    pad = nb * step - n
+    for c in cols:
+        ok = np.isfinite(c)
+        lo = np.concatenate((np.where(ok, c, np.inf), np.full(pad, np.inf))).reshape(nb, step)
+        hi = np.concatenate((np.where(ok, c, -np.inf), np.full(pad, -np.inf))).reshape(nb, step)
+        parts += [first + lo.argmin(axis=1), first + hi.argmax(axis=1)]
+        edge = np.flatnonzero(ok[1:] != ok[:-1])
+        parts += [edge, edge + 1]
+    idx = np.unique(np.concatenate(parts))
+    return idx[idx < n]
+
+
+def decimate_curve(x, y, max_points: int = MAX_POINTS) -> tuple[np.ndarray, np.ndarray]:
+    """``x`` and ``y`` of one curve reduced to about ``max_points`` samples by :func:`extrema_indices`
+    (the extremes of both kept: a trajectory drawn as altitude over downrange keeps its turns)."""
+    x, y = np.asarray(x, dtype=float).ravel(), np.asarray(y, dtype=float).ravel()
+    if len(x) <= max_points:
+        return x, y
+    idx = extrema_indices((x, y), max_points)
+    return x[idx], y[idx]
 
 
 def finite(x) -> float | None:
@@ -144,3 +194,69 @@ def fixed_margins(fig, left: float = 0.85, right: float = 0.3, top: float = 0.65
     ax_w = (w - left - right - (ncols - 1) * wgap) / ncols
     fig.subplots_adjust(left=left / w, right=1.0 - right / w, top=1.0 - top / h, bottom=bottom / h,
                         hspace=hgap / ax_h if nrows > 1 else 0.2, wspace=wgap / ax_w if ncols > 1 else 0.2)
+
+
+def plot_workers() -> int:
+    """Processes that draw a flight's figures: ``$APOLLO_DESCENT_PLOT_WORKERS``, else up to 4 of the
+    CPUs this process may use; 1 (in this process) where forking is not safe or not possible."""
+    import multiprocessing as mp
+    import os
+
+    env = os.environ.get("APOLLO_DESCENT_PLOT_WORKERS", "").strip()
+    if env.isdigit() and int(env) >= 1:
+        n = int(env)
+    else:
+        try:
+            n = len(os.sched_getaffinity(0))
+        except (AttributeError, OSError):
+            n = os.cpu_count() or 1
+        n = min(n, 4)
+    # fork only a plain program: not a notebook kernel (its zmq threads), not from a side thread
+    import sys
+    import threading
+
+    safe = ("ipykernel" not in sys.modules and threading.current_thread() is threading.main_thread()
+            and "fork" in mp.get_all_start_methods())
+    return n if n > 1 and safe else 1
+
+
+_TASKS: dict = {}  # the tasks being shared out, set before forking: the workers inherit them (nothing pickled)
+
+
+def _take_tasks(_=None) -> list:
+    """Run tasks of ``_TASKS`` until none is left; [(index, result)] (in the parent and each worker)."""
+    job = _TASKS
+    out = []
+    while True:
+        with job["next"].get_lock():
+            i = job["next"].value
+            job["next"].value = i + 1
+        if i >= len(job["tasks"]):
+            return out
+        out.append((i, job["tasks"][i]()))
+
+
+def share_out(tasks, workers: int) -> list:
+    """Run zero-argument callables (each drawing and writing one figure) shared out among this
+    process and ``workers - 1`` forked workers, each taking the next task left; their results
+    (picklable, small) in the order of ``tasks``. With one worker, or while another sharing is
+    under way, they run here one after the other. Give the costliest first."""
+    tasks = list(tasks)
+    workers = min(max(1, int(workers)), len(tasks))
+    if workers == 1 or _TASKS:
+        return [t() for t in tasks]
+    import multiprocessing as mp
+
+    import matplotlib.backends.backend_agg  # noqa: F401 - imported once, before forking
+    import matplotlib.figure  # noqa: F401
+
+    apply_style()
+    ctx = mp.get_context("fork")
+    _TASKS.update(tasks=tasks, next=ctx.Value("i", 0))
+    try:
+        with ctx.Pool(workers - 1) as pool:
+            others = pool.map_async(_take_tasks, range(workers - 1), chunksize=1)
+            done = dict(_take_tasks() + [x for part in others.get() for x in part])
+    finally:
+        _TASKS.clear()
+    return [done[i] for i in range(len(tasks))]
