@@ -3,6 +3,10 @@ first-compile (or cache-load) time.
 
 Usage: python benchmarks/fly.py [SCENARIO] [N] [--against CHECKOUT] [--rounds R]
 
+It also counts the work of the descent (truth substeps, DAP cycles, SERVICER/guidance passes, a
+floating-point operation estimate from the kernels' source) and prints the measured time over the
+floor that work sets at this machine's measured scalar rate (issue 20).
+
 With ``--against /path/to/other/checkout`` the same scenario is flown by this checkout and the
 other one (its ``src/`` first on PYTHONPATH, with this interpreter), each in its own process,
 alternately for R rounds of N descents; the medians of the rounds and their ratio (this / other)
@@ -12,10 +16,14 @@ are printed, so both are measured under the same machine load.
 from __future__ import annotations
 
 import argparse
+import ast
+import inspect
 import json
+import math
 import os
 import subprocess
 import sys
+import textwrap
 import time
 from pathlib import Path
 
@@ -56,7 +64,7 @@ def _worker(checkout: Path, scenario: str) -> subprocess.Popen:
                             stdout=subprocess.PIPE, text=True, env=env, cwd=str(checkout))
 
 
-def against(name: str, n: int, other: Path, rounds: int) -> None:
+def against(name: str, n: int, other: Path, rounds: int) -> float:
     """This checkout and ``other`` alternately, the same scenario, medians of rounds of n flights."""
     procs = {"this": _worker(HERE, name), "other": _worker(other, name)}
     for label, p in procs.items():
@@ -79,6 +87,129 @@ def against(name: str, n: int, other: Path, rounds: int) -> None:
         rounds_s = ", ".join(f"{x:.2f}" for x in med[label.strip()])
         print(f"{label} checkout: median of round medians {v:.3f} ms  (rounds: {rounds_s})")
     print(f"ratio this/other: {a / b:.3f}")
+    return a
+
+
+# ---- the work of a descent and its compute floor (issue 20) ----
+_ARITH = (ast.Add, ast.Sub, ast.Mult, ast.Div, ast.Pow, ast.Mod, ast.FloorDiv)
+
+
+def _callee(fn, node):
+    """The package kernel a call node names (through fn's globals), or None."""
+    if isinstance(node.func, ast.Name):
+        g = fn.__globals__.get(node.func.id)
+        g = getattr(g, "py_func", g)
+        if callable(g) and getattr(g, "__module__", "").startswith("apollo_descent"):
+            return g
+    return None
+
+
+def flops(fn, _stack=()) -> int:
+    """Floating-point operations of one call of ``fn`` (a kernel's Python function), counted in its
+    source: arithmetic operators and math-library calls (one each), loops over a constant range
+    times their trip count, an if/else as its costlier branch, other loops once, and the kernels it
+    calls counted the same way. An estimate of the work on the path the flight takes most often,
+    not a measurement."""
+    fn = getattr(fn, "py_func", fn)
+    if fn in _stack:
+        return 0
+    tree = ast.parse(textwrap.dedent(inspect.getsource(fn)))
+
+    def count(node) -> int:
+        if isinstance(node, ast.If):
+            return count(node.test) + max(sum(count(n) for n in node.body), sum(count(n) for n in node.orelse))
+        if isinstance(node, ast.IfExp):
+            return count(node.test) + max(count(node.body), count(node.orelse))
+        if isinstance(node, ast.For):
+            it, trips = node.iter, 1
+            if (isinstance(it, ast.Call) and isinstance(it.func, ast.Name) and it.func.id == "range"
+                    and len(it.args) == 1 and isinstance(it.args[0], ast.Constant)):
+                trips = int(it.args[0].value)
+            return trips * sum(count(n) for n in node.body)
+        n = 0
+        if isinstance(node, ast.BinOp) and isinstance(node.op, _ARITH):
+            n += 1
+        elif isinstance(node, ast.AugAssign) and isinstance(node.op, _ARITH):
+            n += 1
+        elif isinstance(node, ast.UnaryOp) and isinstance(node.op, ast.USub):
+            n += 1
+        elif isinstance(node, ast.Call):
+            f = node.func
+            if isinstance(f, ast.Attribute) and isinstance(f.value, ast.Name) and f.value.id == "math":
+                n += 1
+            callee = _callee(fn, node)
+            if callee is not None:
+                n += flops(callee, _stack + (fn,))
+        return n + sum(count(c) for c in ast.iter_child_nodes(node))
+
+    return sum(count(n) for n in tree.body[0].body)
+
+
+def scalar_rate_ns() -> float:
+    """This machine's compiled scalar rate, ns per double-precision operation: eight independent
+    multiply-add chains (throughput, not latency), best of five."""
+    import numba
+
+    @numba.njit(cache=False)
+    def chains(n):
+        a0 = a1 = a2 = a3 = a4 = a5 = a6 = a7 = 1.0
+        for _ in range(n):
+            a0 = a0 * 0.999999 + 1e-7
+            a1 = a1 * 0.999998 + 2e-7
+            a2 = a2 * 0.999997 + 3e-7
+            a3 = a3 * 0.999996 + 4e-7
+            a4 = a4 * 0.999995 + 5e-7
+            a5 = a5 * 0.999994 + 6e-7
+            a6 = a6 * 0.999993 + 7e-7
+            a7 = a7 * 0.999992 + 8e-7
+        return a0 + a1 + a2 + a3 + a4 + a5 + a6 + a7
+
+    n = 2_000_000
+    chains(10)
+    best = math.inf
+    for _ in range(5):
+        t = time.perf_counter()
+        chains(n)
+        best = min(best, time.perf_counter() - t)
+    return best * 1e9 / (16 * n)
+
+
+def descent_work(sc, r) -> dict:
+    """Counts of the work of one flown descent: truth substeps (ticks), DAP cycles, SERVICER passes
+    (guidance passes) from the clock of the flight (SERVICER start to the end), and the FLOP
+    estimate of each (:func:`flops`)."""
+    from apollo_descent.lgc.attitude import gimbal_matrix_into
+    from apollo_descent.lgc.servicer import dap_cycle, servicer_start_time
+    from apollo_descent.sim import loop
+    from apollo_descent.sim.run import plant_params
+    from apollo_descent.vec import mtxv, mxm_into
+    from apollo_descent.world.attitude import follow_reference
+    from apollo_descent.world.dynamics import truth_substep
+
+    h = plant_params(sc).DT_SUB
+    t_start = servicer_start_time.py_func(r.info["GUIDTIME"], sc.K)
+    ticks = int(round((r.info["TIG"] + r.info["flight_time_s"] - t_start) / h)) + 1
+    n_dap = int(round(0.1 / h))
+    n_serv = int(round(2.0 / h))
+    units = {
+        "truth substeps": (ticks, flops(truth_substep)),
+        "DAP cycles": (ticks // n_dap + 1, sum(flops(f) for f in (dap_cycle, follow_reference, gimbal_matrix_into,
+                                                                   mxm_into, mtxv))),
+        "SERVICER passes": (ticks // n_serv + 1, flops(loop.servicer_pass)),
+    }
+    return units
+
+
+def print_work(sc, r, warm_median_ms: float) -> None:
+    units = descent_work(sc, r)
+    total = 0
+    for name, (n, f) in units.items():
+        total += n * f
+        print(f"  {name:16s} {n:6d} x {f:5d} FLOP (estimate) = {n * f / 1e6:.2f} MFLOP")
+    ns = scalar_rate_ns()
+    floor_ms = total * ns * 1e-6
+    print(f"descent work: {total / 1e6:.2f} MFLOP; at this machine's scalar rate ({ns:.3f} ns/FLOP) the floor is "
+          f"{floor_ms:.3f} ms; measured / floor = {warm_median_ms / floor_ms:.1f}")
 
 
 def main() -> None:
@@ -90,7 +221,12 @@ def main() -> None:
     args = ap.parse_args()
     name, n = args.scenario, args.n
     if args.against is not None:
-        against(name, n, args.against.resolve(), args.rounds)
+        this_ms = against(name, n, args.against.resolve(), args.rounds)
+        from apollo_descent import api
+        from apollo_descent.sim import run
+
+        sc = api.load_scenario(name)
+        print_work(sc, run.fly_scenario(sc), this_ms)
         return
     t0 = time.perf_counter()
     from apollo_descent import api
@@ -103,6 +239,7 @@ def main() -> None:
     print(f"scenario {name}: outcome {r.outcome}, flight {r.info['flight_time_s']:.1f} s")
     print(f"first call (compile or cache load, incl. imports): {first:.2f} s")
     print(f"warm full descent: median {np.median(times):.2f} ms, min {times.min():.2f} ms over {n} runs")
+    print_work(sc, r, float(np.median(times)))
     # the landing radar and its incorporation: the same flight with the radar off
     sc_off = api.load_scenario(name, ["radar.enabled=false"])
     run.fly_scenario(sc_off)
