@@ -108,6 +108,30 @@ def _prune(parent: Path, keep: int) -> None:
         shutil.rmtree(old, ignore_errors=True)
 
 
+def _one_version_per_type(dispatcher):
+    """Compile ``dispatcher`` for the plain types of its arguments when another kernel calls it.
+
+    numba compiles a callee for the exact types at each call site, and a constant integer (an
+    event code such as ``EV_CONTACT``, a slot index such as ``I_SNAP_UP``) is a distinct literal
+    type: ``record_event`` was compiled 13 times, once per event code, each version then
+    optimized again inside every caller's module (the cold compile). Here the literal types are
+    taken for their plain types (``Literal[int](16)`` -> ``int64``) before numba looks for a
+    version, so one version serves every constant. The compiled code is the same function of the
+    same values (only branches numba could prune on a known constant are kept), so flights do not
+    change.
+    """
+    from numba.core import types
+
+    get_call_template = dispatcher.get_call_template
+
+    def plain_types(args, kws):
+        return get_call_template(tuple(types.unliteral(a) for a in args),
+                                 {k: types.unliteral(v) for k, v in kws.items()})
+
+    dispatcher.get_call_template = plain_types
+    return dispatcher
+
+
 def kernel(fn=None, **options):
     """Compile ``fn`` with ``numba.njit(cache=True)``, or return it unchanged when NOJIT is set.
 
@@ -122,7 +146,7 @@ def kernel(fn=None, **options):
         _configure_numba(numba)
         opts = {"cache": True, "nogil": True, "error_model": "numpy"}
         opts.update(options)
-        return numba.njit(**opts)(f)
+        return _one_version_per_type(numba.njit(**opts)(f))
 
     if fn is not None:
         return wrap(fn)

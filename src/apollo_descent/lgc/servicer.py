@@ -619,7 +619,7 @@ def rod_step(S, V, PIPA, CBP, DL, K, k, t):
     S[S_K_ROD_OUT] = k + S[S_N_ROD_DELAY]
 
 
-@kernel(inline="always")
+@kernel
 def dap_cycle(S, V, DAPREF):
     """DAP (every 0.1 s): the reference gimbal angles take one twentieth of the ATT increment
     (15.29); the attitude command goes to DAPREF (angles, rates). Before throttle-up the attitude

@@ -473,7 +473,7 @@ def crew_triggers(REDES, RODC, TAKEOVER, LRCMD):
     return DONE, CT
 
 
-@kernel(inline="always")
+@kernel
 def crew_due(CT, DONE, tt):
     """True when one of the crew's scripted actions (crew_triggers) fires this DAP cycle: the
     cheap check every cycle, so that crew_step and its arrays are touched only then."""
