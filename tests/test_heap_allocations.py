@@ -17,14 +17,16 @@ from apollo_descent.jit import NOJIT
 pytestmark = [pytest.mark.slow, pytest.mark.skipif(NOJIT, reason="counts numba's allocations")]
 
 
-def _allocations(fn) -> int:
+def _allocations(fn) -> tuple[int, int]:
+    """numba heap allocations and frees while fn() runs."""
     from numba.core.runtime import _nrt_python, rtsys
 
     _nrt_python.memsys_enable_stats()
     try:
-        before = rtsys.get_allocation_stats().alloc
+        before = rtsys.get_allocation_stats()
         fn()
-        return rtsys.get_allocation_stats().alloc - before
+        after = rtsys.get_allocation_stats()
+        return after.alloc - before.alloc, after.free - before.free
     finally:
         _nrt_python.memsys_disable_stats()
 
@@ -40,10 +42,13 @@ def test_a_dispersed_descent_makes_few_heap_allocations():
     sc, _, _ = scenario_for_run(raw, src, spec.raw, 0, 7, CAMPAIGN_HISTORY_INTERVAL)
     fly_scenario(sc)  # compile or load first
     result = {}
-    n = _allocations(lambda: result.setdefault("r", fly_scenario(sc)))
+    n, freed = _allocations(lambda: result.setdefault("r", fly_scenario(sc)))
     r = result["r"]
     assert r.outcome == "landed"
     assert np.isfinite(r.touchdown["vertical_velocity_mps"])
     # the flight itself: ~14 000 substeps and ~7 000 DAP cycles
     assert r.info["flight_time_s"] > 600.0
     assert 0 < n < 20_000, f"{n} heap allocations in one descent"
+    # every one is freed: a kernel compiled without reference counting (jit.kernel refcount=False)
+    # that received a new array from a callee would leak it
+    assert freed == n, f"{n - freed} of {n} heap allocations of one descent never freed"

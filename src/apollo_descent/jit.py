@@ -136,6 +136,14 @@ def kernel(fn=None, **options):
     """Compile ``fn`` with ``numba.njit(cache=True)``, or return it unchanged when NOJIT is set.
 
     Usable bare (``@kernel``) or with numba options (``@kernel(inline="always")``).
+
+    Inlining, two kinds. ``forceinline=True`` has LLVM inline the compiled function into each
+    caller (numba's ``alwaysinline``): the closed loop's per-tick and per-DAP-cycle kernels use it,
+    since a call passes every array as its 7-9 machine words and every NamedTuple of floats as all
+    its floats (``PlantParams``: 35), which a call of ``truth_substep`` moved through the stack each
+    tick; the callee's own reference counting was pruned before it is inlined. ``inline="always"``
+    is numba's inlining of its own IR: the arguments become new variables, whose references numba
+    counts at each execution whenever the body branches; it suits small helpers called rarely.
     """
 
     def wrap(f):

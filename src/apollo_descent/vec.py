@@ -103,7 +103,7 @@ def mxm(A, B):
     return C
 
 
-@kernel
+@kernel(forceinline=True)
 def mxm_into(C, A, B):
     """C = A B written into the 3x3 array C (which must not be A or B)."""
     for i in range(3):
@@ -142,3 +142,29 @@ def rotate_about(v, axis, angle):
     return (v[0] * c + k[0] * s + axis[0] * d * (1.0 - c),
             v[1] * c + k[1] * s + axis[1] * d * (1.0 - c),
             v[2] * c + k[2] * s + axis[2] * d * (1.0 - c))
+
+
+@kernel(forceinline=True)
+def put(a, v):
+    """a[0:3] = v (a tuple or an array), element by element: for ``a[:] = v`` numba makes a view of
+    ``a`` and counts references to it at every execution, which its pruning cannot remove inside a
+    loop; element writes count nothing."""
+    a[0] = v[0]
+    a[1] = v[1]
+    a[2] = v[2]
+
+
+@kernel(forceinline=True)
+def put_row(A, i, v):
+    """A[i, 0:3] = v, element by element (see :func:`put`)."""
+    A[i, 0] = v[0]
+    A[i, 1] = v[1]
+    A[i, 2] = v[2]
+
+
+@kernel(forceinline=True)
+def put_matrix(A, B):
+    """A[0:3, 0:3] = B, element by element (see :func:`put`)."""
+    for i in range(3):
+        for j in range(3):
+            A[i, j] = B[i, j]

@@ -50,7 +50,7 @@ def gimbal_matrix(X, Y, Z):
     return C
 
 
-@kernel
+@kernel(forceinline=True)
 def gimbal_matrix_into(C, X, Y, Z):
     """:func:`gimbal_matrix` written into the 3x3 array ``C`` (no allocation: the DAP's 10 Hz use)."""
     SX = math.sin(X)

@@ -230,7 +230,7 @@ def terrain_model_dh(x, ABSC, SLOPE):
 # ---------------------------------------------------------------------------------------------
 # R12: the radar reads between passes and the incorporation in the SERVICER pass
 # ---------------------------------------------------------------------------------------------
-@kernel(inline="always")
+@kernel(forceinline=True)
 def lr_read_schedule(S, ks):
     """The radar reads the computer makes before the PIPA read at tick ``ks`` of the 2 s pass
     (0: the PIPA read itself): the altimeter once, SALT ticks before the PIPA read, the velocity

@@ -26,7 +26,7 @@ import math
 import numpy as np
 
 from ..jit import kernel
-from ..vec import cross, dot, norm, scale, sub, unit
+from ..vec import cross, dot, norm, put_row, scale, sub, unit
 from .attitude import att, dap_increments
 from .guidance import P63, P64, guidance_pass, guidance_state, landing_site_update, thrust_acceleration_command
 from .ignition import gravity, ignition_algorithm, kepler
@@ -348,13 +348,15 @@ def servicer_navigate(S, V, M, LRS, LRB, LRR, LRRV, IN, PIPA, CBP, OUT, DL, DLV,
     dv = (PIPA[PIPA_READ, 0], PIPA[PIPA_READ, 1], PIPA[PIPA_READ, 2])
     dts = t - S[S_T_PIP_LAST]
     Rn1, Vn1, GPn1 = average_g(V[V_RN], V[V_VN], V[V_GPN], dv, dts, S[S_MU])
-    V[V_RN, :] = Rn1
-    V[V_VN, :] = Vn1
-    V[V_GPN, :] = GPn1
+    put_row(V, V_RN, Rn1)
+    put_row(V, V_VN, Vn1)
+    put_row(V, V_GPN, GPn1)
     DL[DL_MEST] = mass_update(DL[DL_MEST], dv, K.DPSVEX)
-    V[V_AFP, :] = scale(1.0 / dts, dv)
+    put_row(V, V_AFP, scale(1.0 / dts, dv))
     S[S_T_PIP_LAST] = t
-    M[M_CBP_PIP, :, :] = CBP
+    for i in range(3):
+        for j in range(3):
+            M[M_CBP_PIP, i, j] = CBP[i, j]
     if S[S_LR_ON] > 0.5 and S[S_PHASE] > 0:
         r12(S, V, M, LRS, LRB, LRR, LRRV, IN, OUT, DL, EVQ, ALQ, K, ABSC, SLOPE, t)
     lr_read_reset(V, LRR, LRRV, t)
@@ -420,9 +422,9 @@ def p65(RP, VP, GP, LP, CGP, WMOONP, MASS, K):
 @kernel(inline="always")
 def _steer(S, V, AF, UNF, UNW, flag):
     """Keep a pass's thrust command and its attitude command for the output after the delay."""
-    V[V_AFCP, :] = AF
-    V[V_OUT_UNFCP, :] = UNF
-    V[V_OUT_UNWCP, :] = UNW
+    put_row(V, V_AFCP, AF)
+    put_row(V, V_OUT_UNFCP, UNF)
+    put_row(V, V_OUT_UNWCP, UNW)
     S[S_OUT_FLAG] = flag
     S[S_OUT_ATT] = 1.0
 
@@ -451,8 +453,10 @@ def guide_p63_p64(S, V, M, IN, OUT, DL, DLV, EVQ, ALQ, K, TGB, TGA, t):
     AF, UNF, UNW, LPn, tOLD, TT, CGPn, RG, VG, thetaLPD, galarm = guidance_pass(
         t, V[V_RN], V[V_VN], V[V_GPN], M[M_CBP_PIP], DL[DL_MEST], dAZ, dEL, phase, TG, V[V_LP], S[S_TOLD],
         S[S_TT], M[M_CGP], WM, K)
-    V[V_LP, :] = LPn
-    M[M_CGP, :, :] = CGPn
+    put_row(V, V_LP, LPn)
+    for i in range(3):
+        for j in range(3):
+            M[M_CGP, i, j] = CGPn[i, j]
     S[S_TOLD] = tOLD
     S[S_TT] = TT
     DL[DL_LPD] = thetaLPD
@@ -463,8 +467,8 @@ def guide_p63_p64(S, V, M, IN, OUT, DL, DLV, EVQ, ALQ, K, TGB, TGA, t):
     DL[DL_PASS_PHASE] = phase
     DL[DL_PASS_TT] = TT
     DL[DL_PASS_REDES] = 1.0 if redes else 0.0
-    DLV[DV_RG, :] = RG
-    DLV[DV_VG, :] = VG
+    put_row(DLV, DV_RG, RG)
+    put_row(DLV, DV_VG, VG)
     if galarm != 0:
         post_alarm(OUT, ALQ, galarm)
         S[S_OUT_ATT] = 0.0
@@ -579,7 +583,7 @@ def servicer_output(S, V, M, OUT, ALQ, K, t):
         S[S_UNFRB_Z] = UNFRB_Z
         if a401:
             post_alarm(OUT, ALQ, 401)
-        V[V_DGRAMP, :] = dap_increments(dG)
+        put_row(V, V_DGRAMP, dap_increments(dG))
         S[S_RAMP_LEFT] = 20
         S[S_OUT_ATT] = 0.0
 
@@ -619,7 +623,7 @@ def rod_step(S, V, PIPA, CBP, DL, K, k, t):
     S[S_K_ROD_OUT] = k + S[S_N_ROD_DELAY]
 
 
-@kernel
+@kernel(forceinline=True)
 def dap_cycle(S, V, DAPREF):
     """DAP (every 0.1 s): the reference gimbal angles take one twentieth of the ATT increment
     (15.29); the attitude command goes to DAPREF (angles, rates). Before throttle-up the attitude

@@ -15,10 +15,13 @@ R-695 computer's functions are in :mod:`apollo_descent.lgc.servicer`, the truth 
 :func:`apollo_descent.sim.run.fly_scenario` packs the scenario into the structures taken here.
 
 Speed rules (a descent is ~14 000 ticks; see README "Tests, CI and benchmarks"): an array that
-lives across ticks is created before the loop and only updated in place inside it (``a[:] = v``):
+lives across ticks is created before the loop and only updated in place inside it:
 rebinding it, even in a branch taken once, makes numba count references to it on every tick.
 Temporaries are tuples (the :mod:`apollo_descent.vec` helpers return tuples), not small arrays,
-which would each be a heap allocation.
+which would each be a heap allocation. Arrays are written element by element (``vec.put``,
+``put_row``, ``put_matrix``): a slice assignment ``a[:] = v`` makes a view and counts references to
+it at each execution. The kernels called every tick or DAP cycle are ``@kernel(forceinline=True)``
+(see :func:`apollo_descent.jit.kernel`): inlined by LLVM, their arguments cost nothing.
 """
 
 from __future__ import annotations
@@ -131,7 +134,7 @@ from ..lgc.servicer import (
 )
 from ..lr_geometry import antenna_to_body, beams_antenna
 from ..units import F_RATED
-from ..vec import arr, axpy, cross, dot, mtxv, mxm, mxm_into, norm, rotate_about, scale, sub, unit
+from ..vec import arr, axpy, cross, dot, mtxv, mxm, mxm_into, norm, put, put_matrix, rotate_about, scale, sub, unit
 from ..world.attitude import attitude_from_thrust, follow_reference, thrust_dir_body
 from ..world.dynamics import (
     EVT_LOW_LEVEL,
@@ -473,7 +476,13 @@ def crew_triggers(REDES, RODC, TAKEOVER, LRCMD):
     return DONE, CT
 
 
-@kernel
+@kernel(forceinline=True)
+def count_mod(i, n):
+    """(i + 1) modulo n for 0 <= i < n, without the integer division (which is not free every tick)."""
+    return i + 1 if i + 1 < n else 0
+
+
+@kernel(forceinline=True)
 def crew_due(CT, DONE, tt):
     """True when one of the crew's scripted actions (crew_triggers) fires this DAP cycle: the
     cheap check every cycle, so that crew_step and its arrays are touched only then."""
@@ -521,7 +530,7 @@ def radar_altimeter(RDR, R, S, S_TLAND, CBPI, ANT, M_NB_A, FLAGS, B_ANT, IN, tk,
     t, TIG = tk
     TLAND, OMEGA, R_SITE, XS, HS = geo
     usable = antenna_usable(ANT, RDR, t, t - TIG, DROP)
-    S[:] = site_now(S_TLAND, t, TLAND, OMEGA)
+    put(S, site_now(S_TLAND, t, TLAND, OMEGA))
     cnt, low, inwin, a_slant = sample_altimeter(R, CBPI, M_NB_A, B_ANT, S, NORB, XS, HS, R_SITE, usable, RDR)
     t_in, a_valid = acquired(inwin, ANT[ANT_T_ALT_IN], t, RDR.ACQ)
     ANT[ANT_T_ALT_IN] = t_in
@@ -692,7 +701,7 @@ def surface_step(P, TR, REC, SIM, TERR, NORB, k, tk, nev, FRATED):
     Returns (nev, landed)."""
     t, h, TIG, TLAND = tk
     W, INFO = TR.W, REC.INFO
-    TR.S[:] = site_now(TR.S_TLAND, t + h, TLAND, P.OMEGA)
+    put(TR.S, site_now(TR.S_TLAND, t + h, TLAND, P.OMEGA))
     alt2, vr2, down2, cr2, rng2, vh2, fwd2 = truth_obs(TR.R, TR.V, TR.S, NORB, P, TERR.XS, TERR.HS)
     obs2 = (alt2, vr2, vh2, rng2)
     if SIM[N_T_CONTACT] < 0.0 and alt2 <= P.PROBE:
@@ -859,17 +868,16 @@ def fly_kernel(K, P, RDR, PAD, FL, CREW, TERR, REC, io, st):
     h_terr = 0.0
     alt = vr = vh = rng = down = crossr = fwd = 0.0
     landed, k = False, 0
+    ks = kd = kh = 0  # k modulo n_serv (ticks since the SERVICER time), n_dap, n_hist; see count_mod
     while k <= k_end:
         t = t_start + k * h
-        ks = k % n_serv  # ticks since the last SERVICER time (integer divisions are not free)
-        kd = k % n_dap
         IN[IN_T] = t
         IN[IN_TICK] = k
-        hist_due = nh < HIST.shape[0] and k % n_hist == 0
+        hist_due = nh < HIST.shape[0] and kh == 0
         seq = lgc_sequence(LS, OUT, k) if k == OUT[OUT_SEQ] else 0
         if hist_due or ks == 0 or near_surface or seq != 0:
             # truth observables for the history, the SERVICER events and close to the surface
-            S[:] = site_now(S_TLAND, t, TLAND, P.OMEGA)
+            put(S, site_now(S_TLAND, t, TLAND, P.OMEGA))
             alt, vr, down, crossr, rng, vh, fwd = truth_obs(R, V, S, NORB, P, XS, HS)
             h_terr = terrain_height(down, XS, HS)
             near_surface = alt < P.PROBE + 5.0
@@ -923,10 +931,10 @@ def fly_kernel(K, P, RDR, PAD, FL, CREW, TERR, REC, io, st):
             if ks == 0 and not aligned and (drift[0] != 0.0 or drift[1] != 0.0 or drift[2] != 0.0):
                 Mpl[:] = small_rotation(axpy(t - t_start, drift, phi0))  # micro-radians per pass
             if aligned:
-                CBPI[:] = CBP
+                put_matrix(CBPI, CBP)
             else:
                 mxm_into(CBPI, CBP, Mpl)
-            uT[:] = mtxv(CBPI, u_thr_B)
+            put(uT, mtxv(CBPI, u_thr_B))
         if hist_due:
             record_history(HIST, nh, t - TIG, OUT[OUT_PROGRAM], (alt, vr, down, crossr, rng, vh, fwd), W[W_F] / FR,
                            R, CBPI, onboard_display(OUT, DL), (W[W_MASS], W[W_PROP]),
@@ -942,6 +950,7 @@ def fly_kernel(K, P, RDR, PAD, FL, CREW, TERR, REC, io, st):
             if landed:
                 break
         k += 1
+        ks, kd, kh = count_mod(ks, n_serv), count_mod(kd, n_dap), count_mod(kh, n_hist)
     nh, nev = finish(P, TR, REC, io, st, SIM, (NORB, ALONG, FL.S_TLAND, XS, HS), (t, h, TIG), landed,
                      (nh, nev, (alt, vr, vh, rng)))
     return nh, nev, nal, ngl

@@ -24,7 +24,7 @@ def wrap(a):
     return a
 
 
-@kernel
+@kernel(forceinline=True)
 def follow_reference(thB, rateB, REF, dt, P):
     """One DAP cycle: body gimbal angles thB (3) and rates rateB (3) toward the reference angles
     REF[0] moving at the rates REF[1] (the computer's attitude command), both modified in place

@@ -59,7 +59,7 @@ def gravity_factor(W, R, MU):
     W[W_GK] = -MU / (r2 * r_now)
 
 
-@kernel
+@kernel(forceinline=True)
 def truth_substep(W, R, V, aI, uT, CBPI, Mpl, aligned, PIPA, ia, ir, pipa_bias, pipa_sf, P, h, eng_decay):
     """Advance the truth by h: engine and DECA, forces, leapfrog integration, PIPA accumulation
     (rows ``ia`` and ``ir`` of PIPA), mass flow. ``uT``: unit thrust vector and ``CBPI`` the body axes
