@@ -108,10 +108,42 @@ def _prune(parent: Path, keep: int) -> None:
         shutil.rmtree(old, ignore_errors=True)
 
 
+def _one_version_per_type(dispatcher):
+    """Compile ``dispatcher`` for the plain types of its arguments when another kernel calls it.
+
+    numba compiles a callee for the exact types at each call site, and a constant integer (an
+    event code such as ``EV_CONTACT``, a slot index such as ``I_SNAP_UP``) is a distinct literal
+    type: ``record_event`` was compiled 13 times, once per event code, each version then
+    optimized again inside every caller's module (the cold compile). Here the literal types are
+    taken for their plain types (``Literal[int](16)`` -> ``int64``) before numba looks for a
+    version, so one version serves every constant. The compiled code is the same function of the
+    same values (only branches numba could prune on a known constant are kept), so flights do not
+    change.
+    """
+    from numba.core import types
+
+    get_call_template = dispatcher.get_call_template
+
+    def plain_types(args, kws):
+        return get_call_template(tuple(types.unliteral(a) for a in args),
+                                 {k: types.unliteral(v) for k, v in kws.items()})
+
+    dispatcher.get_call_template = plain_types
+    return dispatcher
+
+
 def kernel(fn=None, **options):
     """Compile ``fn`` with ``numba.njit(cache=True)``, or return it unchanged when NOJIT is set.
 
     Usable bare (``@kernel``) or with numba options (``@kernel(inline="always")``).
+
+    Inlining, two kinds. ``forceinline=True`` has LLVM inline the compiled function into each
+    caller (numba's ``alwaysinline``): the closed loop's per-tick and per-DAP-cycle kernels use it,
+    since a call passes every array as its 7-9 machine words and every NamedTuple of floats as all
+    its floats (``PlantParams``: 35), which a call of ``truth_substep`` moved through the stack each
+    tick; the callee's own reference counting was pruned before it is inlined. ``inline="always"``
+    is numba's inlining of its own IR: the arguments become new variables, whose references numba
+    counts at each execution whenever the body branches; it suits small helpers called rarely.
     """
 
     def wrap(f):
@@ -122,7 +154,7 @@ def kernel(fn=None, **options):
         _configure_numba(numba)
         opts = {"cache": True, "nogil": True, "error_model": "numpy"}
         opts.update(options)
-        return numba.njit(**opts)(f)
+        return _one_version_per_type(numba.njit(**opts)(f))
 
     if fn is not None:
         return wrap(fn)

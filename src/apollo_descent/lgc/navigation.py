@@ -268,7 +268,7 @@ def lr_read_setup(S, K, h):
         S[S_LRV_DT + j] = tau - m * h
 
 
-@kernel(inline="always")
+@kernel(forceinline=True)
 def lr_read_schedule(S, ks):
     """The radar reads the computer makes at tick ``ks`` of the 2 s pass (0: the PIPA read; taken before
     that tick's SERVICER pass): the altimeter once, SALT ticks before the PIPA read, and the velocity reads
