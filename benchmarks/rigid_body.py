@@ -12,21 +12,15 @@ from __future__ import annotations
 
 import argparse
 import math
-import os
+import sys
 import time
 from pathlib import Path
 
 import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
-
-
-def _default(name: str) -> Path:
-    env = os.environ.get("APOLLO_DESCENT_ROPE")
-    if env and name.endswith(".binsource"):
-        p = Path(env)
-        return p / name if p.is_dir() else p
-    return (ROOT / ".." / "shared" / "rope" / name).resolve()
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from agc_descent import _default  # noqa: E402  (the rope files, as benchmarks/agc_descent.py finds them)
 
 
 def step_cost(n: int) -> float:

@@ -563,24 +563,11 @@ def run_live(flight: LiveFlight, speed: float = 1.0, pilot: bool = False, t_star
                 if end_wall is None:
                     end_wall = now
                     message = f"flight ended: {flight.result.outcome} (any key: the summary)"
-            scr.erase()
-            rows, cols = scr.getmaxyx()
-            lines = screen_lines(flight, t_sim, sp, message, pilot, flash_phase(now), provider)
-            for r, line in enumerate(lines[: rows - 1]):
-                try:
-                    scr.addstr(r, 0, line[: cols - 1])
-                except curses.error:
-                    pass
-            scr.refresh()
-            ch = scr.getch()
-            if ch in (ord("q"), ord("Q")):
+            ch = _draw_and_read(scr, screen_lines(flight, t_sim, sp, message, pilot, flash_phase(now), provider))
+            if _ends(ch, end_wall, now):
                 return
-            if end_wall is not None and (ch != -1 or now - end_wall > LANDED_HOLD_S):
-                return
-            if ch in (ord(">"), ord(".")):
-                sp = min(sp * 2, 512.0)
-            elif ch in (ord("<"), ord(",")):
-                sp = max(sp / 2, 0.125)
+            if ch in SPEED_KEYS:
+                sp = _new_speed(ch, sp)
             elif pilot and ch != -1:
                 msg = handle_char(flight, ch, t_sim, ck, provider)
                 message = msg if msg is not None else message
@@ -588,6 +575,34 @@ def run_live(flight: LiveFlight, speed: float = 1.0, pilot: bool = False, t_star
 
     curses.wrapper(main)
     return flight
+
+
+SPEED_KEYS = (ord(">"), ord("."), ord("<"), ord(","))
+
+
+def _new_speed(ch: int, sp: float) -> float:
+    """``>``/``.`` doubles the speed (at most 512x), ``<``/``,`` halves it (at least 1/8)."""
+    return min(sp * 2, 512.0) if ch in (ord(">"), ord(".")) else max(sp / 2, 0.125)
+
+
+def _draw_and_read(scr, lines) -> int:
+    """Draw ``lines`` on the curses screen (clipped to it) and return the key typed, or -1."""
+    import curses
+
+    scr.erase()
+    rows, cols = scr.getmaxyx()
+    for r, line in enumerate(lines[: rows - 1]):
+        try:
+            scr.addstr(r, 0, line[: cols - 1])
+        except curses.error:
+            pass
+    scr.refresh()
+    return scr.getch()
+
+
+def _ends(ch: int, end_wall, now: float) -> bool:
+    """q quits; after the flight's end, any key or LANDED_HOLD_S of wall time ends the view."""
+    return ch in (ord("q"), ord("Q")) or (end_wall is not None and (ch != -1 or now - end_wall > LANDED_HOLD_S))
 
 
 def _run_lines(flight, speed, t_start, stream, clock, provider):
@@ -760,23 +775,11 @@ def run_live_agc(flight: AGCLiveFlight, speed: float = 1.0, t_start: float = -10
             if flight.done and end_wall is None:
                 end_wall = now
                 message = "flight ended (any key: the summary)"
-            scr.erase()
-            rows, cols = scr.getmaxyx()
-            for r, line in enumerate(agc_screen_lines(flight, sp, message, flash_phase(now))[: rows - 1]):
-                try:
-                    scr.addstr(r, 0, line[: cols - 1])
-                except curses.error:
-                    pass
-            scr.refresh()
-            ch = scr.getch()
-            if ch in (ord("q"), ord("Q")):
+            ch = _draw_and_read(scr, agc_screen_lines(flight, sp, message, flash_phase(now)))
+            if _ends(ch, end_wall, now):
                 return
-            if end_wall is not None and (ch != -1 or now - end_wall > LANDED_HOLD_S):
-                return
-            if ch in (ord(">"), ord(".")):
-                sp = min(sp * 2, 512.0)
-            elif ch in (ord("<"), ord(",")):
-                sp = max(sp / 2, 0.125)
+            if ch in SPEED_KEYS:
+                sp = _new_speed(ch, sp)
             elif ch != -1:
                 key = dsky_key(chr(ch) if 0 <= ch < 256 else "")
                 if key is not None:

@@ -818,7 +818,7 @@ def agc_result(sc, out):
     from ..units import F_RATED
     from .outputs import EVENTS
     from .result import Result
-    from .run import CRASH_HORIZONTAL, CRASH_TILT, CRASH_VERTICAL, GEAR_HORIZONTAL, GEAR_TILT, GEAR_VERTICAL
+    from .run import touchdown_outcome
 
     ev = out["events"]
     first = {}
@@ -854,13 +854,7 @@ def agc_result(sc, out):
           "tilt_deg": tilt if landed else np.nan, "miss_distance_m": H["range_to_site_m"][-1] if landed else np.nan,
           "propellant_remaining_kg": out["propellant"]}
     if landed and out["propellant"] > 0.0:
-        vv, vh = abs(td["vertical_velocity_mps"]), td["horizontal_velocity_mps"]
-        if vv > CRASH_VERTICAL or vh > CRASH_HORIZONTAL or tilt > CRASH_TILT:
-            outcome = "crashed"
-        elif vv > GEAR_VERTICAL or vh > GEAR_HORIZONTAL or tilt > GEAR_TILT:
-            outcome = "hard_landing"
-        else:
-            outcome = "landed"
+        outcome = touchdown_outcome(abs(td["vertical_velocity_mps"]), td["horizontal_velocity_mps"], tilt)
     elif out["propellant"] <= 0.0:
         outcome = "out_of_propellant"
     else:

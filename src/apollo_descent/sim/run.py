@@ -296,6 +296,16 @@ def _snap(INFO, i0) -> dict:
             "mass_kg": float(v[6]), "t": float(v[7])}
 
 
+
+def touchdown_outcome(vv: float, vh: float, tilt: float) -> str:
+    """The outcome of a contact with the surface: |vertical|, horizontal speed (m/s), tilt (deg)
+    against the gear's limits (hard_landing) and the structure's (crashed)."""
+    if vv > CRASH_VERTICAL or vh > CRASH_HORIZONTAL or tilt > CRASH_TILT:
+        return "crashed"
+    if vv > GEAR_VERTICAL or vh > GEAR_HORIZONTAL or tilt > GEAR_TILT:
+        return "hard_landing"
+    return "landed"
+
 def build_result(sc, HIST, EV, AL, INFO) -> Result:
     hist = {name: HIST[:, i].copy() for i, name in enumerate(HISTORY_NAMES)}
     for nm in HISTORY_INT:
@@ -307,13 +317,7 @@ def build_result(sc, HIST, EV, AL, INFO) -> Result:
         "propellant_remaining_kg": INFO[O.I_PROP_LEFT],
     }
     if out == O.OUT_LANDED:
-        vv, vh, tilt = abs(td["vertical_velocity_mps"]), td["horizontal_velocity_mps"], td["tilt_deg"]
-        if vv > CRASH_VERTICAL or vh > CRASH_HORIZONTAL or tilt > CRASH_TILT:
-            outcome = "crashed"
-        elif vv > GEAR_VERTICAL or vh > GEAR_HORIZONTAL or tilt > GEAR_TILT:
-            outcome = "hard_landing"
-        else:
-            outcome = "landed"
+        outcome = touchdown_outcome(abs(td["vertical_velocity_mps"]), td["horizontal_velocity_mps"], td["tilt_deg"])
     elif out == O.OUT_PROP:
         outcome = "out_of_propellant"
     else:
