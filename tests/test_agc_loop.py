@@ -276,3 +276,136 @@ def test_cli_fly_with_the_flown_computer_prints_the_json_contract(capsys):
     assert set(summary["touchdown"]) == set(TOUCHDOWN_FIELDS)
     assert all(set(e) == set(EVENT_FIELDS) for e in summary["events"])
     assert summary["scenario"] == "apollo11" and summary["outcome"] == "landed"
+
+
+# -- the crew's switches on the flown computer: P66 takeover, ROD switch, LPD (sim/agc_loop.py) -------------------
+
+class _FakeComputer:
+    """Channels and interrupt requests only: what the crew's switch hands touch."""
+
+    def __init__(self):
+        from apollo_descent.agc.computer import CH31_COLD
+
+        self.C = np.zeros(0o40, dtype=np.int64)
+        self.C[0o31] = CH31_COLD
+        self.E = np.zeros(0o4000, dtype=np.int64)
+        self.rupts = []
+
+    def interrupt(self, n):
+        self.rupts.append(n)
+
+
+def _hands(queue):
+    from types import SimpleNamespace
+
+    return SimpleNamespace(queue=list(queue), held=None)
+
+
+def test_rod_click_is_channel_16_bit_6_or_7_with_markrupt_released_after_the_hold():
+    from apollo_descent.agc import cpu
+
+    c, cs = _FakeComputer(), _hands([(1.0, "rod", -1), (1.25, "rod", 1)])
+    A._switch_hands(c, cs, 0.9)
+    assert c.C[0o16] == 0 and c.rupts == []
+    A._switch_hands(c, cs, 1.0)
+    assert c.C[0o16] == 0o100 and c.rupts == [cpu.KEYRUPT2]         # DESCENT-: bit 7
+    A._switch_hands(c, cs, 1.05)
+    assert c.C[0o16] == 0o100                                        # still held
+    A._switch_hands(c, cs, 1.1 + 1e-9)
+    assert c.C[0o16] == 0                                            # released, next not due yet
+    A._switch_hands(c, cs, 1.25)
+    assert c.C[0o16] == 0o40 and c.rupts == [cpu.KEYRUPT2, cpu.KEYRUPT2]   # DESCENT+: bit 6
+
+
+@pytest.mark.parametrize("axis, n, bit", [("el", 1, 0o2), ("el", -1, 0o1), ("az", 1, 0o20), ("az", -1, 0o40)])
+def test_lpd_click_is_the_listings_channel_31_bit_and_rupt10_only_while_enabled(axis, n, bit):
+    """+EL = bit 2 (-pitch), -EL = bit 1, +AZ = bit 5, -AZ = bit 6 (inverted); RUPT10 on a change while channel 13
+    bit 12 is set, which the trap resets."""
+    from apollo_descent.agc import cpu
+    from apollo_descent.agc.computer import CH31_COLD
+
+    v = A.CH31_LPD[(axis, n)]
+    assert v == bit
+    c, cs = _FakeComputer(), _hands([(0.0, "lpd", v), (1.0, "lpd", v)])
+    c.C[0o13] = A.CH13_RUPT10
+    A._switch_hands(c, cs, 0.0)
+    assert c.C[0o31] == CH31_COLD & ~bit and c.rupts == [cpu.HANDRUPT] and c.C[0o13] == 0
+    A._switch_hands(c, cs, A.LPD_HOLD_S)
+    assert c.C[0o31] == CH31_COLD and c.rupts == [cpu.HANDRUPT]     # released; the trap is off until re-enabled
+    A._switch_hands(c, cs, 1.0)
+    assert c.C[0o31] == CH31_COLD & ~bit and c.rupts == [cpu.HANDRUPT]
+
+
+TAKEOVER = ['crew.p66_takeover={time = "620 s"}',
+            'crew.rod_clicks=[{after_p66 = "5 s", clicks = -3}, {altitude = "30 m", clicks = 2}]',
+            'crew.redesignations=[{after_p64 = "10 s", el = 2, az = -1}]']
+
+
+@pytest.fixture(scope="module")
+def crewed():
+    """Luminary 099 flies apollo11 with the crew script: LPD redesignation 10 s into P64, the P66 takeover at
+    TIG+620 s, three ROD clicks down 5 s into P66 and two up at 30 m; the onboard words every 0.5 s from P64."""
+    if not ROPES.is_dir():
+        pytest.skip(f"the flown ropes are not in {ROPES}")
+    sc = api.load_scenario("apollo11", ["computer=luminary099", *TAKEOVER])
+    f = A.agc_flight(sc)
+    rows, nxt = [], 0.0
+    while f.t < f.t_max and not f.landed:
+        f.step()
+        if f.t_ign is not None and f.t - f.t_ign >= 495.0 and f.t >= nxt:
+            nxt = f.t + 0.5
+            w = A.crew_words(f.c)
+            rows.append((f.t - f.t_ign, w["prog"], w["VDGVERT"], *w["LAND"], w["att_hold"]))
+    ev = [(t - f.t_ign, name) for t, name in f.events]
+    return f, np.array(rows, float), ev, A.agc_flight_result(sc, f)
+
+
+def _first(ev, name):
+    return next(t for t, n in ev if n == name)
+
+
+@needs_rope
+@pytest.mark.slow
+def test_crew_takeover_puts_luminary_in_p66_and_it_lands(crewed):
+    f, rows, ev, r = crewed
+    t_hold, t_p66 = _first(ev, "attitude_hold"), _first(ev, "P66")
+    assert t_hold == pytest.approx(620.0, abs=0.1)
+    assert t_hold < t_p66 < t_hold + 3.0                    # the next guidance pass's R13
+    assert f.face()["prog"] == "66" and f.landed and "touchdown" in [n for _, n in ev]
+    assert any(e["name"] == "p66" for e in r.summary["events"])
+    before = rows[rows[:, 0] < t_hold]
+    assert set(before[:, 1]) <= {63, 64} and not before[:, 6].any() and rows[-1, 6]
+
+
+@needs_rope
+@pytest.mark.slow
+def test_rod_clicks_change_the_onboard_desired_descent_rate(crewed):
+    """VDGVERT: RODSCALE (1 ft/s, the pad load) per click, down three, then up two at 30 m."""
+    _, rows, ev, _ = crewed
+    clicks = [t for t, n in ev if n == "rod_click"]
+    assert len(clicks) == 2
+    p66 = rows[rows[:, 1] == 66]
+    v = p66[:, 2]
+    assert np.all(np.isfinite(v)) and -4.0 < v[0] < -1.0
+    steps = np.diff(v)
+    jumps = steps[np.abs(steps) > 0.01]
+    assert jumps.sum() == pytest.approx(-0.3048, abs=0.002)
+    pre = v[p66[:, 0] < clicks[0]][-1]
+    mid = v[(p66[:, 0] > clicks[0] + 2.5) & (p66[:, 0] < clicks[1])]
+    post = v[p66[:, 0] > clicks[1] + 2.5]
+    assert mid[0] - pre == pytest.approx(-3 * 0.3048, abs=0.002)
+    assert post[0] - mid[-1] == pytest.approx(2 * 0.3048, abs=0.002)
+
+
+@needs_rope
+@pytest.mark.slow
+def test_lpd_redesignation_in_p64_moves_the_onboard_site(crewed):
+    _, rows, ev, _ = crewed
+    t_red = _first(ev, "redesignation")
+    assert "PRO at V06N64" in [n for _, n in ev]
+    land = rows[:, 3:6]
+    jump = np.linalg.norm(np.diff(land, axis=0), axis=1)
+    quiet = jump[rows[1:, 0] < t_red]
+    moved = jump[(rows[1:, 0] > t_red) & (rows[1:, 0] < t_red + 6.0)]
+    assert quiet.max() < 30.0                # the site's drift between passes (the Moon turns)
+    assert moved.max() > 300.0               # +1 deg elevation and -2 deg azimuth at 1.9 km altitude

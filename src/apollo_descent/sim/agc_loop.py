@@ -165,6 +165,7 @@ class LuminaryFlight:
         self.k += 1
         _radar_step(c, st, self.radar, t)
         _crew_and_load_step(c, st, t, h)
+        _crew_switch_step(self, t)
         if self.radar is None:
             _antenna_step(c, st, t, self.events)
         else:
@@ -1004,3 +1005,147 @@ def _attitude_summary(c, att) -> dict:
             "rates_deg_s": tuple(math.degrees(w) for w in att.X[rb.W0:rb.W0 + 3]),
             "error_history": att.err_hist, "at_ignition": att.at_ignition,
             "lamps_lit": [n for n, b in (("NO DAP", 0o2), ("NO ATT", 0o10), ("GIMBAL LOCK", 0o40)) if att.lamps & b]}
+
+
+# -- the crew's switches and hand controller: the P66 takeover, the ROD switch, the LPD (issue 17) -------------
+# Luminary 099 LUNAR_LANDING_GUIDANCE_EQUATIONS and AOTMARK, INPUT_OUTPUT_CHANNEL_BIT_DESCRIPTIONS:
+# - ROD switch: channel 16 bit 6 (DESCENT+, slower descent) or bit 7 (DESCENT-), MARKRUPT (interrupt 6, KEYRUPT2)
+#   on the press; MARKRUPT's SOMEKEY -> DESCBITS adds +1/-1 to RODCOUNT. P66's RODCOMP (every 1 s) adds
+#   RODCOUNT x RODSCAL1 (the pad-loaded RODSCALE) to VDGVERT, the desired altitude rate.
+# - PGNS mode switch: channel 31 bit 13 low = ATTITUDE HOLD, bit 14 low = AUTO (inverted). R13 (GUILDEN, each
+#   P64/P65 pass): in attitude hold with RODCOUNT non-zero it starts P66 (STARTP66: VDGVERT = HDOTDISP).
+# - LPD: the hand controller's minimum-impulse bits of channel 31 (inverted): bit 2 (-pitch) = +EL, bit 1 (+pitch)
+#   = -EL, bit 5 (+roll) = +AZ, bit 6 (-roll) = -AZ ("+ELBIT = BIT2 ... -AZBIT = BIT6"). A change of channel 31
+#   bits 1-6 with channel 13 bit 12 set (STARTP64 sets it: "ENABLE RUPT10") raises RUPT10 (HANDRUPT) and resets
+#   the enable; PITFALL (P64 only) starts REDESMON, which counts the bits when they go away (AZEACH 2 deg,
+#   ELEACH 1/2 deg into AZINCR1/ELINCR1) unless in attitude hold, and re-enables RUPT10 (RESETRPT).
+CH16_ROD_PLUS, CH16_ROD_MINUS = 0o40, 0o100     # channel 16 bits 6, 7
+CH31_ATT_HOLD, CH31_AUTO = 0o10000, 0o20000      # channel 31 bits 13, 14 (inverted: 0 = selected)
+CH31_LPD = {("el", 1): 0o2, ("el", -1): 0o1, ("az", 1): 0o20, ("az", -1): 0o40}   # channel 31 bits 2, 1, 5, 6
+CH13_RUPT10 = 0o4000                             # channel 13 bit 12: RUPT10 (trap 31A) enabled
+# RECONSTRUCTED: how long a hand works a switch. A ROD click is held 0.1 s and the next comes 0.25 s later (RODCOMP
+# samples RODCOUNT once a second, so the clicks of one entry reach VDGVERT together, as the listing reads them). An
+# LPD click is held 0.3 s (REDESMON looks every 70 ms after PITFALL's 50 ms) and the next comes 0.6 s later, after
+# RESETRPT has re-enabled RUPT10. The takeover: the mode switch to ATT HOLD, 0.5 s later one ROD click.
+ROD_HOLD_S, ROD_GAP_S = 0.1, 0.25
+LPD_HOLD_S, LPD_GAP_S = 0.3, 0.6
+TAKEOVER_CLICK_S = 0.5
+#: VDGVERT (P65/P66 desired altitude rate, = ELIDUMMY = TTF/8 + 2; B(2) m/cs scaled 2^7 as HDOTDISP) and LAND (the
+#: landing site in guidance axes, VGU + 6, B(6) m scaled 2^24), Luminary 099 ERASABLE_ASSIGNMENTS
+VDGVERT, LAND_ADDR = 0o3644, 0o3634
+
+
+def _crew_switch_init(f) -> SimpleNamespace:
+    """The scenario's crew script (``[crew]`` p66_takeover, rod_clicks, redesignations) as switch actions."""
+    crew = f.sc.values["crew"]
+    return SimpleNamespace(
+        takeover=crew["p66_takeover"], taken=False, rod=list(crew["rod_clicks"]), red=list(crew["redesignations"]),
+        queue=[], held=None, t_free=0.0, t_p64=None, t_term=None, prog=0, permit=bool(crew["redesignations"]))
+
+
+def _triggered(trig, t, f, cs) -> bool:
+    """A crew-script trigger (kind, value) at loop time t: seconds after ignition, after P64 start, after P65/P66
+    start, or the truth altitude above the site at or below the value."""
+    kind, v = trig
+    if kind == "time":
+        return f.t_ign is not None and t - f.t_ign >= v
+    if kind == "after_p64":
+        return cs.t_p64 is not None and t - cs.t_p64 >= v
+    if kind == "after_p66":
+        return cs.t_term is not None and t - cs.t_term >= v
+    return float(np.linalg.norm(f.R) - np.linalg.norm(f.S)) <= v
+
+
+def _crew_switch_step(f, t: float) -> None:
+    """The crew's switches on the emulated computer (one call per loop step): the P66 takeover (PGNS mode switch to
+    ATT HOLD and a ROD click), the ROD clicks, the LPD redesignations, each pressed and released as a hand would."""
+    cs = f.__dict__.get("crew_sw")
+    if cs is None:
+        cs = f.crew_sw = _crew_switch_init(f)
+    c = f.c
+    prog = _prog(c)
+    if prog != cs.prog:
+        cs.prog = prog
+        if prog == 64 and cs.t_p64 is None:
+            cs.t_p64 = t
+        if prog in (65, 66) and cs.t_term is None:
+            cs.t_term = t
+    if cs.permit and prog == 64 and f.k % 10 == 0:
+        face = c.dsky()
+        if face["flash"] and (face["verb"], face["noun"]) == ("06", "64"):
+            # RECONSTRUCTED: with redesignations scripted the crew keys PRO at P64's flashing V06N64 (P64DISPS ->
+            # P64CEED sets REDFLAG: "PERMIT REDESIGNATIONS"; without it REDESIG skips the LPD's increments)
+            c.press("PRO")
+            cs.permit = False
+            f.events.append((t, "PRO at V06N64"))
+    if cs.takeover is not None and not cs.taken and prog in (64, 65) and _triggered(cs.takeover, t, f, cs):
+        cs.taken = True
+        c.C[0o31] = (c.C[0o31] & ~CH31_ATT_HOLD) | CH31_AUTO      # PGNS mode control: AUTO -> ATT HOLD
+        f.events.append((t, "attitude_hold"))
+        # RECONSTRUCTED: the takeover click is a DESCENT+ click (it slows the descent by one RODSCALE step, RODCOMP's
+        # first sample after STARTP66 still holds it: the R-695 takeover does not count it)
+        cs.queue.append((max(t + TAKEOVER_CLICK_S, cs.t_free), "rod", 1))
+        cs.t_free = max(t + TAKEOVER_CLICK_S, cs.t_free) + ROD_GAP_S
+    for lst, kind in ((cs.rod, "rod"), (cs.red, "lpd")):
+        while lst and _triggered(lst[0][0], t, f, cs):
+            a = lst.pop(0)
+            t0 = max(t, cs.t_free)
+            if kind == "rod":
+                n = a[1]
+                f.events.append((t, "rod_click"))
+                for i in range(abs(n)):
+                    cs.queue.append((t0 + i * ROD_GAP_S, "rod", 1 if n > 0 else -1))
+                cs.t_free = t0 + abs(n) * ROD_GAP_S
+            else:
+                f.events.append((t, "redesignation"))
+                k = 0
+                for axis, n in (("az", a[1]), ("el", a[2])):
+                    for _ in range(abs(n)):
+                        cs.queue.append((t0 + k * LPD_GAP_S, "lpd", CH31_LPD[(axis, 1 if n > 0 else -1)]))
+                        k += 1
+                cs.t_free = t0 + k * LPD_GAP_S
+    _switch_hands(c, cs, t)
+
+
+def _switch_hands(c, cs, t: float) -> None:
+    """Release the switch held (after its hold time), then press the next queued one that is due."""
+    if cs.held is not None:
+        kind, bits, t_rel = cs.held
+        if t < t_rel:
+            return
+        if kind == "rod":
+            c.C[0o16] &= ~bits
+        else:
+            c.C[0o31] |= bits
+            _rupt10(c)
+        cs.held = None
+    if not cs.queue or t < cs.queue[0][0]:
+        return
+    _, kind, v = cs.queue.pop(0)
+    if kind == "rod":
+        bits = CH16_ROD_PLUS if v > 0 else CH16_ROD_MINUS
+        c.C[0o16] |= bits
+        c.interrupt(cpu.KEYRUPT2)                 # MARKRUPT: the thrust-control (ROD) switch's interrupt
+        cs.held = ("rod", bits, t + ROD_HOLD_S)
+    else:
+        c.C[0o31] &= ~v                          # the minimum-impulse bit present (inverted)
+        _rupt10(c)
+        cs.held = ("lpd", v, t + LPD_HOLD_S)
+
+
+def _rupt10(c) -> None:
+    """Trap 31A: a change of channel 31 bits 1-6 while channel 13 bit 12 enables it raises RUPT10 and resets the
+    enable (the program sets it again: STARTP64, RESETRPT)."""
+    if c.C[0o13] & CH13_RUPT10:
+        c.C[0o13] &= ~CH13_RUPT10
+        c.interrupt(cpu.HANDRUPT)
+
+
+def crew_words(c) -> dict:
+    """The onboard words the crew's switches act on: VDGVERT (m/s, + up), the site LAND (m, guidance axes),
+    LOOKANGL (the LPD angle, the raw word), the mode switch bits of channel 31 and the major mode."""
+    from ..agc.descent import get_dp, get_vec
+
+    return {"VDGVERT": get_dp(c.E, VDGVERT, 7) * 100.0, "LAND": get_vec(c.E, LAND_ADDR, 24),
+            "LOOKANGL": int(c.E[ONBOARD["LOOKANGL"][0]]), "att_hold": not (c.C[0o31] & CH31_ATT_HOLD),
+            "prog": _prog(c)}
