@@ -1036,11 +1036,13 @@ VDGVERT, LAND_ADDR = 0o3644, 0o3634
 
 
 def _crew_switch_init(f) -> SimpleNamespace:
-    """The scenario's crew script (``[crew]`` p66_takeover, rod_clicks, redesignations) as switch actions."""
+    """The scenario's crew script (``[crew]`` p66_takeover, rod_clicks, redesignations, v57, v58) as actions."""
     crew = f.sc.values["crew"]
     return SimpleNamespace(
         takeover=crew["p66_takeover"], taken=False, rod=list(crew["rod_clicks"]), red=list(crew["redesignations"]),
-        queue=[], held=None, t_free=0.0, t_p64=None, t_term=None, prog=0, permit=bool(crew["redesignations"]))
+        queue=[], held=None, t_free=0.0, t_p64=None, t_term=None, prog=0, permit=bool(crew["redesignations"]),
+        lr=[(crew[k], keys, ev) for k, keys, ev in (("v57", "V57E", "v57_lr_permit"), ("v58", "V58E", "v58_lr_inhibit"))
+            if crew[k] is not None])
 
 
 def _triggered(trig, t, f, cs) -> bool:
@@ -1070,6 +1072,10 @@ def _crew_switch_step(f, t: float) -> None:
             cs.t_p64 = t
         if prog in (65, 66) and cs.t_term is None:
             cs.t_term = t
+    for item in [x for x in cs.lr if _triggered(x[0], t, f, cs)]:
+        cs.lr.remove(item)                       # crew.v57 / crew.v58: the crew keys V57E / V58E (the DSKY queue)
+        bisect.insort(f.st.keys, (t, item[1]))
+        f.events.append((t, item[2]))
     if cs.permit and prog == 64 and f.k % 10 == 0:
         face = c.dsky()
         if face["flash"] and (face["verb"], face["noun"]) == ("06", "64"):
