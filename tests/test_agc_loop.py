@@ -416,8 +416,8 @@ def test_lpd_redesignation_in_p64_moves_the_onboard_site(crewed):
 def test_apollo11_flown_crew_script_on_luminary_v57_redesignation_and_p66_at_617_s():
     """apollo11-flown's crew script on Luminary 099: V57 keyed at TIG+340 s (crew.v57; without it the 450 m
     altitude error is never removed and the LM hits the ground in P64), PRO at V06N64, the redesignation at 604 s,
-    P66 after the takeover at 617 s (flown: 617 s) with VDGVERT the altitude rate then (the record: -3.8 m/s), nine
-    ROD clicks up 1 s into P66."""
+    P66 after the takeover at 617 s (flown: 617 s) with VDGVERT the altitude rate then plus the takeover click
+    (the record: -3.8 m/s), nine ROD clicks up 1 s into P66."""
     sc = api.load_scenario("apollo11-flown", ["computer=luminary099"])
     f = A.agc_flight(sc)
     vdg = []
@@ -430,6 +430,7 @@ def test_apollo11_flown_crew_script_on_luminary_v57_redesignation_and_p66_at_617
     assert _first(ev, "P64") < _first(ev, "redesignation") == pytest.approx(604.0, abs=0.1)
     assert 617.0 < _first(ev, "P66") < 620.0 and f.landed
     v = np.array(vdg)
-    assert v[0, 1] == pytest.approx(-3.8, abs=0.5)
+    entry = v[v[:, 0] < _first(ev, "P66") + 0.9, 1][-1]       # HDOTDISP at STARTP66 + the takeover click
+    assert entry == pytest.approx(-3.8, abs=0.5)
     after = v[(v[:, 0] > _first(ev, "P66") + 4.0) & (v[:, 0] < 680.0), 1]
-    assert after[0] - v[0, 1] == pytest.approx(9 * 0.3048, abs=0.002)
+    assert after[0] - entry == pytest.approx(9 * 0.3048, abs=0.002)
