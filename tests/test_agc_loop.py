@@ -423,14 +423,14 @@ def test_apollo11_flown_crew_script_on_luminary_v57_redesignation_and_p66_at_617
     vdg = []
     while f.t < f.t_max and not f.landed:
         f.step()
-        if A._prog(f.c) == 66 and f.k % 25 == 0:
+        if A._prog(f.c) == 66 and f.k % 5 == 0:
             vdg.append((f.t - f.t_ign, A.crew_words(f.c)["VDGVERT"]))
     ev = [(t - f.t_ign, name) for t, name in f.events]
     assert _first(ev, "v57_lr_permit") == pytest.approx(340.0, abs=0.1)
     assert _first(ev, "P64") < _first(ev, "redesignation") == pytest.approx(604.0, abs=0.1)
     assert 617.0 < _first(ev, "P66") < 620.0 and f.landed
     v = np.array(vdg)
-    entry = v[v[:, 0] < _first(ev, "P66") + 0.9, 1][-1]       # HDOTDISP at STARTP66 + the takeover click
+    entry = v[(v[:, 0] > v[0, 0] + 0.2) & (v[:, 0] < v[0, 0] + 0.9), 1][-1]   # HDOTDISP + the takeover click
     assert entry == pytest.approx(-3.8, abs=0.5)
     after = v[(v[:, 0] > _first(ev, "P66") + 4.0) & (v[:, 0] < 680.0), 1]
     assert after[0] - entry == pytest.approx(9 * 0.3048, abs=0.002)
