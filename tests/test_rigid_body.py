@@ -351,7 +351,7 @@ def test_loop_kernel_counts_cdus_and_takes_the_on_times():
     S[cpu.ONT] = 0
     S[cpu.TICKS] = 20480
     on, out, errs = np.zeros(rb.N_ON), np.zeros(rb.NOUT), np.zeros(3)
-    worst = _rigid_kernel(E, C, S, P, X, on, out, errs, 0.02, 0.0, 12000.0, 0.0, 0.0, 2844.0)
+    worst = _rigid_kernel(E, C, S, P, X, on, out, errs, 0.02, 0.0, 12000.0, 0.0, 0.0, 2844.0, CDUXD)
     assert on[3] == pytest.approx(0.02) and on[7] == pytest.approx(0.02) and on.sum() == pytest.approx(0.04)
     assert S[cpu.ONTIME:cpu.ONTIME + cpu.N_ONBITS].sum() == 0 and S[cpu.NPEND] == 1
     got = rb.cdu_angles(*X[:4])

@@ -12,6 +12,7 @@ from __future__ import annotations
 import numpy as np
 
 from . import cpu, dsky
+from .erasable import for_program, program_of
 from .rope import load_padload, load_rope, parse_padload
 
 # Cold-start discrete inputs. Channels 30-33 are inverted: a 0 bit means the signal is present
@@ -55,11 +56,15 @@ def find_failreg(fixed: np.ndarray) -> int:
 
 class Computer:
     """An emulated LGC. ``rope``: a path or the fixed-memory array; ``padload``: a path, text, or
-    a list of (address, word)."""
+    a list of (address, word). ``program``: which flown program the rope holds (a key of
+    :data:`apollo_descent.agc.erasable.PROGRAMS`; default: from the rope's file name, else
+    luminary099); its erasable addresses are ``self.ea``."""
 
-    def __init__(self, rope, padload=None, downlink_ring: int = 4096, discretes=None):
+    def __init__(self, rope, padload=None, downlink_ring: int = 4096, discretes=None, program: str | None = None):
         fixed = load_rope(rope) if not isinstance(rope, np.ndarray) else rope
         self.rope_name = str(rope) if not isinstance(rope, np.ndarray) else "array"
+        self.program = program or program_of(self.rope_name)
+        self.ea = for_program(self.program)
         self.E, self.F, self.C, self.S, self.P, self.OUT, self.DL = cpu.new_state(fixed, downlink_ring)
         self.failreg = find_failreg(self.F)
         self.pad = []

@@ -30,8 +30,11 @@ import numpy as np
 
 from . import cpu
 from .computer import CH33_COLD
+from .erasable import LUMINARY099, Erasable
 
 # -- erasable addresses (octal), Luminary 099 ERASABLE_ASSIGNMENTS ---------------------------------
+# (the functions below take each program's own from agc/erasable.py: ``c.ea`` or the ``A`` argument;
+# these names stay as Luminary 099's for the tests and the docs)
 FLAGWRD3 = 0o77          # STATE +3: REFSMFLG is flag 47 = FLAGWRD3 bit 13 (FLAGWORD_ASSIGNMENTS)
 FLAGWRD8 = 0o104         # STATE +8D: LMOONFLG flag 124 = bit 11, SURFFLAG flag 125 = bit 10
 REFSMBIT = 0o10000
@@ -129,19 +132,19 @@ def imu_operating(c) -> None:
     T4RUPT's IMODES30 told so at the same time, as on a flight where the IMU had been on and aligned
     for hours (no turn-on sequence, no CDU zeroing)."""
     c.C[0o30] &= ~0o400
-    c.E[IMODES30] &= ~0o400
-    c.E[IMODES33] &= ~0o40     # ICDU zero finished: fresh start keeps the DAP off until then
+    c.E[c.ea.IMODES30] &= ~0o400
+    c.E[c.ea.IMODES33] &= ~0o40     # ICDU zero finished: fresh start keeps the DAP off until then
 
 
 IMU_COMP = (0o1452, 0o1471)   # PBIASX ... ADSRAZ: PIPA bias and scale-factor error, gyro drifts
 
 
-def ideal_imu(E) -> None:
+def ideal_imu(E, A: Erasable = LUMINARY099) -> None:
     """RECONSTRUCTED(IMU errors): zero the pad load's IMU compensation words (PIPA biases PBIASX/Y/Z,
     scale-factor errors PIPASCFX/Y/Z, gyro drifts NBDX/Y/Z, ADIAX/Y/Z, ADSRAX/Y/Z; 1452-1470,
     ERASABLE_ASSIGNMENTS "IMU COMPENSATION"): they calibrate Eagle's own IMU, and the simulated PIPAs
     carry no such errors (uncompensated, the 569 s burn grew a 150-400 m navigation error)."""
-    E[IMU_COMP[0]:IMU_COMP[1]] = 0
+    E[A.PBIASX:A.IMU_COMP_END] = 0
 
 
 def set_clock(E, seconds: float) -> None:
@@ -150,11 +153,11 @@ def set_clock(E, seconds: float) -> None:
     E[TIME2], E[TIME1] = divmod(cs, 2 ** 14)
 
 
-def write_refsmmat(E, M) -> None:
+def write_refsmmat(E, M, A: Erasable = LUMINARY099) -> None:
     """REFSMMAT (rows: the stable-member axes in reference coordinates), elements B-1; sets REFSMFLG."""
     for r in range(3):
-        put_vec(E, REFSMMAT + 6 * r, M[r], M_SCALE)
-    E[FLAGWRD3] |= REFSMBIT
+        put_vec(E, A.REFSMMAT + 6 * r, M[r], M_SCALE)
+    E[A.FLAGWRD3] |= REFSMBIT
 
 
 def _write_state(E, base: int, r_ref, v_ref, t_agc: float) -> None:
@@ -169,38 +172,38 @@ def _write_state(E, base: int, r_ref, v_ref, t_agc: float) -> None:
     put_dp(E, base + 12, t_agc * 100.0, T_SCALE)
 
 
-def write_lm_state(E, r_ref, v_ref, t_agc: float) -> None:
+def write_lm_state(E, r_ref, v_ref, t_agc: float, A: Erasable = LUMINARY099) -> None:
     """The LM's permanent state vector (RRECTLEM 1626 ... XKEPLEM 1676) in the Moon's sphere
     (LMOONFLG set, SURFFLAG clear)."""
-    _write_state(E, RRECTLEM, r_ref, v_ref, t_agc)
-    E[FLAGWRD8] = (int(E[FLAGWRD8]) | LMOONBIT) & ~SURFFBIT
+    _write_state(E, A.RRECTLEM, r_ref, v_ref, t_agc)
+    E[A.FLAGWRD8] = (int(E[A.FLAGWRD8]) | LMOONBIT) & ~SURFFBIT
 
 
-def write_csm_state(E, r_ref, v_ref, t_agc: float) -> None:
+def write_csm_state(E, r_ref, v_ref, t_agc: float, A: Erasable = LUMINARY099) -> None:
     """The CSM's permanent state vector (RRECTCSM 1554 ... XKEPCSM 1624), Moon sphere (CMOONFLG)."""
-    _write_state(E, RRECTCSM, r_ref, v_ref, t_agc)
-    E[FLAGWRD8] = int(E[FLAGWRD8]) | CMOONBIT
+    _write_state(E, A.RRECTCSM, r_ref, v_ref, t_agc)
+    E[A.FLAGWRD8] = int(E[A.FLAGWRD8]) | CMOONBIT
 
 
-def write_site(E, rls_moonfixed, tland_agc: float) -> None:
-    put_vec(E, RLS, rls_moonfixed, R_SCALE)
-    put_dp(E, TLAND, tland_agc * 100.0, T_SCALE)
+def write_site(E, rls_moonfixed, tland_agc: float, A: Erasable = LUMINARY099) -> None:
+    put_vec(E, A.RLS, rls_moonfixed, R_SCALE)
+    put_dp(E, A.TLAND, tland_agc * 100.0, T_SCALE)
 
 
-def pad_rls(pad) -> np.ndarray | None:
+def pad_rls(pad, A: Erasable = LUMINARY099) -> np.ndarray | None:
     """RLS (Moon-fixed, m) from a pad load's (address, word) list, or None."""
     d = dict(pad)
-    if not all(RLS + i in d for i in range(6)):
+    if not all(A.RLS + i in d for i in range(6)):
         return None
-    return np.array([dp_value(d[RLS + 2 * i], d[RLS + 2 * i + 1], R_SCALE) for i in range(3)])
+    return np.array([dp_value(d[A.RLS + 2 * i], d[A.RLS + 2 * i + 1], R_SCALE) for i in range(3)])
 
 
-def pad_tland(pad) -> float | None:
+def pad_tland(pad, A: Erasable = LUMINARY099) -> float | None:
     """TLAND (AGC clock, s) from a pad load, or None."""
     d = dict(pad)
-    if TLAND not in d or TLAND + 1 not in d:
+    if A.TLAND not in d or A.TLAND + 1 not in d:
         return None
-    return dp_value(d[TLAND], d[TLAND + 1], T_SCALE) / 100.0
+    return dp_value(d[A.TLAND], d[A.TLAND + 1], T_SCALE) / 100.0
 
 
 def key_p63(c) -> None:
@@ -211,26 +214,26 @@ def probe_site_frame(c, rls, tland_agc: float, clock0: float, max_s: float = 5.0
     """Unit vectors (reference coordinates) of the site at TLAND and of the Moon's spin axis, as the
     rope computes them: REFSMMAT = I, a placeholder state vector, V37E63E, run until P63 has
     written LAND and WM. ``c`` is a freshly cold-started Computer (it is left in P63)."""
-    E = c.E
+    E, A = c.E, c.ea
     set_clock(E, clock0)
-    write_site(E, rls, tland_agc)
-    write_refsmmat(E, np.eye(3))
+    write_site(E, rls, tland_agc, A)
+    write_refsmmat(E, np.eye(3), A)
     # placeholder: 15 km above the site, circular speed (only so that P63's first steps run)
     u = np.asarray(rls, dtype=float) / np.linalg.norm(rls)
     w = np.cross(u, [0.0, 0.0, 1.0])
     w /= np.linalg.norm(w)
     r = (np.linalg.norm(rls) + 15e3) * u
-    write_lm_state(E, r, 1600.0 * w, clock0)
-    E[LAND:LAND + 6] = 0
-    E[WM:WM + 6] = 0
+    write_lm_state(E, r, 1600.0 * w, clock0, A)
+    E[A.LAND:A.LAND + 6] = 0
+    E[A.WM:A.WM + 6] = 0
     key_p63(c)
     end = c.time + max_s
     while c.time < end:
         c.run_for(0.05)
-        land, wm = get_vec(E, LAND, LAND_SCALE), get_vec(E, WM, 0)
+        land, wm = get_vec(E, A.LAND, LAND_SCALE), get_vec(E, A.WM, 0)
         if np.linalg.norm(land) > 1e5 and np.linalg.norm(wm) > 0:
             c.run_for(0.05)   # let the last word of each land
-            land, wm = get_vec(E, LAND, LAND_SCALE), get_vec(E, WM, 0)
+            land, wm = get_vec(E, A.LAND, LAND_SCALE), get_vec(E, A.WM, 0)
             return land / np.linalg.norm(land), wm / np.linalg.norm(wm), np.linalg.norm(land)
     raise RuntimeError("P63 did not compute LAND/WM within the probe's time (check the rope and pad load)")
 
@@ -256,10 +259,10 @@ def landing_refsmmat(site_u, pole_u) -> np.ndarray:
     return np.array([x, y, z])
 
 
-def agc_clock_at_keying(pad, TLAND_s: float, default: float = 370031.05) -> float:
+def agc_clock_at_keying(pad, TLAND_s: float, default: float = 370031.05, A: Erasable = LUMINARY099) -> float:
     """The AGC clock at P63 keying: the pad load's TLAND less the scenario's keying-to-TLAND time
     (so the ground's TLAND and ephemeris epoch stay as flown); ``default`` without one."""
-    t = pad_tland(pad)
+    t = pad_tland(pad, A)
     return (t if t is not None else default) - TLAND_s
 
 
@@ -274,22 +277,24 @@ def build_p63_state(make_computer, R, V, TLAND_s: float, rls=None, csm_altitude:
     Returns (computer, info) with info: clock0 (AGC clock at scenario time 0), REFSMMAT,
     the site radius the rope uses."""
     probe = make_computer()
-    rls = pad_rls(probe.pad) if rls is None else np.asarray(rls, dtype=float)
+    A = probe.ea
+    rls = pad_rls(probe.pad, A) if rls is None else np.asarray(rls, dtype=float)
     if rls is None:
-        raise ValueError("the pad load holds no RLS (2022-2027) and no landing site was given")
-    clock0 = agc_clock_at_keying(probe.pad, TLAND_s)
+        raise ValueError(f"the pad load holds no RLS ({A.RLS:o}-{A.RLS + 5:o}, {A.program}) and no landing site "
+                         "was given")
+    clock0 = agc_clock_at_keying(probe.pad, TLAND_s, A=A)
     tland = clock0 + TLAND_s
     site_u, pole_u, land_r = probe_site_frame(probe, rls, tland, clock0)
     M = landing_refsmmat(site_u, pole_u)
     c = make_computer()
     E = c.E
-    ideal_imu(E)
+    ideal_imu(E, A)
     set_clock(E, clock0)
-    write_site(E, rls, tland)
-    write_refsmmat(E, M)
-    write_lm_state(E, M.T @ np.asarray(R, dtype=float), M.T @ np.asarray(V, dtype=float), clock0)
+    write_site(E, rls, tland, A)
+    write_refsmmat(E, M, A)
+    write_lm_state(E, M.T @ np.asarray(R, dtype=float), M.T @ np.asarray(V, dtype=float), clock0, A)
     Rc, Vc = csm_state(R, V, csm_altitude + float(np.linalg.norm(rls)))
-    write_csm_state(E, M.T @ Rc, M.T @ Vc, clock0)
+    write_csm_state(E, M.T @ Rc, M.T @ Vc, clock0, A)
     return c, {"clock0": clock0, "REFSMMAT": M, "site_radius": float(np.linalg.norm(rls)),
                "land_radius": float(land_r), "pole_dot_site": float(np.dot(site_u, pole_u))}
 
@@ -297,23 +302,23 @@ def build_p63_state(make_computer, R, V, TLAND_s: float, rls=None, csm_altitude:
 def guidance_state(c):
     """(RGU m, VGU m/s): the LM's state in guidance axes (x up through the site, z downrange) at the
     ignition algorithm's last guidance pass."""
-    return get_vec(c.E, RGU, 24), get_vec(c.E, VGU, 10) * 100.0
+    return get_vec(c.E, c.ea.RGU, 24), get_vec(c.E, c.ea.VGU, 10) * 100.0
 
 
 def read_tig(c, clock0: float) -> float:
     """TIG written by the ignition algorithm, in scenario seconds (AGC clock less clock0)."""
-    return get_dp(c.E, TIG, T_SCALE) / 100.0 - clock0
+    return get_dp(c.E, c.ea.TIG, T_SCALE) / 100.0 - clock0
 
 
 def ignition_solved(c) -> bool:
-    return get_dp(c.E, TIG, T_SCALE) != 0.0
+    return get_dp(c.E, c.ea.TIG, T_SCALE) != 0.0
 
 
 def p63_ignition(c, clock0: float, max_s: float = 120.0, poll_s: float = 0.5):
     """Key V37E63E and run until the ignition algorithm's N61 display; returns the DSKY, TIG (scenario s)
     and the AGC time the iteration took."""
     E = c.E
-    E[TIG:TIG + 2] = 0
+    E[c.ea.TIG:c.ea.TIG + 2] = 0
     t0 = c.time
     key_p63(c)
     while c.time - t0 < max_s:

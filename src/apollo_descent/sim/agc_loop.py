@@ -29,13 +29,14 @@ import numpy as np
 from ..agc import cpu
 from ..agc.descent import RADAR_ACTIVITY, RADAR_DELAY_S
 from ..agc.dsky import parse_keys
+from ..agc.erasable import LUMINARY099
 from ..jit import kernel
 from ..world.rigid_body import O_CDU as RB_O_CDU
 from ..world.rigid_body import rigid_step as rb_rigid_step
 from .scenario import ATTITUDE_MODELS
 
 CDUX, PIPAX, THRUST, RNRAD = 0o32, 0o37, 0o55, 0o46
-CDUXD = 0o3235
+CDUXD = 0o3235           # Luminary 099's (116: the same; 210: 3234): each computer's own is c.ea.CDUXD
 CDU_LSB = 2.0 * math.pi / 32768.0
 PIPA_LSB = 0.01          # m/s per PIPA pulse
 ATT_RATE = math.radians(10.0)   # rad/s, RECONSTRUCTED: the interim attitude's rate limit per axis
@@ -144,7 +145,7 @@ class LuminaryFlight:
             self.R += self.V * h
         self.t = self.c.clock() - self.clock0
         self.t_agc = self.c.time
-        self.redo0 = int(self.c.E[REDOCTR]) & 0o37777      # restarts before keying (the fresh start's)
+        self.redo0 = int(self.c.E[self.c.ea.REDOCTR]) & 0o37777      # restarts before keying (the fresh start's)
         self.events.append((0.0, "p63_keyed"))
 
     # -- one step -----------------------------------------------------------------------------------
@@ -276,18 +277,23 @@ class LuminaryFlight:
                 "surface": relative_to_site(self.R, self.V, self.S, self.t, self.info["TLAND"])}
 
 
-# -- what the history reads of the computer: Luminary 099 ERASABLE_ASSIGNMENTS (addresses computed from the
-# listing's SETLOC/ERASE/EQUALS as agc/descent.py's), scalings from the listing's comments and the code that
-# writes them (LUNAR_LANDING_GUIDANCE_EQUATIONS, THROTTLE_CONTROL_ROUTINES, SERVICER)
-ONBOARD = {              # name: (address, words)
-    "RN": (0o1220, 6), "VN": (0o1226, 6), "PIPTIME": (0o1234, 2), "MASS": (0o1244, 2),
-    "UNFC/2": (0o3253, 6), "/AFC/": (0o3463, 2), "FC": (0o3615, 2), "TTF/8": (0o3642, 2),
-    "DELTAH": (0o3664, 2), "LOOKANGL": (0o3667, 1), "HCALC": (0o3534, 2), "HMEAS": (0o3654, 2),
-    "RGU": (0o2636, 6), "VGU": (0o3626, 6), "MODREG": (0o1011, 1),
-}
+# -- what the history reads of the computer: each program's ERASABLE_ASSIGNMENTS (agc/erasable.py: the
+# addresses computed from the listing's SETLOC/ERASE/EQUALS; a recorded row holds the same names in the same
+# order whichever the program), scalings from the listing's comments and the code that writes them
+# (LUNAR_LANDING_GUIDANCE_EQUATIONS, THROTTLE_CONTROL_ROUTINES, SERVICER)
+ONBOARD = LUMINARY099.onboard()   # name: (address, words), Luminary 099's; a computer's own: onboard_index(c)
 PIPTIME = ONBOARD["PIPTIME"][0]
-REDOCTR = 0o320          # the count of restarts (software and hardware) since the fresh start
+REDOCTR = LUMINARY099.REDOCTR     # the count of restarts (software and hardware) since the fresh start
 _ONB_IDX = np.concatenate([np.arange(a, a + n) for a, n in ONBOARD.values()])
+
+
+def onboard_index(c) -> np.ndarray:
+    """The erasable addresses of a recorded row for computer ``c`` (its program's :data:`ONBOARD`)."""
+    idx = getattr(c, "_onb_idx", None)
+    if idx is None:
+        idx = c._onb_idx = np.concatenate([np.arange(a, a + n) for a, n in c.ea.onboard().values()])
+    return idx
+
 _ONB_OFF = {}
 _o = 0
 for _name, (_a, _n) in ONBOARD.items():
@@ -309,11 +315,12 @@ class Recorder:
 
     def step(self, t: float) -> None:
         c = self.f.c
-        pip = int(c.E[PIPTIME + 1]) | (int(c.E[PIPTIME]) << 15)
+        a = c.ea.PIPTIME
+        pip = int(c.E[a + 1]) | (int(c.E[a]) << 15)
         if pip != self.last_pip:
             if self.last_pip >= 0:
                 self.passes.append(self._truth(t))
-                self.pass_words.append(c.E[_ONB_IDX].astype(np.int64))
+                self.pass_words.append(c.E[onboard_index(c)].astype(np.int64))
             self.last_pip = pip
         if t >= self.next:
             self.row(t)
@@ -322,10 +329,10 @@ class Recorder:
     def row(self, t: float) -> None:
         c = self.f.c
         self.truth.append(self._truth(t))
-        self.words.append(c.E[_ONB_IDX].astype(np.int64))
+        self.words.append(c.E[onboard_index(c)].astype(np.int64))
         self.lr_good.append(self.f.radar is not None and self.f.radar.alt_good)
         # every alarm: a new word in FAILREG..+2 (first, second, latest) or a restart (REDOCTR) with the latest
-        key = (*(int(c.E[c.failreg + i]) for i in range(3)), int(c.E[REDOCTR])) if c.failreg >= 0 else ()
+        key = (*(int(c.E[c.failreg + i]) for i in range(3)), int(c.E[c.ea.REDOCTR])) if c.failreg >= 0 else ()
         if key and key != self.alarm_key:
             self.alarm_key = key
             codes = c.alarms()
@@ -343,8 +350,8 @@ class Recorder:
 
 
 def _prog(c) -> int:
-    """The major mode (MODREG, 1011): 63, 64, 65, 66 ...; 0 when blank (-0)."""
-    w = int(c.E[0o1011]) & 0o77777
+    """The major mode (MODREG: 1011 in Luminary 099, 1010 in 116 and 210): 63, 64, 65, 66 ...; 0 when blank (-0)."""
+    w = int(c.E[c.ea.MODREG]) & 0o77777
     return 0 if w >= 0o40000 else w
 
 
@@ -526,7 +533,7 @@ def _attitude_step(c, h, att=None, F=0.0, m=0.0) -> np.ndarray:
     if att is not None and att.model == "rigid":
         return _rigid_attitude_step(c, h, att, F, m)
     for i in range(3):
-        err = (int(c.E[CDUXD + i]) - int(c.E[CDUX + i])) & 0o77777
+        err = (int(c.E[c.ea.CDUXD + i]) - int(c.E[CDUX + i])) & 0o77777
         err = err - 32768 if err >= 16384 else err
         lim = max(1, int(ATT_RATE * h / CDU_LSB))
         n = max(-lim, min(lim, err))
@@ -576,9 +583,9 @@ def ignition_attitude(c) -> None:
     interim attitude the maneuver itself is not flown; without this the LM burned its first 26 s,
     before steering starts at throttle-up, pointing up: 2 km high in P63, P64 30 s early)."""
     for i in range(3):      # written, not counted: 16 000 increments at once would trip the TC trap
-        w = int(c.E[THETAD + i]) & 0o77777
+        w = int(c.E[c.ea.THETAD + i]) & 0o77777
         c.E[CDUX + i] = w
-        c.E[CDUXD + i] = w
+        c.E[c.ea.CDUXD + i] = w
 
 
 def _answer(c, face, t, crew) -> str | None:
@@ -872,7 +879,7 @@ def agc_result(sc, out):
     info = {"computer": sc.computer, "constants": sc.constants_name, "rope": out.get("rope"),
             "padload": out.get("padload"), "TIG": t_ign, "TLAND": out["info"]["TLAND"] - t_ign,
             "agc_clock_at_keying_s": out["info"]["clock0"], "restarts": c.restarts(),
-            "program_restarts": (int(c.E[REDOCTR]) & 0o37777) - out["redo0"],
+            "program_restarts": (int(c.E[c.ea.REDOCTR]) & 0o37777) - out["redo0"],
             "agc_events": [{"t": t - t_ign, "name": name} for t, name in ev],
             "mass_final_kg": out["mass"], "flight_time_s": out["t_end"] - t_ign,
             "mass_estimate_final_kg": float(onboard_values(rec.words[-1], out["info"]["clock0"], 1.0)["MASS"][0]),
@@ -935,7 +942,8 @@ def _rigid_attitude_step(c, h, att, F, m) -> np.ndarray:
     from ..world import rigid_body as rb
 
     X, out, errs = att.X, att.out, att.errs
-    worst = _rigid_kernel(c.E, c.C, c.S, c.P, X, att.on, out, errs, h, F, m, att.cg_y, att.cg_z, att.rcs_vex)
+    worst = _rigid_kernel(c.E, c.C, c.S, c.P, X, att.on, out, errs, h, F, m, att.cg_y, att.cg_z, att.rcs_vex,
+                          c.ea.CDUXD)
     t = c.time - att.t0
     if t >= att.err_next:
         att.err_hist.append((t, float(errs[0]), float(errs[1]), float(errs[2]), F))
@@ -956,10 +964,11 @@ def _rigid_attitude_step(c, h, att, F, m) -> np.ndarray:
 
 
 @kernel
-def _rigid_kernel(E, C, S, P, X, on, out, errs, h, F, m, cg_y, cg_z, rcs_vex):
+def _rigid_kernel(E, C, S, P, X, on, out, errs, h, F, m, cg_y, cg_z, rcs_vex, cduxd):
     """One compiled call per step: the on-times out of the emulator's S (seconds, then zeroed), the
     rigid body (world.rigid_body.rigid_step), the CDU increments queued in P as Computer.count
-    does, the errors CDU - CDUXD/YD/ZD (rad) in ``errs``; returns the largest."""
+    does, the errors CDU - CDUXD/YD/ZD (rad; ``cduxd``: the program's CDUXD address) in ``errs``;
+    returns the largest."""
     cpu.account_on_times(C, S)
     for k in range(cpu.N_ONBITS):
         on[k] = S[cpu.ONTIME + k] / cpu.TICK_HZ
@@ -974,7 +983,7 @@ def _rigid_kernel(E, C, S, P, X, on, out, errs, h, F, m, cg_y, cg_z, rcs_vex):
         if n != 0:
             P[CDUX + i] += n
             S[cpu.NPEND] = 1
-        e = (want - E[CDUXD + i]) & 0o77777            # against the DAP's desired angle
+        e = (want - E[cduxd + i]) & 0o77777            # against the DAP's desired angle
         if e >= 16384:
             e -= 32768
         errs[i] = e * CDU_LSB

@@ -13,13 +13,16 @@ def p63_computer(sc, rope, padload):
     onboard state handed over (``Rn``, ``Vn``: platform frame, m, m/s) and ``TLAND`` (s)."""
     from ..agc.computer import Computer
     from ..agc.descent import P63_DISCRETES, build_p63_state, imu_operating
+    from ..agc.erasable import PROGRAMS
     from .run import initial_nav_errors, initial_state
 
     R0, V0, S, TLAND = initial_state(sc)
     dr, dv = initial_nav_errors(sc, R0, V0, S)
     Rn, Vn = np.asarray(R0 + dr, float), np.asarray(V0 + dv, float)
-    c, info = build_p63_state(lambda: Computer(rope, padload=padload, discretes=P63_DISCRETES), Rn, Vn,
-                              float(TLAND))
+    # the flown program's own erasable addresses (agc/erasable.py): the scenario's computer, else the rope's name
+    program = sc.computer if sc.computer in PROGRAMS else None
+    c, info = build_p63_state(lambda: Computer(rope, padload=padload, discretes=P63_DISCRETES, program=program),
+                              Rn, Vn, float(TLAND))
     imu_operating(c)
     info.update(Rn=Rn, Vn=Vn, TLAND=float(TLAND))
     return c, info
