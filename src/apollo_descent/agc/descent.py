@@ -342,13 +342,15 @@ def answer_prompt(c, face, press=None) -> str | None:
     """The crew's answer to P63's flashing prompts as flown (the NASSP-derived sequence in the
     Virtual AGC notes for this rope, and the Apollo 11 flight plan): N61 PRO; V50N25 00014 (fine
     align) ENTR, bypassed; V50N18 (maneuver to the ignition attitude) ENTR; V50N25 00203 (switches
-    for auto) PRO; V99 (engine enable) PRO. ``press``: how to key (default ``c.type``, which runs the
+    for auto) PRO; V99 (engine enable) PRO; V06N68 flashing (Luminary 116 and 210 answer the crew's
+    V57, landing-radar updates permitted, with it and incorporate the radar only after PRO; Luminary
+    099 sets the permit at once) PRO. ``press``: how to key (default ``c.type``, which runs the
     computer through the keystroke; a closed loop passes ``c.press``). Returns the key, or None."""
     if not face["flash"]:
         return None
     vn = (face["verb"], face["noun"])
     key = None
-    if vn == ("06", "61") or vn[0] == "99":
+    if vn in (("06", "61"), ("06", "68")) or vn[0] == "99":
         key = "PRO"
     elif vn == ("50", "18"):
         key = "ENTR"
