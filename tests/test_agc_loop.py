@@ -332,17 +332,19 @@ def test_mission_lands_on_its_own_program(own_programs, mission):
     r = own_programs[mission]
     s = r.summary
     assert s["outcome"] == "landed" and s["alarms"] == [] and r.info["restarts"] == []
+    # the last phase: Luminary 116 goes from P64 to P65 (auto vertical descent), Luminary 210 to P66 (auto ROD)
+    last = {"apollo12": 65, "apollo15": 66}[mission]
     ev = {e["name"]: e["t"] for e in s["events"]}
     for name in ("ignition", "throttle_up", "lr_altitude_data_good", "v57_lr_permit", "p64", "antenna_position_2",
-                 "p65", "contact_light", "touchdown"):
+                 f"p{last}", "contact_light", "touchdown"):
         assert name in ev, name
-    assert ev["ignition"] < ev["throttle_up"] < ev["p64"] < ev["p65"] < ev["touchdown"]
+    assert ev["ignition"] < ev["throttle_up"] < ev["p64"] < ev[f"p{last}"] < ev["touchdown"]
     td = s["touchdown"]
     assert -3.05 < td["vertical_velocity_mps"] < 0.0 and td["horizontal_velocity_mps"] < 1.22
     assert td["miss_distance_m"] < 1000.0 and td["propellant_remaining_kg"] > 0.0
     h = r.history()
     powered = h[(h.t > 1.0) & (h.t < h.t.iloc[-1] - 1.0)]
-    assert set(powered.phase[powered.phase > 0]) >= {63.0, 64.0, 65.0}     # MODREG read at the program's address
+    assert set(powered.phase[powered.phase > 0]) == {63.0, 64.0, last}     # MODREG read at the program's address
     assert (abs(powered.mass_est_kg / powered.mass_kg - 1.0) < 0.03).all()  # MASS
     assert (powered.nav_hvel_err_mps < 3.0).all()                          # RN, VN against the truth
 

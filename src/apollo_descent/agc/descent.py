@@ -342,9 +342,10 @@ def answer_prompt(c, face, press=None) -> str | None:
     """The crew's answer to P63's flashing prompts as flown (the NASSP-derived sequence in the
     Virtual AGC notes for this rope, and the Apollo 11 flight plan): N61 PRO; V50N25 00014 (fine
     align) ENTR, bypassed; V50N18 (maneuver to the ignition attitude) ENTR; V50N25 00203 (switches
-    for auto) PRO; V99 (engine enable) PRO; V06N68 flashing (Luminary 116 and 210 answer the crew's
-    V57, landing-radar updates permitted, with it and incorporate the radar only after PRO; Luminary
-    099 sets the permit at once) PRO. ``press``: how to key (default ``c.type``, which runs the
+    for auto) PRO; V99 (engine enable) PRO; V06N68 flashing PRO (Luminary 116 answers the crew's V57,
+    landing-radar updates permitted, with it and incorporates the radar only after PRO: without it
+    Apollo 12's Delta-H stayed at 230-380 m and the LM hovered out of propellant 300 m up; Luminary 099
+    sets the permit at once). ``press``: how to key (default ``c.type``, which runs the
     computer through the keystroke; a closed loop passes ``c.press``). Returns the key, or None."""
     if not face["flash"]:
         return None
