@@ -15,14 +15,16 @@ What moved between the programs, in words of the descent loop:
 
 * Luminary 116 and 210 dropped one word before MODREG in the unswitched bank (MODREG 1010, not
   1011), and two more before the mode-switching words (RN 1217 ... MASS 1243, IMODES30/33 1277/1300).
-* Luminary 116 drops eight abort words before E5's second-DPS block (OUTOFPLN 2616, RGU 2626).
+* Luminary 116 has eight words fewer than 099 before E5's second-DPS block (OUTOFPLN 2616, RGU 2626).
 * Luminary 210 moved TLAND next to RLS in E4 (RLS 2020, TLAND 2026, WM 2315), dropped AZO from E3
   (REFSMMAT 1731), dropped FLPAUTNO from FINDCDUW (UNFC/2 3251) and a word of 1JACC (CDUXD 3234), and
   rearranged E5's landing pad loads (OUTOFPLN 2613, RGU 2623).
 
-Everything else the loop touches sits at the same address in the three programs. This module
-imports nothing of the project: :class:`~apollo_descent.agc.computer.Computer` attaches the table
-of its program as ``computer.ea``.
+Everything else the loop touches sits at the same address in the three programs.
+RECONSTRUCTED(flag bits): REFSMFLG, LMOONFLG, CMOONFLG and SURFFLAG are taken at Luminary 099's bits
+in all three (the later FLAGWORD_ASSIGNMENTS were not read; the flights find the REFSMMAT and
+integrate in the Moon's sphere). This module imports nothing of the project;
+:class:`~apollo_descent.agc.computer.Computer` attaches the table of its program as ``computer.ea``.
 """
 
 from __future__ import annotations
