@@ -167,7 +167,30 @@ def computers_table(cmp: dict) -> str:
     return "\n".join(lines) + "\n"
 
 
-GENERATORS = {"typical": typical, "missions": missions, "campaign": campaign, "computers": computers}
+def own_programs() -> str:
+    """Apollo 12, 15 and 17 flown by their own flown programs in the emulated AGC with their own pad loads
+    (``apollo-descent fly apollo12 --computer luminary116``; needs the ropes as :func:`computers`)."""
+    from apollo_descent import api
+
+    lines = ["| mission (program) | touchdown | vertical, m/s | horizontal, m/s | miss, m | propellant left, kg | alarms |",
+             "|---|---|---|---|---|---|---|"]
+    for mission, program in (("apollo12", "luminary116"), ("apollo15", "luminary210"), ("apollo17", "luminary210")):
+        r = api.fly(api.load_scenario(mission, overrides=api.computer_overrides(program)))
+        progs = [e["name"] for e in r.events if e["name"] in ("p65", "p66")]
+        # no crew takeover reaches the flown computer unless [agc] crew_takeover: its P66 is the automatic one
+        after = (f"after {progs[0].upper()}" + (" (auto)" if progs[0] == "p66" else "")) if progs else "n/a"
+        td = r.touchdown
+        alarms = ", ".join(a["code"] for a in r.alarms) or "none"
+        ev = {e["name"]: e["t"] for e in r.events}
+        label = "Luminary 116" if program == "luminary116" else "Luminary 210"
+        lines.append(f"| {mission} ({label}) | {ev.get('touchdown', float('nan')):.1f} s, {after} | "
+                     f"{td['vertical_velocity_mps']:.2f} | {td['horizontal_velocity_mps']:.2f} | "
+                     f"{td['miss_distance_m']:.0f} | {td['propellant_remaining_kg']:.0f} | {alarms} |")
+    return "\n".join(lines) + "\n"
+
+
+GENERATORS = {"typical": typical, "missions": missions, "campaign": campaign, "computers": computers,
+              "own_programs": own_programs}
 
 
 def main(argv) -> int:
