@@ -14,6 +14,10 @@ rn = importlib.util.module_from_spec(spec)
 spec.loader.exec_module(rn)
 
 QUOTED = rn.blocks((ROOT / "README.md").read_text(encoding="utf-8"))
+#: blocks flown on the emulated AGC: they need the flown ropes (test data in ../shared/rope, never in the
+#: repository); with the ropes there these tests fail, never skip
+NEEDS_ROPES = {"computers", "own_programs"}
+ROPES = (ROOT / ".." / "shared" / "rope").resolve()
 
 
 def test_readme_has_the_generated_blocks():
@@ -31,5 +35,7 @@ def test_agree_sees_a_changed_number_and_accepts_noise():
 @pytest.mark.slow
 @pytest.mark.parametrize("name", sorted(rn.GENERATORS))
 def test_readme_numbers_are_what_the_flights_give(name):
+    if name in NEEDS_ROPES and not ROPES.is_dir():
+        pytest.skip(f"block {name!r} flies the emulated AGC: the flown ropes are not in {ROPES}")
     bad = rn.agree(QUOTED[name], rn.GENERATORS[name]())
     assert bad == [], f"README block {name!r} is out of date (run tools/readme_numbers.py --write): {bad}"
