@@ -363,52 +363,6 @@ def crewed():
 def _first(ev, name):
     return next(t for t, n in ev if n == name)
 
-# -- Apollo 12 and 15 on their own programs (Luminary 116, Luminary 210) ----------------------------------
-
-def test_each_program_has_its_own_erasable_addresses():
-    """The three tables (agc/erasable.py, from each ERASABLE_ASSIGNMENTS) against what the flown pad loads
-    write: Apollo 12's load fills Luminary 116's REFSMMAT row 1, RLS and TLAND; Apollo 15's fills Luminary
-    210's (REFSMMAT at 1731, RLS 2020, TLAND 2026, where 099's TLAND 2400 is W-matrix overlay: VELBIAS)."""
-    from apollo_descent.agc import erasable as ea_tables
-    from apollo_descent.agc.computer import Computer
-    from apollo_descent.agc.descent import pad_rls, pad_tland
-    from apollo_descent.agc.rope import parse_padload
-
-    assert ea_tables.program_of("../shared/rope/Luminary116.binsource") == "luminary116"
-    assert ea_tables.program_of("Luminary210.binsource") == "luminary210"
-    assert ea_tables.program_of("x.bin") == "luminary099"
-    with pytest.raises(ValueError, match="allowed: luminary099, luminary116, luminary210"):
-        ea_tables.for_program("luminary100")
-    a99, a116, a210 = ea_tables.LUMINARY099, ea_tables.LUMINARY116, ea_tables.LUMINARY210
-    assert (a99.MODREG, a116.MODREG, a210.MODREG) == (0o1011, 0o1010, 0o1010)
-    assert (a99.MASS, a116.MASS, a210.MASS) == (0o1244, 0o1243, 0o1243)
-    assert (a99.RGU, a116.RGU, a210.RGU) == (0o2636, 0o2626, 0o2623)
-    assert (a99.CDUXD, a116.CDUXD, a210.CDUXD) == (0o3235, 0o3235, 0o3234)
-    for ea in (a99, a116, a210):     # the history's rows: the same names and sizes, the program's addresses
-        onb = ea.onboard()
-        assert list(onb) == list(A.ONBOARD) and [n for _, n in onb.values()] == [n for _, n in A.ONBOARD.values()]
-        assert onb["MASS"][0] == onb["RN"][0] + 0o24 == onb["PIPTIME"][0] + 0o10   # GDT/2 +6 follows PIPTIME
-    if not ROPES.is_dir():
-        return
-    for mission, ea in (("apollo11", a99), ("apollo12", a116), ("apollo15", a210)):
-        pad = parse_padload((ROPES / "padloads" / f"{mission}-lgc-padload.txt").read_text())
-        words = dict(pad)
-        assert ea.REFSMMAT in words and ea.REFSMMAT + 5 in words, mission      # REFSMMAT's first row
-        rls = pad_rls(pad, ea)
-        assert rls is not None and 1.73e6 < np.linalg.norm(rls) < 1.74e6, mission
-        assert 3.0e5 < pad_tland(pad, ea) < 7.0e5, mission                       # GET of landing, s
-    c = Computer(ROPES / "Luminary210.binsource")
-    assert c.program == "luminary210" and c.ea is a210
-
-
-@pytest.fixture(scope="module")
-def own_programs():
-    """Apollo 12 flown by Luminary 116 and Apollo 15 by Luminary 210, each with its own pad load."""
-    if not ROPES.is_dir():
-        pytest.skip(f"the flown ropes are not in {ROPES}")
-    return {m: api.fly(api.load_scenario(m, [f"computer={p}"]))
-            for m, p in (("apollo12", "luminary116"), ("apollo15", "luminary210"))}
-
 
 @needs_rope
 @pytest.mark.slow
@@ -421,27 +375,6 @@ def test_crew_takeover_puts_luminary_in_p66_and_it_lands(crewed):
     assert any(e["name"] == "p66" for e in r.summary["events"])
     before = rows[rows[:, 0] < t_hold]
     assert set(before[:, 1]) <= {63, 64} and not before[:, 6].any() and rows[-1, 6]
-
-@pytest.mark.parametrize("mission", ["apollo12", "apollo15"])
-def test_mission_lands_on_its_own_program(own_programs, mission):
-    r = own_programs[mission]
-    s = r.summary
-    assert s["outcome"] == "landed" and s["alarms"] == [] and r.info["restarts"] == []
-    # the last phase: Luminary 116 goes from P64 to P65 (auto vertical descent), Luminary 210 to P66 (auto ROD)
-    last = {"apollo12": 65, "apollo15": 66}[mission]
-    ev = {e["name"]: e["t"] for e in s["events"]}
-    for name in ("ignition", "throttle_up", "lr_altitude_data_good", "v57_lr_permit", "p64", "antenna_position_2",
-                 f"p{last}", "contact_light", "touchdown"):
-        assert name in ev, name
-    assert ev["ignition"] < ev["throttle_up"] < ev["p64"] < ev[f"p{last}"] < ev["touchdown"]
-    td = s["touchdown"]
-    assert -3.05 < td["vertical_velocity_mps"] < 0.0 and td["horizontal_velocity_mps"] < 1.22
-    assert td["miss_distance_m"] < 1000.0 and td["propellant_remaining_kg"] > 0.0
-    h = r.history()
-    powered = h[(h.t > 1.0) & (h.t < h.t.iloc[-1] - 1.0)]
-    assert set(powered.phase[powered.phase > 0]) == {63.0, 64.0, last}     # MODREG read at the program's address
-    assert (abs(powered.mass_est_kg / powered.mass_kg - 1.0) < 0.03).all()  # MASS
-    assert (powered.nav_hvel_err_mps < 3.0).all()                          # RN, VN against the truth
 
 
 @needs_rope
@@ -502,6 +435,79 @@ def test_apollo11_flown_crew_script_on_luminary_v57_redesignation_and_p66_at_617
     after = v[(v[:, 0] > _first(ev, "P66") + 4.0) & (v[:, 0] < 680.0), 1]
     assert after[0] - entry == pytest.approx(9 * 0.3048, abs=0.002)
 
+# -- Apollo 12 and 15 on their own programs (Luminary 116, Luminary 210) ----------------------------------
+
+def test_each_program_has_its_own_erasable_addresses():
+    """The three tables (agc/erasable.py, from each ERASABLE_ASSIGNMENTS) against what the flown pad loads
+    write: Apollo 12's load fills Luminary 116's REFSMMAT row 1, RLS and TLAND; Apollo 15's fills Luminary
+    210's (REFSMMAT at 1731, RLS 2020, TLAND 2026, where 099's TLAND 2400 is W-matrix overlay: VELBIAS)."""
+    from apollo_descent.agc import erasable as ea_tables
+    from apollo_descent.agc.computer import Computer
+    from apollo_descent.agc.descent import pad_rls, pad_tland
+    from apollo_descent.agc.rope import parse_padload
+
+    assert ea_tables.program_of("../shared/rope/Luminary116.binsource") == "luminary116"
+    assert ea_tables.program_of("Luminary210.binsource") == "luminary210"
+    assert ea_tables.program_of("x.bin") == "luminary099"
+    with pytest.raises(ValueError, match="allowed: luminary099, luminary116, luminary210"):
+        ea_tables.for_program("luminary100")
+    a99, a116, a210 = ea_tables.LUMINARY099, ea_tables.LUMINARY116, ea_tables.LUMINARY210
+    assert (a99.MODREG, a116.MODREG, a210.MODREG) == (0o1011, 0o1010, 0o1010)
+    assert (a99.MASS, a116.MASS, a210.MASS) == (0o1244, 0o1243, 0o1243)
+    assert (a99.RGU, a116.RGU, a210.RGU) == (0o2636, 0o2626, 0o2623)
+    assert (a99.CDUXD, a116.CDUXD, a210.CDUXD) == (0o3235, 0o3235, 0o3234)
+    for ea in (a99, a116, a210):     # the history's rows: the same names and sizes, the program's addresses
+        onb = ea.onboard()
+        assert list(onb) == list(A.ONBOARD) and [n for _, n in onb.values()] == [n for _, n in A.ONBOARD.values()]
+        assert onb["MASS"][0] == onb["RN"][0] + 0o24 == onb["PIPTIME"][0] + 0o10   # GDT/2 +6 follows PIPTIME
+    if not ROPES.is_dir():
+        return
+    for mission, ea in (("apollo11", a99), ("apollo12", a116), ("apollo15", a210)):
+        pad = parse_padload((ROPES / "padloads" / f"{mission}-lgc-padload.txt").read_text())
+        words = dict(pad)
+        assert ea.REFSMMAT in words and ea.REFSMMAT + 5 in words, mission      # REFSMMAT's first row
+        rls = pad_rls(pad, ea)
+        assert rls is not None and 1.73e6 < np.linalg.norm(rls) < 1.74e6, mission
+        assert 3.0e5 < pad_tland(pad, ea) < 7.0e5, mission                       # GET of landing, s
+    c = Computer(ROPES / "Luminary210.binsource")
+    assert c.program == "luminary210" and c.ea is a210
+
+
+@pytest.fixture(scope="module")
+def own_programs():
+    """Apollo 12 flown by Luminary 116 and Apollo 15 by Luminary 210, each with its own pad load."""
+    if not ROPES.is_dir():
+        pytest.skip(f"the flown ropes are not in {ROPES}")
+    return {m: api.fly(api.load_scenario(m, [f"computer={p}"]))
+            for m, p in (("apollo12", "luminary116"), ("apollo15", "luminary210"))}
+
+
+@needs_rope
+@pytest.mark.slow
+@pytest.mark.parametrize("mission", ["apollo12", "apollo15"])
+def test_mission_lands_on_its_own_program(own_programs, mission):
+    r = own_programs[mission]
+    s = r.summary
+    assert s["outcome"] == "landed" and s["alarms"] == [] and r.info["restarts"] == []
+    # the last phase: Luminary 116 goes from P64 to P65 (auto vertical descent), Luminary 210 to P66 (auto ROD)
+    last = {"apollo12": 65, "apollo15": 66}[mission]
+    ev = {e["name"]: e["t"] for e in s["events"]}
+    for name in ("ignition", "throttle_up", "lr_altitude_data_good", "v57_lr_permit", "p64", "antenna_position_2",
+                 f"p{last}", "contact_light", "touchdown"):
+        assert name in ev, name
+    assert ev["ignition"] < ev["throttle_up"] < ev["p64"] < ev[f"p{last}"] < ev["touchdown"]
+    td = s["touchdown"]
+    assert -3.05 < td["vertical_velocity_mps"] < 0.0 and td["horizontal_velocity_mps"] < 1.22
+    assert td["miss_distance_m"] < 1000.0 and td["propellant_remaining_kg"] > 0.0
+    h = r.history()
+    powered = h[(h.t > 1.0) & (h.t < h.t.iloc[-1] - 1.0)]
+    assert set(powered.phase[powered.phase > 0]) == {63.0, 64.0, last}     # MODREG read at the program's address
+    assert (abs(powered.mass_est_kg / powered.mass_kg - 1.0) < 0.03).all()  # MASS
+    assert (powered.nav_hvel_err_mps < 3.0).all()                          # RN, VN against the truth
+
+
+@needs_rope
+@pytest.mark.slow
 @pytest.mark.parametrize("mission", ["apollo12", "apollo15"])
 def test_own_program_navigated_altitude_follows_the_truth(own_programs, mission):
     """The navigated altitude (RN) within what the landing radar allows: before the radar's data the coast's
