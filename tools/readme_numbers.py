@@ -172,7 +172,8 @@ def own_programs() -> str:
     (``apollo-descent fly apollo12 --computer luminary116``; needs the ropes as :func:`computers`)."""
     from apollo_descent import api
 
-    lines = ["| mission (program) | touchdown | vertical, m/s | horizontal, m/s | miss, m | propellant left, kg | alarms |",
+    lines = ["| mission (program) | touchdown | vertical, m/s | horizontal, m/s | miss, m | propellant left, kg "
+             "| alarms |",
              "|---|---|---|---|---|---|---|"]
     for mission, program in (("apollo12", "luminary116"), ("apollo15", "luminary210"), ("apollo17", "luminary210")):
         r = api.fly(api.load_scenario(mission, overrides=api.computer_overrides(program)))
