@@ -599,10 +599,8 @@ def agc_flight(scenario: Scenario):
     keying, ``flight.landed``); :func:`agc_flight_result` makes its Result. The live view uses it."""
     from .sim.agc_loop import agc_flight as _flight
 
-    if getattr(scenario, "computer", "r695") == "r695":
-        raise InputError("computer: 'r695' is not a flown computer; give computer = 'luminary099' (or --computer)")
-    agc_files(scenario)
-    return _flight(scenario)
+    rope, padload = agc_files(scenario)     # one-line errors: r695, a missing rope or pad load
+    return _flight(scenario, rope, padload)
 
 
 def agc_flight_result(scenario: Scenario, flight) -> Result:

@@ -585,8 +585,8 @@ def _new_speed(ch: int, sp: float) -> float:
     return min(sp * 2, 512.0) if ch in (ord(">"), ord(".")) else max(sp / 2, 0.125)
 
 
-def _draw_and_read(scr, lines) -> int:
-    """Draw ``lines`` on the curses screen (clipped to it) and return the key typed, or -1."""
+def _draw(scr, lines) -> None:
+    """Draw ``lines`` on the curses screen, clipped to it."""
     import curses
 
     scr.erase()
@@ -597,6 +597,11 @@ def _draw_and_read(scr, lines) -> int:
         except curses.error:
             pass
     scr.refresh()
+
+
+def _draw_and_read(scr, lines) -> int:
+    """Draw ``lines`` (:func:`_draw`) and return the key typed, or -1."""
+    _draw(scr, lines)
     return scr.getch()
 
 
@@ -656,16 +661,8 @@ def run_dsky(provider, title: str = "", clock=time.monotonic) -> None:
             now = clock()
             provider.advance(min(0.25, max(0.01, now - last)))
             last = now
-            scr.erase()
-            lines = [f" {title}", f" {message}", f" {DSKY_HELP} | q: quit",
-                     *dsky_frame(provider.face(None, flash_phase(now)))]
-            rows, cols = scr.getmaxyx()
-            for r, line in enumerate(lines[: rows - 1]):
-                try:
-                    scr.addstr(r, 0, line[: cols - 1])
-                except curses.error:
-                    pass
-            scr.refresh()
+            _draw(scr, [f" {title}", f" {message}", f" {DSKY_HELP} | q: quit",
+                        *dsky_frame(provider.face(None, flash_phase(now)))])
             time.sleep(0.05)
 
     curses.wrapper(main)
