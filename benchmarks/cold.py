@@ -1,12 +1,15 @@
 """Cold compile of the closed loop: the first flight with an empty compile cache.
 
-Usage: python benchmarks/cold.py [--against CHECKOUT] [--repeat R] [--scenario NAME] [--first-fly]
+Usage: python benchmarks/cold.py [--against CHECKOUT] [--repeat R] [--scenario NAME] [--lanes 1,2]
+                                 [--first-fly]
 
 Each measurement is a fresh process with ``APOLLO_DESCENT_CACHE`` set to a new empty directory:
 it times the package import, the first ``fly_scenario`` (numba compiles every kernel of the
 loop and writes the cache) and a second one (warm), and prints the compile time (first minus
 warm). With ``--against`` the other checkout (its ``src/`` first on PYTHONPATH, this interpreter)
-is measured alternately with this one, so both see the same machine load.
+is measured alternately with this one, so both see the same machine load. ``--lanes 1,2`` measures
+this checkout once per lane count (``APOLLO_DESCENT_COMPILE_LANES``, jit_lanes.py: 1 is numba's own
+serial compile, the default is one lane per core) and prints what the parallel compile reported.
 
 ``--first-fly`` measures what a new user waits for instead (issue 20, "first start"): the wall time
 of the command ``apollo-descent fly SCENARIO`` on an empty cache, as the README runs it (this
@@ -39,13 +42,19 @@ print(json.dumps({"import": t1 - t0, "first": t2 - t1, "warm": t3 - t2}))
 """
 
 
-def measure(checkout: Path, scenario: str) -> dict:
+def measure(checkout: Path, scenario: str, lanes: str | None = None) -> dict:
     with tempfile.TemporaryDirectory(prefix="apollo-cold-") as d:
         env = dict(os.environ, PYTHONPATH=str(checkout / "src"), APOLLO_DESCENT_CACHE=d)
         env.pop("NUMBA_CACHE_DIR", None)
+        env.pop("APOLLO_DESCENT_COMPILE_LANES", None)
+        if lanes is not None:
+            env["APOLLO_DESCENT_COMPILE_LANES"] = lanes
         out = subprocess.run([sys.executable, "-c", _CHILD, scenario], env=env, cwd=str(checkout),
                              capture_output=True, text=True, check=True)
-    return json.loads(out.stdout.strip().splitlines()[-1])
+        m = json.loads(out.stdout.strip().splitlines()[-1])
+        reports = list(Path(d).rglob("compile-lanes.json"))
+        m["lanes"] = json.loads(reports[0].read_text()) if reports else None
+    return m
 
 
 def first_fly(checkout: Path, scenario: str) -> dict:
@@ -88,22 +97,31 @@ def main() -> None:
     ap.add_argument("--repeat", type=int, default=1)
     ap.add_argument("--scenario", default="apollo11")
     ap.add_argument("--first-fly", action="store_true", help="time the first fly command instead (see above)")
+    ap.add_argument("--lanes", help="comma-separated lane counts to measure this checkout with (e.g. 1,2)")
     args = ap.parse_args()
-    which = [("this", HERE)] + ([("other", args.against.resolve())] if args.against else [])
+    which = [("this", HERE, None)]
+    if args.lanes:
+        which = [(f"lanes={n}", HERE, n.strip()) for n in args.lanes.split(",")]
+    which += [("other", args.against.resolve(), None)] if args.against else []
     if args.first_fly:
-        main_first_fly(args, which)
+        main_first_fly(args, [(label, path) for label, path, _ in which])
         return
-    res: dict[str, list[float]] = {label: [] for label, _ in which}
+    res: dict[str, list[float]] = {label: [] for label, _, _ in which}
     for r in range(args.repeat):
-        for label, path in (which if r % 2 == 0 else which[::-1]):
-            m = measure(path, args.scenario)
+        for label, path, lanes in (which if r % 2 == 0 else which[::-1]):
+            m = measure(path, args.scenario, lanes)
             res[label].append(m["first"] - m["warm"])
+            rep = m["lanes"]
+            how = (f"; {rep['lanes']} lanes ({rep['units']} units) {rep['lanes_s']:.1f} s, then fly_kernel "
+                   f"{rep['total_s'] - rep['lanes_s']:.1f} s, stale {len(rep['stale'])}" if rep else "; one process")
             print(f"{label:5s} ({path}): import {m['import']:.2f} s, first flight {m['first']:.2f} s, "
-                  f"warm {m['warm'] * 1e3:.1f} ms -> compile {m['first'] - m['warm']:.1f} s", flush=True)
+                  f"warm {m['warm'] * 1e3:.1f} ms -> compile {m['first'] - m['warm']:.1f} s{how}", flush=True)
     for label, v in res.items():
         print(f"{label}: cold compile median {np.median(v):.1f} s over {len(v)}")
-    if args.against:
-        print(f"ratio this/other: {np.median(res['this']) / np.median(res['other']):.2f}")
+    labels = list(res)
+    if len(labels) > 1:
+        a, b = labels[0], labels[-1]
+        print(f"ratio {a}/{b}: {np.median(res[a]) / np.median(res[b]):.2f}")
 
 
 if __name__ == "__main__":

@@ -24,6 +24,7 @@ _PKG = Path(__file__).resolve().parent
 _cache_dir: Path | None = None
 COMPILE_MESSAGE = "compiling flight software (first run only, cached afterwards)..."
 _notice_stream = None  # where to announce a compile before the next flight (the CLI's stderr)
+_loop_ready = False  # the closed loop was found compiled (or compiled) by this process
 
 
 def source_hash() -> str:
@@ -165,7 +166,15 @@ def build() -> None:
         from .sim.scenario import load_scenario, read_scenario_file
 
         fly_scenario(load_scenario("apollo11"))
-        print(f"closed loop compiled in {time.perf_counter() - t0:.1f} s", flush=True)
+        how = "in one process"
+        try:
+            import json
+
+            rep = json.loads((cache_dir() / "compile-lanes.json").read_text())
+            how = f"in {rep['lanes']} parallel lanes (jit_lanes.py)"
+        except (OSError, ValueError, KeyError):
+            pass
+        print(f"closed loop compiled in {time.perf_counter() - t0:.1f} s {how}", flush=True)
         raw, src = read_scenario_file("apollo11")
         batch.fly_batch(raw, src, load_spec("apollo11").raw, 1, [0, 1], CAMPAIGN_HISTORY_INTERVAL)
         print(f"campaign kernel compiled; {time.perf_counter() - t0:.1f} s in all", flush=True)
@@ -201,14 +210,28 @@ def announce_compile_before_first_flight(stream) -> None:
 
 
 def before_flight() -> None:
-    """Called by :func:`apollo_descent.sim.run.fly_scenario` before the compiled loop runs."""
-    global _notice_stream
+    """Called by :func:`apollo_descent.sim.run.fly_scenario` (and the campaign batches) before the
+    compiled loop runs: the compile notice, and on a cold cache the compile in parallel lanes
+    (:func:`apollo_descent.jit_lanes.compile_loop`; the flight's own call then finds it cached)."""
+    global _notice_stream, _loop_ready
     if _notice_stream is not None:
         stream, _notice_stream = _notice_stream, None
         announce_compile(stream)
+    if NOJIT or _loop_ready:
+        return
+    try:
+        cold = not loop_is_compiled()
+    except OSError:
+        cold = False
+    if cold:  # compile the loop's independent parts in parallel processes first (jit_lanes.py)
+        from . import jit_lanes
+
+        jit_lanes.compile_loop()
+    _loop_ready = True
 
 
 def _configure_numba(numba) -> None:
+    _lock_cache_saves()
     if not os.environ.get("NUMBA_CACHE_DIR"):
         d = cache_dir()
         try:
@@ -218,6 +241,40 @@ def _configure_numba(numba) -> None:
             numba.config.CACHE_DIR = str(d)
         except OSError:
             pass  # unwritable home: numba falls back to its own locations
+
+
+def _lock_cache_saves() -> None:
+    """Have numba write its cache entries one process at a time.
+
+    numba saves an entry by reading the function's index, picking the first free data-file number,
+    writing the index and then the data (``numba.core.caching.IndexDataCacheFile.save``). Two
+    processes that save two versions of one function at once (the lanes of a parallel compile,
+    jit_lanes.py, or two campaigns started together on a cold cache) can both pick the same number:
+    one index entry is lost, or worse, an entry points at the other version's code. Here the save
+    holds an exclusive ``flock`` on ``.save.lock`` in the function's cache directory. Where there is
+    no ``fcntl`` (Windows), or numba's class changed, nothing is patched."""
+    try:
+        import fcntl
+
+        from numba.core import caching
+
+        cls = caching.IndexDataCacheFile
+        save = cls.save
+    except (ImportError, AttributeError):
+        return
+    if getattr(cls, "_apollo_descent_locked", False):
+        return
+
+    def locked_save(self, key, data):
+        with open(os.path.join(self._cache_path, ".save.lock"), "a") as lock:
+            fcntl.flock(lock, fcntl.LOCK_EX)
+            try:
+                return save(self, key, data)
+            finally:
+                fcntl.flock(lock, fcntl.LOCK_UN)
+
+    cls.save = locked_save
+    cls._apollo_descent_locked = True
 
 
 def _prune(parent: Path, keep: int) -> None:

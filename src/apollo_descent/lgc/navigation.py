@@ -15,7 +15,7 @@ import numpy as np
 
 from ..jit import kernel
 from ..lr_geometry import antenna_to_body, beams_antenna
-from ..vec import axpy, copy_rows, cross, dot, mtxv, norm, sub, unit
+from ..vec import axpy, copy_rows, cross, dot, mtxv, norm, put_row, sub, unit
 from .ignition import gravity
 from .interface import (
     DL_DH,
@@ -360,8 +360,8 @@ def r12_altitude(S, V, M, LRS, LRB, IN, OUT, DL, EVQ, K, ABSC, SLOPE, use):
             post_event(OUT, EVQ, E_LR_ALT_USED, dH, np.nan)
     else:
         LRS[LR_NREJ_H] += 1.0
-    V[V_RN, :] = Rn1
-    V[V_GPN, :] = gravity(V[V_RN], S[S_MU])
+    put_row(V, V_RN, Rn1)
+    put_row(V, V_GPN, gravity(V[V_RN], S[S_MU]))
 
 
 @kernel(inline="always")
@@ -392,7 +392,7 @@ def r12_velocity(S, V, M, LRS, LRB, LRR, LRRV, OUT, EVQ, K, use):
     phase = S[S_PHASE]
     Vn1, dVv, accv, WV = lr_velocity_update(V[V_VN], VREL_U, LRRV[LRRV_VSUM, axis], axis, VBp,
                                            phase == 65 or phase == 66, use, norm(V[V_VN]), K)
-    V[V_VN, :] = Vn1
+    put_row(V, V_VN, Vn1)
     LRS[LR_DV] = dVv
     LRS[LR_WV] = WV
     if accv:

@@ -282,9 +282,9 @@ def lgc_coast(st, io, Rn, Vn, t_start, thB):
     MU = st.S[S_MU]
     Rc, Vc, _ = kepler(Rn, Vn, t_start, MU)
     V = st.V
-    V[V_RN, :] = Rc
-    V[V_VN, :] = Vc
-    V[V_GPN, :] = gravity(Rc, MU)
+    put_row(V, V_RN, Rc)
+    put_row(V, V_VN, Vc)
+    put_row(V, V_GPN, gravity(Rc, MU))
     put_row(V, V_THRB, thB)
     put_matrix(st.M[M_CBP_PIP], io.CBP)
     for i in range(3):
@@ -401,7 +401,7 @@ def servicer_sequence(S, V, IN, PIPA, OUT, DLV, EVQ, K, k):
             post_event(OUT, EVQ, E_P66, 0.0, np.nan)
             # P66 entry (L099 STARTP66): VDG_X <- altitude rate, THROT memory reset, surface
             # velocity computed once
-            V[V_VMOONP, :] = cross(V[V_WM], V[V_RN])
+            put_row(V, V_VMOONP, cross(V[V_WM], V[V_RN]))
             put_row(DLV, DV_VMOONP, V[V_VMOONP])
             S[S_VDG_X] = dot(V[V_VN], unit(V[V_RN]))
             S[S_FCOLD] = 0.0
@@ -463,7 +463,7 @@ def guide_p63_p64(S, V, M, IN, OUT, DL, DLV, EVQ, ALQ, K, TGB, TGA, t):
     DL[DL_LPD] = thetaLPD
     redes = dAZ != 0.0 or dEL != 0.0
     if redes:
-        DLV[DV_SITE_SHIFT, :] = sub(V[V_LP], LP_in)
+        put_row(DLV, DV_SITE_SHIFT, sub(V[V_LP], LP_in))
     DL[DL_PASS_NEW] = 1.0
     DL[DL_PASS_PHASE] = phase
     DL[DL_PASS_TT] = TT

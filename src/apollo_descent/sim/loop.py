@@ -650,7 +650,7 @@ def move_site(S_TLAND, shift, t, TLAND, P):
     applied to its site vector (a navigation error stays an error)."""
     S_now = axpy(1.0, shift, site_now(S_TLAND, t, TLAND, P.OMEGA))
     S_now = scale(P.R_SITE / norm(S_now), S_now)
-    S_TLAND[:] = rotate_about(S_now, (0.0, 1.0, 0.0), -P.OMEGA * (t - TLAND))
+    put(S_TLAND, rotate_about(S_now, (0.0, 1.0, 0.0), -P.OMEGA * (t - TLAND)))
 
 
 @kernel(forceinline=True)
@@ -882,7 +882,7 @@ def fly_kernel(K, P, RDR, PAD, FL, CREW, TERR, REC, io, st):
     eng_decay = math.exp(-h / P.ENG_TAU)
     k_zoom = int(round((DL[DL_GUIDTIME] - t_start) / h))
     k_end = int(round((TIG + P.T_MAX - t_start) / h))
-    S[:] = site_now(S_TLAND, t_start, TLAND, P.OMEGA)
+    put(S, site_now(S_TLAND, t_start, TLAND, P.OMEGA))
     t = t_start
     near_surface = False
     h_terr = 0.0
