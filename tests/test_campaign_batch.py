@@ -10,6 +10,7 @@ import pytest
 
 from apollo_descent.campaign import batch, runner
 from apollo_descent.campaign.dispersions import load_spec
+from apollo_descent.jit import NOJIT
 from apollo_descent.sim import outputs as O  # noqa: N812
 from apollo_descent.sim.scenario import read_scenario_file
 
@@ -111,6 +112,10 @@ def test_numba_threads_over_the_runs_give_the_same_rows():
     serial = batch.fly_batch(raw, src, spec, seed, ids, runner.CAMPAIGN_HISTORY_INTERVAL)
     threads = batch.fly_batch(raw, src, spec, seed, ids, runner.CAMPAIGN_HISTORY_INTERVAL, parallel=True)
     assert_tables_identical(serial, threads)
+    if not NOJIT:  # two compiled kernels, each with its own disk-cache entry (batch._renamed)
+        assert batch.fly_many_parallel.targetoptions.get("parallel")
+        assert not batch.fly_many.targetoptions.get("parallel")
+        assert batch.fly_many_parallel._cache._cache_file._index_path != batch.fly_many._cache._cache_file._index_path
 
 
 @pytest.mark.slow

@@ -91,9 +91,26 @@ def _fly_many(K, PARR, RARR, TGB, TGA, IGN, ABSC, SLOPE, START, CREW, TERR, NH, 
         COUNTS[r, 3] = ngl
 
 
+def _renamed(fn, name: str):
+    """``fn`` under another name (same code, globals and defaults).
+
+    numba keys its disk cache on a function's module, qualified name and first line and on the
+    argument types, not on the compile options: compiled from one function, the serial and the
+    threaded batch kernel share one cache entry, and whichever was compiled first is loaded for
+    both (measured: the "threads" engine flew 100 runs in 0.23 s of wall and 0.23 s of CPU time on
+    2 cores, the serial kernel; or the default engine ran on numba's threads inside each worker
+    process). Under its own name the threaded kernel has its own entry."""
+    import types
+
+    g = types.FunctionType(fn.__code__.replace(co_name=name, co_qualname=name), fn.__globals__, name,
+                           fn.__defaults__, fn.__closure__)
+    g.__qualname__, g.__doc__, g.__module__ = name, fn.__doc__, fn.__module__
+    return g
+
+
 #: one core (campaign workers are processes); the same source with numba's threads over the runs
 fly_many = kernel(_fly_many)
-fly_many_parallel = _fly_many if NOJIT else kernel(parallel=True)(_fly_many)
+fly_many_parallel = _fly_many if NOJIT else kernel(parallel=True)(_renamed(_fly_many, "_fly_many_on_threads"))
 
 
 class Stack:
