@@ -161,6 +161,12 @@ def main() -> None:
     rates: dict[str, list[float]] = {}
     cpu: dict[str, list[float]] = {}
     parts: list[dict] = []
+    # numba's thread pool (engine "threads") is started here, on all cores: started later, while parts
+    # 1 and 2 pin this process to one core, its threads kept that one core in part 3 (measured: 470
+    # descents/s on 2 cores, the one-worker rate; a process never pinned: 830/s)
+    import numba
+
+    numba.get_num_threads()
     with tempfile.TemporaryDirectory() as d:
         root = Path(d)
         os.sched_setaffinity(0, one)
