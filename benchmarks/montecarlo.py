@@ -86,6 +86,33 @@ def _campaign(root: Path, tag: str, runs: int, workers: int, engine: str, batch:
     return res["rate"], (_cpu(extra) - c) / runs
 
 
+#: the machine's own ceiling (part 3): warm descents in one process, started at a given wall-clock time
+_CEILING = r"""
+import sys, time
+from apollo_descent import api
+from apollo_descent.sim import run
+sc = api.load_scenario("apollo11")
+for _ in range(20):
+    run.fly_scenario(sc)
+start, n = float(sys.argv[1]), int(sys.argv[2])
+while time.time() < start:
+    time.sleep(0.005)
+t = time.perf_counter()
+for _ in range(n):
+    run.fly_scenario(sc)
+print(n / (time.perf_counter() - t))
+"""
+
+
+def ceiling(procs: int, n: int = 400) -> float:
+    """Descents/s of ``procs`` independent processes flying warm descents at the same time (no pool,
+    no transfers, no files), summed: what the cores give the bare kernel together."""
+    start = time.time() + 4.0
+    ps = [subprocess.Popen([sys.executable, "-c", _CEILING, str(start), str(n)], stdout=subprocess.PIPE, text=True)
+          for _ in range(procs)]
+    return sum(float(p.communicate()[0].strip().splitlines()[-1]) for p in ps)
+
+
 def _base_campaign(base: Path, root: Path, tag: str, runs: int, workers: int, batch: int):
     env = dict(os.environ)
     env.pop("NUMBA_CACHE_DIR", None)  # its compiled code: APOLLO_DESCENT_CACHE/<hash of its own sources>
@@ -185,36 +212,38 @@ def main() -> None:
                 rates.setdefault(f"{e}@1", []).append(rate)
                 cpu.setdefault(e, []).append(c)
         os.sched_setaffinity(0, everywhere)
-        # 3. all cores
+        # 3. all cores: the machine's ceiling and the local engines, then Dask (its idle cluster, alive
+        # during the others, slowed the bare descent by about a quarter)
         multi = ["batch", "threads"] + (["base"] if base else [])
-        client = cluster = None
-        dask_procs: list = []
+        ceil: dict[int, list[float]] = {1: [], cores: []}
+        for r in range(repeats):
+            for k in ((1, cores) if r % 2 == 0 else (cores, 1)):
+                ceil[k].append(ceiling(k))
+            for e in (multi if r % 2 == 0 else multi[::-1]):
+                tag = f"{e}-n-{r}"
+                if e == "base":
+                    rate, c = _base_campaign(base, root, tag, runs, cores, batch)
+                elif e == "threads":
+                    rate, c = _campaign(root, tag, runs, 1, "threads", batch)
+                else:
+                    rate, c = _campaign(root, tag, runs, cores, "batch", batch)
+                cpu.setdefault(f"{e}@n", []).append(c)
+                rates.setdefault(f"{e}@n", []).append(rate)
         if "--dask" in sys.argv:
+            import psutil
             from distributed import Client, LocalCluster
 
             cluster = LocalCluster(n_workers=cores, threads_per_worker=1, processes=True, dashboard_address=None)
             client = Client(cluster)
-            _campaign(root, "warm-dask", 2 * cores, 1, "batch", 1, scheduler=client)  # each worker loads the cache
-            multi.append("dask")
-            import psutil
-
-            dask_procs = psutil.Process().children(recursive=True)
-        try:
-            for r in range(repeats):
-                for e in (multi if r % 2 == 0 else multi[::-1]):
-                    tag = f"{e}-n-{r}"
-                    if e == "base":
-                        rate, c = _base_campaign(base, root, tag, runs, cores, batch)
-                    elif e == "dask":
-                        rate, c = _campaign(root, tag, runs, 1, "batch", batch, scheduler=client, extra=dask_procs)
-                    elif e == "threads":
-                        rate, c = _campaign(root, tag, runs, 1, "threads", batch)
-                    else:
-                        rate, c = _campaign(root, tag, runs, cores, "batch", batch)
-                    cpu.setdefault(f"{e}@n", []).append(c)
-                    rates.setdefault(f"{e}@n", []).append(rate)
-        finally:
-            if client is not None:
+            try:
+                _campaign(root, "warm-dask", 2 * cores, 1, "batch", 1, scheduler=client)  # each worker loads the cache
+                dask_procs = psutil.Process().children(recursive=True)
+                for r in range(repeats):
+                    rate, c = _campaign(root, f"dask-n-{r}", runs, 1, "batch", batch, scheduler=client,
+                                        extra=dask_procs)
+                    cpu.setdefault("dask@n", []).append(c)
+                    rates.setdefault("dask@n", []).append(rate)
+            finally:
                 client.close()
                 cluster.close()
     med = {k: statistics.median(v) for k, v in rates.items()}
@@ -255,6 +284,10 @@ def main() -> None:
         print(f"      efficiency by rate {100 * med[k] / (cores * one_rate):.0f} %, by CPU {100 * one_cpu / mcn:.0f} % "
               f"({1e3 * mcn:.3f} ms CPU per descent)")
 
+    c1, cn = statistics.median(ceil[1]), statistics.median(ceil[cores])
+    print(f"   the machine's ceiling: the bare warm descent in {cores} independent processes at once "
+          f"{cn:.1f} descents/s against {c1:.1f}/s in one: {100 * cn / (cores * c1):.0f} % (no pool, files or "
+          "transfers: shared caches, memory and SMT siblings)")
     show("batch@n", f"{cores} worker processes, compiled batches")
     eff("batch@n", med["batch@1"], mc["batch"])
     show("threads@n", "numba threads over the runs, 1 process")

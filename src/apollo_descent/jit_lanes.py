@@ -144,6 +144,9 @@ def compile_loop(lanes: int | None = None, plan: list[dict] | None = None) -> di
         json.dump({"nodes": nodes}, f)
         plan_file = f.name
     env = dict(os.environ, **{LANES_ENV: "1"})
+    # the lanes import this very package, also where it was put on sys.path by hand
+    env["PYTHONPATH"] = os.pathsep.join(p for p in (str(Path(__file__).resolve().parents[1]),
+                                                    os.environ.get("PYTHONPATH", "")) if p)
     try:
         procs = [subprocess.Popen([sys.executable, "-m", "apollo_descent.jit_lanes", "--lane", plan_file,
                                    *map(str, ids)], env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
