@@ -179,3 +179,13 @@ def test_cache_saves_from_several_savers_keep_every_entry(tmp_path):
     reader = caching.IndexDataCacheFile(str(tmp_path), "f-1.py311", "stamp")
     assert reader.load("float64")[0] == 1.0 and reader.load("int64")[0] == 2.0
     assert len(set(reader._load_index().values())) == 2
+
+
+@pytest.mark.skipif(NOJIT, reason="plain Python compiles nothing")
+def test_no_lanes_where_numbas_cache_saves_are_not_locked(monkeypatch):
+    from numba.core import caching
+
+    import apollo_descent.sim.loop  # noqa: F401  (installs the lock with the kernels)
+
+    monkeypatch.setattr(caching.IndexDataCacheFile, "_apollo_descent_locked", False)
+    assert jit_lanes.compile_loop(lanes=2) is None  # without fcntl (Windows): numba's serial compile

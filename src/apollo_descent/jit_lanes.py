@@ -135,8 +135,10 @@ def compile_loop(lanes: int | None = None, plan: list[dict] | None = None) -> di
     if jit.NOJIT or lanes < 2:
         return None
     nodes = load_plan() if plan is None else plan
-    if not nodes:
-        return None
+    from numba.core import caching
+
+    if not nodes or not getattr(caching.IndexDataCacheFile, "_apollo_descent_locked", False):
+        return None  # no plan for this numba, or numba's cache saves are not locked here (no fcntl)
     t0 = time.perf_counter()
     dealt, split, span, final = deal(nodes, lanes)
     by_id = {n["id"]: n for n in nodes}
