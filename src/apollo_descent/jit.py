@@ -25,6 +25,7 @@ _cache_dir: Path | None = None
 COMPILE_MESSAGE = "compiling flight software (first run only, cached afterwards)..."
 _notice_stream = None  # where to announce a compile before the next flight (the CLI's stderr)
 _loop_ready = False  # the closed loop was found compiled (or compiled) by this process
+_lanes_report: dict | None = None  # what this process's compile in parallel lanes reported (jit_lanes.py)
 
 
 def source_hash() -> str:
@@ -166,14 +167,7 @@ def build() -> None:
         from .sim.scenario import load_scenario, read_scenario_file
 
         fly_scenario(load_scenario("apollo11"))
-        how = "in one process"
-        try:
-            import json
-
-            rep = json.loads((cache_dir() / "compile-lanes.json").read_text())
-            how = f"in {rep['lanes']} parallel lanes (jit_lanes.py)"
-        except (OSError, ValueError, KeyError):
-            pass
+        how = f"in {_lanes_report['lanes']} parallel lanes (jit_lanes.py)" if _lanes_report else "in one process"
         print(f"closed loop compiled in {time.perf_counter() - t0:.1f} s {how}", flush=True)
         raw, src = read_scenario_file("apollo11")
         batch.fly_batch(raw, src, load_spec("apollo11").raw, 1, [0, 1], CAMPAIGN_HISTORY_INTERVAL)
@@ -213,7 +207,7 @@ def before_flight() -> None:
     """Called by :func:`apollo_descent.sim.run.fly_scenario` (and the campaign batches) before the
     compiled loop runs: the compile notice, and on a cold cache the compile in parallel lanes
     (:func:`apollo_descent.jit_lanes.compile_loop`; the flight's own call then finds it cached)."""
-    global _notice_stream, _loop_ready
+    global _notice_stream, _loop_ready, _lanes_report
     if _notice_stream is not None:
         stream, _notice_stream = _notice_stream, None
         announce_compile(stream)
@@ -226,7 +220,7 @@ def before_flight() -> None:
     if cold:  # compile the loop's independent parts in parallel processes first (jit_lanes.py)
         from . import jit_lanes
 
-        jit_lanes.compile_loop()
+        _lanes_report = jit_lanes.compile_loop()
     _loop_ready = True
 
 

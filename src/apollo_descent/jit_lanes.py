@@ -92,6 +92,12 @@ def _dispatcher(name: str):
     return obj
 
 
+def _name(dispatcher) -> str:
+    """A compiled kernel's name in the plan: ``module:qualname``."""
+    f = dispatcher.py_func
+    return f"{f.__module__}:{f.__qualname__}"
+
+
 def deal(nodes: list[dict], lanes: int) -> tuple[list[list[int]], list[int], float, float]:
     """Units for ``lanes`` lanes: the root's subtrees, the largest split into its own subtrees while
     that shortens the estimated compile (the split kernel's own part moves to the final compile).
@@ -118,7 +124,7 @@ def deal(nodes: list[dict], lanes: int) -> tuple[list[list[int]], list[int], flo
             break
         trial = [u for u in units if u != big] + kids
         span2, dealt2 = schedule(trial)
-        if span2 + final + by_id[big]["own"] >= span + final:
+        if span2 + by_id[big]["own"] >= span:
             break
         units, span, dealt = trial, span2, dealt2
         final += by_id[big]["own"]
@@ -159,7 +165,7 @@ def compile_loop(lanes: int | None = None, plan: list[dict] | None = None) -> di
     t_lanes = time.perf_counter() - t0
     from numba.core import event
 
-    root = by_id[next(n["id"] for n in nodes if n["name"] == ROOT)]
+    root = next(n for n in nodes if n["name"] == ROOT)
     with event.install_recorder("numba:compile") as rec:
         try:
             _dispatcher(ROOT).compile(_types(root))
@@ -167,9 +173,8 @@ def compile_loop(lanes: int | None = None, plan: list[dict] | None = None) -> di
             compiled_error = f"{type(exc).__name__}: {exc}"
         else:
             compiled_error = None
-    here = sorted({e.data["dispatcher"].py_func.__module__ + ":" + e.data["dispatcher"].py_func.__qualname__
-                   for _, e in rec.buffer if e.is_start})
-    here = [n for n in here if n.startswith("apollo_descent.")]
+    here = sorted({n for n in (_name(e.data["dispatcher"]) for _, e in rec.buffer if e.is_start)
+                   if n.startswith("apollo_descent.")})
     expected = {ROOT} | {by_id[s]["name"] for s in split}
     unit_names = {by_id[u]["name"] for ids in dealt for u in ids}
     report = {
@@ -208,50 +213,54 @@ def run_lane(plan_file: str, ids: list[int]) -> int:
     return 1 if failed else 0
 
 
-_RECORD = r"""
-import base64, json, pickle, sys, time
-import numba
-from numba.core import event
-from apollo_descent import api
-from apollo_descent.sim import run
-sc = api.load_scenario("apollo11")
-with event.install_recorder("numba:compile") as rec:
-    t0 = time.perf_counter(); run.fly_scenario(sc); total = time.perf_counter() - t0
-stack, nodes, table = [], [], {}
-for ts, e in rec.buffer:
-    if e.is_start:
-        f = e.data["dispatcher"].py_func
-        name = f.__module__ + ":" + f.__qualname__
-        ours = name.startswith("apollo_descent.") and "<locals>" not in name
-        types = [table.setdefault(base64.b64encode(pickle.dumps(a)).decode(), len(table))
-                 for a in e.data["args"]] if ours else None
-        n = {"id": len(nodes), "name": name, "parent": stack[-1]["id"] if stack else None, "kids": [], "t0": ts,
-             "types": types}
-        if stack:
-            stack[-1]["kids"].append(n["id"])
-        nodes.append(n)
-        stack.append(n)
-    else:
-        n = stack.pop()
-        n["seconds"] = round(ts - n.pop("t0"), 3)
-# keep the package's kernels only (numba's own helpers are compiled inside them)
-def ours_below(n):
-    out = []
-    for k in n["kids"]:
-        out += [k] if nodes[k]["types"] is not None else ours_below(nodes[k])
-    return out
-for n in nodes:
-    n["kids"] = ours_below(n)
-    n["own"] = round(n["seconds"] - sum(nodes[k]["seconds"] for k in n["kids"]), 3)
-keep = [n for n in nodes if n["types"] is not None]
-for n in keep:
-    p = n["parent"]
-    while p is not None and nodes[p]["types"] is None:
-        p = nodes[p]["parent"]
-    n["parent"] = p
-json.dump({"numba": numba.__version__, "python": sys.version.split()[0], "serial_compile_s": round(total, 1),
-           "types": sorted(table, key=table.get), "nodes": keep}, open(sys.argv[1], "w"), indent=0)
-"""
+def _record(path: str) -> None:
+    """Fly apollo11 once on a cold cache, one process, and write the compile tree to ``path``."""
+    import numba
+    from numba.core import event
+
+    from .sim import run
+    from .sim.scenario import load_scenario
+
+    sc = load_scenario("apollo11")
+    with event.install_recorder("numba:compile") as rec:
+        t0 = time.perf_counter()
+        run.fly_scenario(sc)
+        total = time.perf_counter() - t0
+    stack, nodes, table = [], [], {}
+    for ts, e in rec.buffer:
+        if e.is_start:
+            name = _name(e.data["dispatcher"])
+            ours = name.startswith("apollo_descent.") and "<locals>" not in name
+            types = [table.setdefault(base64.b64encode(pickle.dumps(a)).decode(), len(table))
+                     for a in e.data["args"]] if ours else None
+            n = {"id": len(nodes), "name": name, "parent": stack[-1]["id"] if stack else None, "kids": [],
+                 "t0": ts, "types": types}
+            if stack:
+                stack[-1]["kids"].append(n["id"])
+            nodes.append(n)
+            stack.append(n)
+        else:
+            n = stack.pop()
+            n["seconds"] = round(ts - n.pop("t0"), 3)
+
+    def ours_below(n):  # the package's kernels only: numba's own helpers are compiled inside them
+        out = []
+        for k in n["kids"]:
+            out += [k] if nodes[k]["types"] is not None else ours_below(nodes[k])
+        return out
+
+    for n in nodes:
+        n["kids"] = ours_below(n)
+        n["own"] = round(n["seconds"] - sum(nodes[k]["seconds"] for k in n["kids"]), 3)
+    keep = [n for n in nodes if n["types"] is not None]
+    for n in keep:
+        p = n["parent"]
+        while p is not None and nodes[p]["types"] is None:
+            p = nodes[p]["parent"]
+        n["parent"] = p
+    Path(path).write_text(json.dumps({"numba": numba.__version__, "python": sys.version.split()[0],
+                                      "serial_compile_s": round(total, 1), "types": sorted(table, key=table.get),
+                                      "nodes": keep}, indent=0))
 
 
 def write_plan(path: Path = PLAN) -> dict:
@@ -261,7 +270,8 @@ def write_plan(path: Path = PLAN) -> dict:
         env = dict(os.environ, APOLLO_DESCENT_CACHE=d, **{LANES_ENV: "1"})
         for k in ("NUMBA_CACHE_DIR", "APOLLO_DESCENT_NOJIT", "APOLLO_DESCENT_JIT"):
             env.pop(k, None)
-        subprocess.run([sys.executable, "-c", _RECORD, str(path)], env=env, check=True)
+        subprocess.run([sys.executable, "-c", "import sys; from apollo_descent.jit_lanes import _record; "
+                        "_record(sys.argv[1])", str(path)], env=env, check=True)
     plan = json.loads(path.read_text())
     return {"nodes": len(plan["nodes"]), "serial_compile_s": plan["serial_compile_s"]}
 
