@@ -207,7 +207,93 @@ def descent_work(sc, r) -> dict:
     return units
 
 
-def print_work(sc, r, warm_median_ms: float) -> None:
+# ---- the math-library calls of a descent, counted in a flight, priced at this machine's rate ----
+_COUNT_LIBM = r"""
+import json, math, sys
+counts = {"sincos": 0, "sin": 0, "cos": 0, "atan2": 0, "acos": 0, "asin": 0, "log": 0, "exp": 0, "tan": 0}
+last = [None, None]
+pair = {"sin": "cos", "cos": "sin"}
+def wrap(name, f):
+    def g(*a):
+        if last[0] is not None and last[0] == pair.get(name) and a[0] == last[1]:
+            counts[last[0]] -= 1
+            counts["sincos"] += 1  # sin(x) and cos(x) together: the compiled code makes one sincos call
+            last[0] = None
+        else:
+            counts[name] += 1
+            last[0], last[1] = name, a[0]
+        return f(*a)
+    return g
+for name in ("sin", "cos", "atan2", "acos", "asin", "log", "exp", "tan"):
+    setattr(math, name, wrap(name, getattr(math, name)))
+from apollo_descent import api
+from apollo_descent.sim import run
+run.fly_scenario(api.load_scenario(sys.argv[1]))
+print(json.dumps(counts))
+"""
+
+
+def libm_calls(name: str) -> dict:
+    """The math-library calls one descent of scenario ``name`` makes, counted in a plain-Python flight
+    (APOLLO_DESCENT_NOJIT=1: the same code, bit-identical, about a second) with counting wrappers on
+    ``math``. A sin(x) followed by cos(x) counts as one ``sincos`` (the compiled code calls libm's
+    sincos once for them). The radar's Gaussian draws (np.random's polar method, one log per pair)
+    are not counted: they are a few thousand calls of log, about 2 % of the descent."""
+    env = dict(os.environ, PYTHONPATH=str(HERE / "src"), APOLLO_DESCENT_NOJIT="1")
+    p = subprocess.run([sys.executable, "-W", "ignore", "-c", _COUNT_LIBM, name], capture_output=True, text=True,
+                       env=env, cwd=str(HERE), timeout=600)
+    if p.returncode != 0:
+        raise SystemExit(f"counting the math-library calls failed: {p.stderr.strip().splitlines()[-1:]}")
+    return {k: v for k, v in json.loads(p.stdout.strip().splitlines()[-1]).items() if v}
+
+
+def libm_rates_ns() -> dict:
+    """This machine's compiled cost of one call of each math-library function, ns: the throughput
+    of independent calls on arguments of the descent's ranges (angles up to half a radian; the
+    cosines of acos half mid-range, half just below 1), best of five."""
+    import numba
+
+    @numba.njit(cache=False)
+    def run(kind, n):
+        acc = 0.0
+        for i in range(n):
+            x = 1e-6 * (i % 1000003) - 0.5
+            if kind == 0:
+                acc += math.sin(x) + math.cos(x)
+            elif kind == 1:
+                acc += math.atan2(x, 0.7)
+            elif kind == 2:  # half near 1 (the range from the site), half mid-range (the pitch)
+                acc += math.acos(x) if i % 2 == 0 else math.acos(1.0 - 1e-3 * (x + 0.5))
+            elif kind == 3:
+                acc += math.log(x + 1.5)
+            elif kind == 4:
+                acc += math.exp(x)
+            elif kind == 5:
+                acc += math.sin(x)
+            elif kind == 6:
+                acc += math.tan(x)
+            elif kind == 7:
+                acc += math.asin(x)
+            else:
+                acc += x
+        return acc
+
+    n = 1_000_000
+    kinds = {"sincos": 0, "atan2": 1, "acos": 2, "log": 3, "exp": 4, "sin": 5, "cos": 5, "tan": 6, "asin": 7}
+    best = {}
+    for k in set(kinds.values()) | {8}:
+        run(k, 10)
+        best[k] = min(_timed(run, k, n) for _ in range(5))
+    return {name: max(0.0, best[k] - best[8]) * 1e9 / n for name, k in kinds.items()}
+
+
+def _timed(fn, *a) -> float:
+    t = time.perf_counter()
+    fn(*a)
+    return time.perf_counter() - t
+
+
+def print_work(sc, r, warm_median_ms: float, scenario: str) -> None:
     units = descent_work(sc, r)
     total = 0
     for name, (n, f) in units.items():
@@ -217,6 +303,13 @@ def print_work(sc, r, warm_median_ms: float) -> None:
     floor_ms = total * ns * 1e-6
     print(f"descent work: {total / 1e6:.2f} MFLOP; at this machine's scalar rate ({ns:.3f} ns/FLOP) the floor is "
           f"{floor_ms:.3f} ms; measured / floor = {warm_median_ms / floor_ms:.1f}")
+    calls, price = libm_calls(scenario), libm_rates_ns()
+    libm_ms = sum(n * price[k] for k, n in calls.items()) * 1e-6
+    listed = ", ".join(f"{k} {n} x {price[k]:.1f} ns" for k, n in sorted(calls.items(), key=lambda kv: -kv[1]))
+    print(f"math-library calls counted in the flight: {listed} = {libm_ms:.3f} ms "
+          f"({100 * libm_ms / warm_median_ms:.0f} % of the measured descent; the FLOP estimate counts each call as 1)")
+    print(f"floor with the math-library calls at their own rate: {floor_ms + libm_ms:.3f} ms; "
+          f"measured / floor = {warm_median_ms / (floor_ms + libm_ms):.1f}")
 
 
 def main() -> None:
@@ -233,7 +326,7 @@ def main() -> None:
         from apollo_descent.sim import run
 
         sc = api.load_scenario(name)
-        print_work(sc, run.fly_scenario(sc), this_ms)
+        print_work(sc, run.fly_scenario(sc), this_ms, name)
         return
     t0 = time.perf_counter()
     from apollo_descent import api
@@ -246,7 +339,7 @@ def main() -> None:
     print(f"scenario {name}: outcome {r.outcome}, flight {r.info['flight_time_s']:.1f} s")
     print(f"first call (compile or cache load, incl. imports): {first:.2f} s")
     print(f"warm full descent: median {np.median(times):.2f} ms, min {times.min():.2f} ms over {n} runs")
-    print_work(sc, r, float(np.median(times)))
+    print_work(sc, r, float(np.median(times)), name)
     # the landing radar and its incorporation: the same flight with the radar off
     sc_off = api.load_scenario(name, ["radar.enabled=false"])
     run.fly_scenario(sc_off)

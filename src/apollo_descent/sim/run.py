@@ -307,9 +307,11 @@ def touchdown_outcome(vv: float, vh: float, tilt: float) -> str:
     return "landed"
 
 def build_result(sc, HIST, EV, AL, INFO) -> Result:
-    hist = {name: HIST[:, i].copy() for i, name in enumerate(HISTORY_NAMES)}
+    cols = np.ascontiguousarray(HIST.T)  # one transposed copy: each column a contiguous row (25 copies took 2x)
+    hist = {name: cols[i] for i, name in enumerate(HISTORY_NAMES)}
     for nm in HISTORY_INT:
-        hist[nm] = np.nan_to_num(hist[nm], nan=0.0).astype(np.int64)
+        x = hist[nm]
+        hist[nm] = np.where(np.isnan(x), 0.0, x).astype(np.int64)
     out = INFO[O.I_OUTCOME]
     td = {
         "vertical_velocity_mps": INFO[O.I_VV], "horizontal_velocity_mps": INFO[O.I_VH],
