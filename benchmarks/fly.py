@@ -3,9 +3,10 @@ first-compile (or cache-load) time.
 
 Usage: python benchmarks/fly.py [SCENARIO] [N] [--against CHECKOUT] [--rounds R]
 
-It also counts the work of the descent (truth substeps, DAP cycles, SERVICER/guidance passes, a
-floating-point operation estimate from the kernels' source) and prints the measured time over the
-floor that work sets at this machine's measured scalar rate (issue 20).
+It also counts the work of the descent (truth substeps, DAP cycles, SERVICER/guidance passes; the
+arithmetic operations and math-library calls the flight executes, counted in a plain-Python flight
+of the same code) and prints the measured time over the floor that work sets at this machine's
+measured throughput (issue 20): a floor without latency, loads, stores or branches.
 
 With ``--against /path/to/other/checkout`` the same scenario is flown by this checkout and the
 other one (its ``src/`` first on PYTHONPATH, with this interpreter), each in its own process,
@@ -16,14 +17,11 @@ are printed, so both are measured under the same machine load.
 from __future__ import annotations
 
 import argparse
-import ast
-import inspect
 import json
 import math
 import os
 import subprocess
 import sys
-import textwrap
 import time
 from pathlib import Path
 
@@ -98,60 +96,6 @@ def against(name: str, n: int, other: Path, rounds: int) -> float:
 
 
 # ---- the work of a descent and its compute floor (issue 20) ----
-_ARITH = (ast.Add, ast.Sub, ast.Mult, ast.Div, ast.Pow, ast.Mod, ast.FloorDiv)
-
-
-def _callee(fn, node):
-    """The package kernel a call node names (through fn's globals), or None."""
-    if isinstance(node.func, ast.Name):
-        g = fn.__globals__.get(node.func.id)
-        g = getattr(g, "py_func", g)
-        if callable(g) and getattr(g, "__module__", "").startswith("apollo_descent"):
-            return g
-    return None
-
-
-def flops(fn, _stack=()) -> int:
-    """Floating-point operations of one call of ``fn`` (a kernel's Python function), counted in its
-    source: arithmetic operators and math-library calls (one each), loops over a constant range
-    times their trip count, an if/else as its costlier branch, other loops once, and the kernels it
-    calls counted the same way. An estimate of the work on the path the flight takes most often,
-    not a measurement."""
-    fn = getattr(fn, "py_func", fn)
-    if fn in _stack:
-        return 0
-    tree = ast.parse(textwrap.dedent(inspect.getsource(fn)))
-
-    def count(node) -> int:
-        if isinstance(node, ast.If):
-            return count(node.test) + max(sum(count(n) for n in node.body), sum(count(n) for n in node.orelse))
-        if isinstance(node, ast.IfExp):
-            return count(node.test) + max(count(node.body), count(node.orelse))
-        if isinstance(node, ast.For):
-            it, trips = node.iter, 1
-            if (isinstance(it, ast.Call) and isinstance(it.func, ast.Name) and it.func.id == "range"
-                    and len(it.args) == 1 and isinstance(it.args[0], ast.Constant)):
-                trips = int(it.args[0].value)
-            return trips * sum(count(n) for n in node.body)
-        n = 0
-        if isinstance(node, ast.BinOp) and isinstance(node.op, _ARITH):
-            n += 1
-        elif isinstance(node, ast.AugAssign) and isinstance(node.op, _ARITH):
-            n += 1
-        elif isinstance(node, ast.UnaryOp) and isinstance(node.op, ast.USub):
-            n += 1
-        elif isinstance(node, ast.Call):
-            f = node.func
-            if isinstance(f, ast.Attribute) and isinstance(f.value, ast.Name) and f.value.id == "math":
-                n += 1
-            callee = _callee(fn, node)
-            if callee is not None:
-                n += flops(callee, _stack + (fn,))
-        return n + sum(count(c) for c in ast.iter_child_nodes(node))
-
-    return sum(count(n) for n in tree.body[0].body)
-
-
 def scalar_rate_ns() -> float:
     """This machine's compiled scalar rate, ns per double-precision operation: eight independent
     multiply-add chains (throughput, not latency), best of five."""
@@ -173,54 +117,37 @@ def scalar_rate_ns() -> float:
 
     n = 2_000_000
     chains(10)
-    best = math.inf
-    for _ in range(5):
-        t = time.perf_counter()
-        chains(n)
-        best = min(best, time.perf_counter() - t)
+    best = min(_timed(chains, n) for _ in range(5))
     return best * 1e9 / (16 * n)
 
 
 def descent_work(sc, r) -> dict:
-    """Counts of the work of one flown descent: truth substeps (ticks), DAP cycles, SERVICER passes
-    (guidance passes) from the clock of the flight (SERVICER start to the end), and the FLOP
-    estimate of each (:func:`flops`)."""
-    from apollo_descent.lgc.attitude import gimbal_matrix_into
-    from apollo_descent.lgc.servicer import dap_cycle, servicer_start_time
-    from apollo_descent.sim import loop
+    """Counts of the work units of one flown descent: truth substeps (ticks), DAP cycles and SERVICER
+    (guidance) passes, from the clock of the flight (SERVICER start to the end)."""
+    from apollo_descent.lgc.servicer import servicer_start_time
     from apollo_descent.sim.run import plant_params
-    from apollo_descent.vec import mtxv, mxm_into
-    from apollo_descent.world.attitude import follow_reference
-    from apollo_descent.world.dynamics import truth_substep
 
     h = plant_params(sc).DT_SUB
     t_start = servicer_start_time.py_func(r.info["GUIDTIME"], sc.K)
     ticks = int(round((r.info["TIG"] + r.info["flight_time_s"] - t_start) / h)) + 1
-    n_dap = int(round(0.1 / h))
-    n_serv = int(round(2.0 / h))
-    units = {
-        "truth substeps": (ticks, flops(truth_substep)),
-        "DAP cycles": (ticks // n_dap + 1, sum(flops(f) for f in (dap_cycle, follow_reference, gimbal_matrix_into,
-                                                                   mxm_into, mtxv))),
-        "SERVICER passes": (ticks // n_serv + 1, flops(loop.servicer_pass)),
-    }
-    return units
+    return {"truth substeps": ticks, "DAP cycles": ticks // int(round(0.1 / h)) + 1,
+            "SERVICER passes": ticks // int(round(2.0 / h)) + 1}
 
 
-# ---- the math-library calls of a descent, counted in a flight, priced at this machine's rate ----
-_COUNT_LIBM = r"""
-import json, math, sys
-counts = {"sincos": 0, "sin": 0, "cos": 0, "atan2": 0, "acos": 0, "asin": 0, "log": 0, "exp": 0, "tan": 0}
+#: one plain-Python flight (APOLLO_DESCENT_NOJIT=1: the same code, bit-identical) that counts what it executes
+_COUNT_WORK = r"""
+import dis, json, math, os, sys
+libm = {"sincos": 0, "sin": 0, "cos": 0, "atan2": 0, "acos": 0, "asin": 0, "log": 0, "exp": 0, "tan": 0}
 last = [None, None]
 pair = {"sin": "cos", "cos": "sin"}
 def wrap(name, f):
     def g(*a):
         if last[0] is not None and last[0] == pair.get(name) and a[0] == last[1]:
-            counts[last[0]] -= 1
-            counts["sincos"] += 1  # sin(x) and cos(x) together: the compiled code makes one sincos call
+            libm[last[0]] -= 1
+            libm["sincos"] += 1  # sin(x) and cos(x) together: the compiled code makes one sincos call
             last[0] = None
         else:
-            counts[name] += 1
+            libm[name] += 1
             last[0], last[1] = name, a[0]
         return f(*a)
     return g
@@ -228,23 +155,47 @@ for name in ("sin", "cos", "atan2", "acos", "asin", "log", "exp", "tan"):
     setattr(math, name, wrap(name, getattr(math, name)))
 from apollo_descent import api
 from apollo_descent.sim import run
-run.fly_scenario(api.load_scenario(sys.argv[1]))
-print(json.dumps(counts))
+sc = api.load_scenario(sys.argv[1])
+run.fly_scenario(sc)  # imports and first-call work outside the count
+root = os.path.dirname(api.__file__)
+mine = tuple(os.path.join(root, d) + os.sep for d in ("sim", "world", "lgc", "crew")) + tuple(
+    os.path.join(root, f) for f in ("vec.py", "lr_geometry.py"))
+outside = tuple(os.path.join(root, "sim", f) for f in ("run.py", "scenario.py", "result.py"))
+ARITH = {dis.opmap["BINARY_OP"], dis.opmap["UNARY_NEGATIVE"]}
+ops = [0]
+def per_opcode(frame, event, arg):
+    if event == "opcode" and frame.f_code.co_code[frame.f_lasti] in ARITH:
+        ops[0] += 1
+    return per_opcode
+def per_call(frame, event, arg):
+    f = frame.f_code.co_filename
+    if f.startswith(mine) and not f.startswith(outside):
+        frame.f_trace_opcodes = True
+        return per_opcode
+    return None
+for k in libm:
+    libm[k] = 0
+sys.settrace(per_call)
+run.fly_scenario(sc)
+sys.settrace(None)
+print(json.dumps({"ops": ops[0], "libm": {k: v for k, v in libm.items() if v}}))
 """
 
 
-def libm_calls(name: str) -> dict:
-    """The math-library calls one descent of scenario ``name`` makes, counted in a plain-Python flight
-    (APOLLO_DESCENT_NOJIT=1: the same code, bit-identical, about a second) with counting wrappers on
-    ``math``. A sin(x) followed by cos(x) counts as one ``sincos`` (the compiled code calls libm's
-    sincos once for them). The radar's Gaussian draws (np.random's polar method, one log per pair)
-    are not counted: they are a few thousand calls of log, about 2 % of the descent."""
+def counted_work(name: str) -> dict:
+    """What one descent of scenario ``name`` executes, counted in a plain-Python flight of the same
+    code (about 10 s): ``ops``, the arithmetic operations (binary operators and negations, on floats
+    and on the integers of indices and counters alike) executed in the flight software's files (sim/,
+    world/, lgc/, crew/, vec.py, lr_geometry.py; not the Python set-up and tabulation of sim/run.py),
+    and ``libm``, its math-library calls by function. A sin(x) with a cos(x) counts as one ``sincos``
+    (the compiled code makes one call of them). The radar's Gaussian draws (np.random's polar method:
+    one log per pair) are not counted."""
     env = dict(os.environ, PYTHONPATH=str(HERE / "src"), APOLLO_DESCENT_NOJIT="1")
-    p = subprocess.run([sys.executable, "-W", "ignore", "-c", _COUNT_LIBM, name], capture_output=True, text=True,
-                       env=env, cwd=str(HERE), timeout=600)
+    p = subprocess.run([sys.executable, "-W", "ignore", "-c", _COUNT_WORK, name], capture_output=True, text=True,
+                       env=env, cwd=str(HERE), timeout=1200)
     if p.returncode != 0:
-        raise SystemExit(f"counting the math-library calls failed: {p.stderr.strip().splitlines()[-1:]}")
-    return {k: v for k, v in json.loads(p.stdout.strip().splitlines()[-1]).items() if v}
+        raise SystemExit(f"counting the descent's work failed: {p.stderr.strip().splitlines()[-1:]}")
+    return json.loads(p.stdout.strip().splitlines()[-1])
 
 
 def libm_rates_ns() -> dict:
@@ -254,7 +205,7 @@ def libm_rates_ns() -> dict:
     import numba
 
     @numba.njit(cache=False)
-    def run(kind, n):
+    def calls(kind, n):
         acc = 0.0
         for i in range(n):
             x = 1e-6 * (i % 1000003) - 0.5
@@ -282,8 +233,8 @@ def libm_rates_ns() -> dict:
     kinds = {"sincos": 0, "atan2": 1, "acos": 2, "log": 3, "exp": 4, "sin": 5, "cos": 5, "tan": 6, "asin": 7}
     best = {}
     for k in set(kinds.values()) | {8}:
-        run(k, 10)
-        best[k] = min(_timed(run, k, n) for _ in range(5))
+        calls(k, 10)
+        best[k] = min(_timed(calls, k, n) for _ in range(5))
     return {name: max(0.0, best[k] - best[8]) * 1e9 / n for name, k in kinds.items()}
 
 
@@ -295,21 +246,18 @@ def _timed(fn, *a) -> float:
 
 def print_work(sc, r, warm_median_ms: float, scenario: str) -> None:
     units = descent_work(sc, r)
-    total = 0
-    for name, (n, f) in units.items():
-        total += n * f
-        print(f"  {name:16s} {n:6d} x {f:5d} FLOP (estimate) = {n * f / 1e6:.2f} MFLOP")
-    ns = scalar_rate_ns()
-    floor_ms = total * ns * 1e-6
-    print(f"descent work: {total / 1e6:.2f} MFLOP; at this machine's scalar rate ({ns:.3f} ns/FLOP) the floor is "
-          f"{floor_ms:.3f} ms; measured / floor = {warm_median_ms / floor_ms:.1f}")
-    calls, price = libm_calls(scenario), libm_rates_ns()
-    libm_ms = sum(n * price[k] for k, n in calls.items()) * 1e-6
-    listed = ", ".join(f"{k} {n} x {price[k]:.1f} ns" for k, n in sorted(calls.items(), key=lambda kv: -kv[1]))
-    print(f"math-library calls counted in the flight: {listed} = {libm_ms:.3f} ms "
-          f"({100 * libm_ms / warm_median_ms:.0f} % of the measured descent; the FLOP estimate counts each call as 1)")
-    print(f"floor with the math-library calls at their own rate: {floor_ms + libm_ms:.3f} ms; "
-          f"measured / floor = {warm_median_ms / (floor_ms + libm_ms):.1f}")
+    print("descent work: " + ", ".join(f"{n} {name}" for name, n in units.items()))
+    work, ns, price = counted_work(scenario), scalar_rate_ns(), libm_rates_ns()
+    arith_ms = work["ops"] * ns * 1e-6
+    libm_ms = sum(n * price[k] for k, n in work["libm"].items()) * 1e-6
+    listed = ", ".join(f"{k} {n} x {price[k]:.1f} ns" for k, n in sorted(work["libm"].items(), key=lambda kv: -kv[1]))
+    print(f"  arithmetic operations executed (counted in a plain-Python flight): {work['ops'] / 1e6:.2f} million "
+          f"x {ns:.3f} ns (this machine's scalar throughput) = {arith_ms:.3f} ms")
+    print(f"  math-library calls: {listed} = {libm_ms:.3f} ms")
+    floor = arith_ms + libm_ms
+    print(f"floor (that work at throughput, no latency, loads or branches): {floor:.3f} ms; "
+          f"measured / floor = {warm_median_ms / floor:.2f}; the math library alone is "
+          f"{100 * libm_ms / warm_median_ms:.0f} % of the measured descent")
 
 
 def main() -> None:
