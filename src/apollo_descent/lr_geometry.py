@@ -34,21 +34,40 @@ def antenna_to_body_rows(alpha, beta):
 @kernel
 def antenna_to_body(alpha, beta):
     """M with v_NB = M v_A: Rx'(alpha) Ry'(beta) of [L099 SETPOS] (docs/equations.md#landing-radar)."""
-    r0, r1, r2 = antenna_to_body_rows(alpha, beta)
     M = np.empty((3, 3))
+    antenna_to_body_into(M, alpha, beta)
+    return M
+
+
+@kernel
+def antenna_to_body_into(M, alpha, beta):
+    """:func:`antenna_to_body` written into the 3x3 array ``M``."""
+    r0, r1, r2 = antenna_to_body_rows(alpha, beta)
     M[0, 0], M[0, 1], M[0, 2] = r0
     M[1, 0], M[1, 1], M[1, 2] = r1
     M[2, 0], M[2, 1], M[2, 2] = r2
-    return M
+
+
+@kernel
+def altimeter_beam(XI_):
+    """The altimeter beam b4 in antenna axes (a unit vector; it does not depend on LAMBDA)."""
+    cx, sx = math.cos(XI_), math.sin(XI_)
+    return (-cx, 0.0, -sx)
 
 
 @kernel
 def beams_antenna(LAM, XI_):
     """Rows b1, b2, b3 (velocity beams) and b4 (altimeter beam), unit vectors in antenna axes."""
-    cL, sL, cx, sx = math.cos(LAM), math.sin(LAM), math.cos(XI_), math.sin(XI_)
     B = np.empty((4, 3))
+    beams_antenna_into(B, LAM, XI_)
+    return B
+
+
+@kernel
+def beams_antenna_into(B, LAM, XI_):
+    """:func:`beams_antenna` written into the (4, 3) array ``B``."""
+    cL, sL, cx, sx = math.cos(LAM), math.sin(LAM), math.cos(XI_), math.sin(XI_)
     B[0, 0], B[0, 1], B[0, 2] = -cL * cx, sL, -cL * sx
     B[1, 0], B[1, 1], B[1, 2] = -cL * cx, -sL, -cL * sx
     B[2, 0], B[2, 1], B[2, 2] = -cL * cx, -sL, cL * sx
-    B[3, 0], B[3, 1], B[3, 2] = -cx, 0.0, -sx
-    return B
+    B[3, 0], B[3, 1], B[3, 2] = altimeter_beam(XI_)

@@ -123,6 +123,12 @@ def rows(x, y, z):
 
 
 @kernel
+def matrix_rows(M):
+    """The rows of the 3x3 array M as a tuple of 3-tuples (what :func:`rows` makes an array of)."""
+    return ((M[0, 0], M[0, 1], M[0, 2]), (M[1, 0], M[1, 1], M[1, 2]), (M[2, 0], M[2, 1], M[2, 2]))
+
+
+@kernel
 def limit(x, L):
     """LIMIT(x, L) = sign(x) * min(|x|, L) (R-695 helper)."""
     if x > L:
@@ -177,6 +183,22 @@ def copy_rows(A, B):
     for i in range(B.shape[0]):
         for j in range(B.shape[1]):
             A[i, j] = B[i, j]
+
+
+@kernel(forceinline=True)
+def put_rows(A, RW):
+    """A[0:3, 0:3] = the matrix of rows RW (three 3-tuples, as :func:`matrix_rows` gives), element by element."""
+    put_row(A, 0, RW[0])
+    put_row(A, 1, RW[1])
+    put_row(A, 2, RW[2])
+
+
+@kernel(forceinline=True)
+def put_identity(A):
+    """A[0:3, 0:3] = the 3x3 identity, element by element."""
+    for i in range(3):
+        for j in range(3):
+            A[i, j] = 1.0 if i == j else 0.0
 
 
 @kernel(forceinline=True)

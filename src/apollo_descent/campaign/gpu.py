@@ -103,8 +103,9 @@ else:
 
 
 def campaign_kernel(K, PARR, RARR, TGB, TGA, IGN, ABSC, SLOPE, TLAND, S, R0, V0, DR0, DV0, IMU, DROP, REDES, RODC,
-                    TAKEOVER, LRCMD, XS, HS, NH, HIST, EV, AL, INFO, GL, COUNTS, IO, ST):
-    """Thread r flies run r of the stack (the arguments of :func:`kernel_args`) through ``fly_kernel``."""
+                    TAKEOVER, LRCMD, XS, HS, NH, HIST, EV, AL, INFO, GL, COUNTS, IO, ST, WK):
+    """Thread r flies run r of the stack (the arguments of :func:`kernel_args`) through the loop's
+    ``fly_descent`` (``fly_kernel`` without its allocation of the flight's own arrays: here rows of WK)."""
     r = cuda.grid(1)
     if r >= PARR.shape[0]:
         return
@@ -120,7 +121,11 @@ def campaign_kernel(K, PARR, RARR, TGB, TGA, IGN, ABSC, SLOPE, TLAND, S, R0, V0,
                     host(IO[5])[r], host(IO[6])[r], host(IO[7])[r], host(IO[8])[r], host(IO[9])[r])
     st = LGCState(host(ST[0])[r], host(ST[1])[r], host(ST[2])[r], host(ST[3])[r], host(ST[4])[r],
                   host(ST[5])[r], host(ST[6])[r])
-    nh, nev, nal, ngl = L.fly_kernel(K, P, RDR, PAD, FL, CREW, TERR, REC, io, st)
+    TR = L.Truth(host(WK[0])[r], host(WK[1])[r], host(WK[2])[r], host(WK[3])[r], host(WK[4])[r], host(WK[5])[r],
+                 host(WK[6])[r], host(WK[7])[r], host(WK[8])[r], host(WK[9])[r], host(WK[10])[r], host(WK[11])[r],
+                 host(WK[12])[r], host(WK[13])[r], host(WK[14])[r])
+    wk = L.Work(TR, host(WK[15])[r], host(WK[16])[r], host(WK[17])[r], host(WK[18])[r], host(WK[19])[r])
+    nh, nev, nal, ngl = L.fly_descent(K, P, RDR, PAD, FL, CREW, TERR, REC, io, st, wk)
     C = host(COUNTS)
     C[r, 0] = nh
     C[r, 1] = nev
@@ -128,7 +133,8 @@ def campaign_kernel(K, PARR, RARR, TGB, TGA, IGN, ABSC, SLOPE, TLAND, S, R0, V0,
     C[r, 3] = ngl
 
 
-assert N_IO == 10 and N_ST == 7, "campaign_kernel spells out ComputerIO's and LGCState's fields"
+N_WK = len(L.Truth._fields) + len(L.Work._fields) - 1
+assert N_IO == 10 and N_ST == 7 and N_WK == 20, "campaign_kernel spells out ComputerIO's, LGCState's and Work's fields"
 _KERNEL = {}
 
 
@@ -148,13 +154,22 @@ def fresh_memory(n: int) -> tuple:
     return stacked(new_io()), stacked(new_state())
 
 
+def fresh_work(n: int, crew) -> tuple:
+    """The flight's own arrays for n runs of the crew script ``crew`` (sim.loop.Crew): a tuple of arrays
+    with a run axis, every row an array of :func:`sim.loop.new_work` (the Truth's fields, then the
+    other fields of Work)."""
+    wk = L.new_work(L.Crew(*crew))
+    return tuple(np.ascontiguousarray(np.broadcast_to(a, (n, *a.shape))) for a in (*wk.TR, *wk[1:]))
+
+
 def kernel_args(stack: Stack) -> tuple:
     """The kernel's arguments for a stack (host arrays), outputs NaN as :meth:`Stack.fly` makes them."""
     HIST, EV, AL, INFO, GL, COUNTS = stack.outputs()
     TLAND, S, R0, V0, DR0, DV0, IMU, DROP = stack.START
     IO, ST = fresh_memory(stack.n)
+    WK = fresh_work(stack.n, stack.CREW)
     return (stack.K, stack.PARR, stack.RARR, stack.TGB, stack.TGA, stack.IGN, stack.ABSC, stack.SLOPE, TLAND, S, R0,
-            V0, DR0, DV0, IMU, DROP, *stack.CREW, *stack.TERR, stack.NH, HIST, EV, AL, INFO, GL, COUNTS, IO, ST)
+            V0, DR0, DV0, IMU, DROP, *stack.CREW, *stack.TERR, stack.NH, HIST, EV, AL, INFO, GL, COUNTS, IO, ST, WK)
 
 
 def fly_stack(stack: Stack):
@@ -163,10 +178,9 @@ def fly_stack(stack: Stack):
     require_gpu()
     args = kernel_args(stack)
     HIST, EV, AL, INFO, GL, COUNTS = args[23:29]
-    io, st = args[29], args[30]
     dev = [cuda.to_device(a) if isinstance(a, np.ndarray) else a for a in args[:29]]
-    dev.append(tuple(cuda.to_device(a) for a in io))
-    dev.append(tuple(cuda.to_device(a) for a in st))
+    for group in args[29:]:  # IO, ST, WK
+        dev.append(tuple(cuda.to_device(a) for a in group))
     blocks = (stack.n + THREADS_PER_BLOCK - 1) // THREADS_PER_BLOCK
     try:
         _kernel()[blocks, THREADS_PER_BLOCK](*dev)

@@ -82,12 +82,18 @@ def gimbal_angles(C):
     elements are used, so the non-unitised rows of CCBP (15.14-15.15) are fine. Near |Z| = 90 deg
     the outer and inner angles are arbitrary (the LGC returns multiples of 90 deg there).
     """
+    return gimbal_angles_rows((C[0, 0], C[0, 1], C[0, 2]), (C[1, 0], C[1, 1], C[1, 2]), (C[2, 0], C[2, 1], C[2, 2]))
+
+
+@kernel
+def gimbal_angles_rows(XB, YB, ZB):
+    """:func:`gimbal_angles` of the body matrix with rows XB, YB, ZB (tuples or arrays)."""
     # (15.16) X_CG = ARCTRIG(-CCBP_ZY, CCBP_YY), outer, full circle
-    X = math.atan2(-C[2, 1], C[1, 1])
+    X = math.atan2(-ZB[1], YB[1])
     # (15.17) Y_CG = ARCTRIG(-CCBP_XZ, CCBP_XX), inner, full circle
-    Y = math.atan2(-C[0, 2], C[0, 0])
+    Y = math.atan2(-XB[2], XB[0])
     # (15.18) Z_CG = ARCTRIG(CCBP_XY, sqrt(1 - CCBP_XY^2)), middle
-    SZ = C[0, 1]
+    SZ = XB[1]
     Z = math.atan2(SZ, math.sqrt(max(0.0, 1.0 - SZ * SZ)))
     return X, Y, Z
 
@@ -162,7 +168,15 @@ def window_fallback(UNWCP, UNFCP, CBP, FLAG, K):
 
 @kernel
 def commanded_body(UNFCP, UNWCP, UNFRB_Y, UNFRB_Z):
-    """Commanded-body frame CCBP, erected in two steps (Eqs 15.10-15.15).
+    """Commanded-body frame CCBP, erected in two steps (Eqs 15.10-15.15): a new 3x3 array
+    (:func:`commanded_body_rows`: its rows)."""
+    CX, CY, CZ = commanded_body_rows(UNFCP, UNWCP, UNFRB_Y, UNFRB_Z)
+    return rows(CX, CY, CZ)
+
+
+@kernel
+def commanded_body_rows(UNFCP, UNWCP, UNFRB_Y, UNFRB_Z):
+    """Commanded-body frame CCBP, erected in two steps (Eqs 15.10-15.15), as its rows (tuples).
 
     Rows XCB, YCB, ZCB in platform coordinates. Row X is unit; rows Y and Z are orthogonal to it and
     to each other but, as in the LGC, not unitised (their length is 1 - O(UNFRB_Z^2), >= 0.9916).
@@ -179,7 +193,7 @@ def commanded_body(UNFCP, UNWCP, UNFRB_Y, UNFRB_Z):
     CCBP_Y = cross(Z1, CCBP_X)
     # (15.15) CCBP_Z = CCBP_X x CCBP_Y
     CCBP_Z = cross(CCBP_X, CCBP_Y)
-    return rows(CCBP_X, CCBP_Y, CCBP_Z)
+    return CCBP_X, CCBP_Y, CCBP_Z
 
 
 @kernel
@@ -226,9 +240,9 @@ def att(UNFCP, UNWCP, FLAG, CBP, thetaRB, UNFRB_Y, UNFRB_Z, AFP, alpha, K):
     # (15.7)-(15.9) window-command fallback
     UNWCP, flag = window_fallback(UNWCP, UNFCP, CBP, flag, K)
     # (15.10)-(15.15) commanded body frame
-    CCBP = commanded_body(UNFCP, UNWCP, UNFRB_Y, UNFRB_Z)
+    CCBP_X, CCBP_Y, CCBP_Z = commanded_body_rows(UNFCP, UNWCP, UNFRB_Y, UNFRB_Z)
     # (15.16)-(15.18) commanded gimbal angles
-    X_CG, Y_CG, Z_CG = gimbal_angles(CCBP)
+    X_CG, Y_CG, Z_CG = gimbal_angles_rows(CCBP_X, CCBP_Y, CCBP_Z)
     # (15.19) Z_CG,unlim = Z_CG, kept for the alarm test
     Z_CG_unlim = Z_CG
     # (15.20) Z_CG = LIMIT(Z_CG, 70 deg); X_CG, Y_CG unchanged; alarm 00401 if limited

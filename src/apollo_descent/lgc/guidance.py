@@ -25,7 +25,7 @@ import math
 import numpy as np
 
 from ..jit import kernel
-from ..vec import axpy, cross, dot, mtxv, mxv, norm, rows, scale, sub, unit
+from ..vec import axpy, cross, dot, matrix_rows, mtxv, mxv, norm, rows, scale, sub, unit
 
 P63 = 63
 P64 = 64
@@ -441,7 +441,14 @@ def window_command(phase, RP, LP, CGP, CBP, K):
 
 @kernel
 def erect_guidance_frame(LP, RP, VP, WMOONP, KGAIN, T):
-    """(6.22-6.24) Guidance frame for the next pass.
+    """(6.22-6.24) Guidance frame for the next pass, a new 3x3 array CGP (rows XG, YG, ZG)."""
+    XG, YG, ZG = erect_guidance_frame_rows(LP, RP, VP, WMOONP, KGAIN, T)
+    return rows(XG, YG, ZG)
+
+
+@kernel
+def erect_guidance_frame_rows(LP, RP, VP, WMOONP, KGAIN, T):
+    """(6.22-6.24) Guidance frame for the next pass: its rows XG, YG, ZG (tuples).
 
     K = 1 (P63) orients it so that the crossrange jerk at the target point is zero; K = 0 (P64)
     puts ZG in the vertical plane containing the line of sight.
@@ -454,7 +461,7 @@ def erect_guidance_frame(LP, RP, VP, WMOONP, KGAIN, T):
     YG = unit(cross(XG, D))
     # (6.24)
     ZG = cross(XG, YG)
-    return rows(XG, YG, ZG)
+    return XG, YG, ZG
 
 
 @kernel
@@ -482,10 +489,11 @@ def guidance_pass(t, RP, VP, GP, CBP, MASS, dAZ, dEL, phase, TG, LP, tOLD, T, CG
     not permitted), ``phase`` (63/64), targets ``TG`` of the phase ((5, 3) or (4, 3)). The
     constants select, per phase, the guidance equation (GUIDMODE: Eq 11 or the implicit Eq 3 with
     K_R, K_V) and the criterion for T (TCRIT: Eq 12 or zero downrange position error). Carried
-    memory: LP, tOLD, T, CGP (returned updated). Outputs AFCP (thrust-acceleration command, its
-    magnitude goes to THROT), UNFCP, UNWCP, and for display RG, VG, theta_LPD. ``alarm`` is 1406 when the T iteration
-    failed: the LGC then skips steering for the cycle (AFCP, UNFCP, UNWCP are returned as NaN and
-    the caller keeps its previous commands), T stays at its starting estimate.
+    memory: LP, tOLD, T, CGP (returned updated, CGP as its three rows: tuples). Outputs AFCP
+    (thrust-acceleration command, its magnitude goes to THROT), UNFCP, UNWCP, and for display RG, VG,
+    theta_LPD. ``alarm`` is 1406 when the T iteration failed: the LGC then skips steering for the
+    cycle (AFCP, UNFCP, UNWCP are returned as NaN and the caller keeps its previous commands), T
+    stays at its starting estimate.
     """
     alarm = ALARM_NONE
     dt = t - tOLD
@@ -514,7 +522,7 @@ def guidance_pass(t, RP, VP, GP, CBP, MASS, dAZ, dEL, phase, TG, LP, tOLD, T, CG
     if not ok:
         alarm = ALARM_1406
         nan3 = (np.nan, np.nan, np.nan)
-        return nan3, nan3, nan3, LP, tOLD, T, CGP, RG, VG, thetaLPD, alarm
+        return nan3, nan3, nan3, LP, tOLD, T, matrix_rows(CGP), RG, VG, thetaLPD, alarm
     T = Tn
     # (6.14) predicted time, lead for transport lag; the clamp is the LGC's overflow guard
     TP = T + K.LEADTIME
@@ -532,5 +540,7 @@ def guidance_pass(t, RP, VP, GP, CBP, MASS, dAZ, dEL, phase, TG, LP, tOLD, T, CG
     UNWCP = window_command(phase, RP, LP, CGP, CBP, K)
     # (6.22)-(6.24) guidance-frame erection for the next pass, inside the TCGF/TCGI window
     if abs(T) > TCGF and abs(T) < TCGI:
-        CGP = erect_guidance_frame(LP, RP, VP, WMOONP, KGAIN, T)
-    return AFCP, UNFCP, UNWCP, LP, tOLD, T, CGP, RG, VG, thetaLPD, alarm
+        CGPn = erect_guidance_frame_rows(LP, RP, VP, WMOONP, KGAIN, T)
+    else:
+        CGPn = matrix_rows(CGP)
+    return AFCP, UNFCP, UNWCP, LP, tOLD, T, CGPn, RG, VG, thetaLPD, alarm

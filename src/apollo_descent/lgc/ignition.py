@@ -14,7 +14,7 @@ import math
 import numpy as np
 
 from ..jit import kernel
-from ..vec import axpy, dot, norm, scale
+from ..vec import arr, axpy, dot, norm, put_identity, put_rows, scale
 from .guidance import P63, guidance_pass
 
 ALARM_1412 = 1412  # ignition algorithm did not converge within IGN_MAXITER outer iterations
@@ -40,28 +40,39 @@ def _rk4_step(R, V, h, MU):
     R4 = axpy(h, V3, R)
     V4 = axpy(h, a3, V)
     a4 = gravity(R4, MU)
-    Rn = np.empty(3)
-    Vn = np.empty(3)
-    for i in range(3):
-        Rn[i] = R[i] + h / 6.0 * (V[i] + 2.0 * V2[i] + 2.0 * V3[i] + V4[i])
-        Vn[i] = V[i] + h / 6.0 * (a1[i] + 2.0 * a2[i] + 2.0 * a3[i] + a4[i])
-    return Rn, Vn
+    c = h / 6.0
+    return ((R[0] + c * (V[0] + 2.0 * V2[0] + 2.0 * V3[0] + V4[0]),
+             R[1] + c * (V[1] + 2.0 * V2[1] + 2.0 * V3[1] + V4[1]),
+             R[2] + c * (V[2] + 2.0 * V2[2] + 2.0 * V3[2] + V4[2])),
+            (V[0] + c * (a1[0] + 2.0 * a2[0] + 2.0 * a3[0] + a4[0]),
+             V[1] + c * (a1[1] + 2.0 * a2[1] + 2.0 * a3[1] + a4[1]),
+             V[2] + c * (a1[2] + 2.0 * a2[2] + 2.0 * a3[2] + a4[2])))
 
 
 @kernel
 def precision_integrate(R, V, dt, MU, hmax):
-    """Coasting-flight numerical integration over dt (either sign), RK4 with steps <= hmax.
+    """Coasting-flight numerical integration over dt (either sign), RK4 with steps <= hmax: new
+    arrays (:func:`precision_integrate_rv`, the flight's form, gives tuples)."""
+    Rn, Vn = precision_integrate_rv(R, V, dt, MU, hmax)
+    return arr(Rn), arr(Vn)
+
+
+@kernel
+def precision_integrate_rv(R, V, dt, MU, hmax):
+    """:func:`precision_integrate` with the state as tuples.
 
     RECONSTRUCTED: the LGC's precision integration (Encke, with perturbations) reduces to this
     for the point-mass Moon the flight program models.
     """
+    Rk = (R[0], R[1], R[2])
+    Vk = (V[0], V[1], V[2])
     if dt == 0.0:
-        return R.copy(), V.copy()
+        return Rk, Vk
     n = int(math.ceil(abs(dt) / hmax))
     h = dt / n
     for _ in range(n):
-        R, V = _rk4_step(R, V, h, MU)
-    return R, V
+        Rk, Vk = _rk4_step(Rk, Vk, h, MU)
+    return Rk, Vk
 
 
 @kernel
@@ -77,7 +88,15 @@ def _stumpff(z):
 
 @kernel
 def kepler(R, V, dt, MU):
-    """Conic (Kepler) extrapolation over dt by universal variables. Returns (R, V, converged)."""
+    """Conic (Kepler) extrapolation over dt by universal variables. Returns (R, V, converged), R and V
+    new arrays (:func:`kepler_rv`, the flight's form, gives tuples)."""
+    Rn, Vn, ok = kepler_rv(R, V, dt, MU)
+    return arr(Rn), arr(Vn), ok
+
+
+@kernel
+def kepler_rv(R, V, dt, MU):
+    """:func:`kepler` with the new state as tuples: (R, V, converged)."""
     r0 = norm(R)
     v0 = norm(V)
     vr0 = dot(R, V) / r0
@@ -101,16 +120,11 @@ def kepler(R, V, dt, MU):
     C, S = _stumpff(z)
     f = 1.0 - chi * chi / r0 * C
     g = dt - chi * chi * chi / sqmu * S
-    Rn = np.empty(3)
-    for i in range(3):
-        Rn[i] = f * R[i] + g * V[i]
+    Rn = (f * R[0] + g * V[0], f * R[1] + g * V[1], f * R[2] + g * V[2])
     r = norm(Rn)
     fdot = sqmu / (r * r0) * (alpha * chi * chi * chi * S - chi)
     gdot = 1.0 - chi * chi / r * C
-    Vn = np.empty(3)
-    for i in range(3):
-        Vn[i] = fdot * R[i] + gdot * V[i]
-    return Rn, Vn, ok
+    return Rn, (fdot * R[0] + gdot * V[0], fdot * R[1] + gdot * V[1], fdot * R[2] + gdot * V[2]), ok
 
 
 @kernel
@@ -121,8 +135,22 @@ def ignition_algorithm(tSV, RSV, VSV, TLAND, LP_TLAND, TG, RBRIG_X, RBRIG_Z, VBR
     Returns (GUIDTIME, UNFCP, LP, tOLD, T, CGP, RP, VP, RG, VG, iterations, alarm) where LP, tOLD,
     T, CGP are the guidance memory handed to the first P63 pass, RP/VP the extrapolated state at
     GUIDTIME (VP not trim-corrected) and RG/VG those of the last inner pass (trim-corrected VP).
-    ``alarm`` is 0, 1412 (no convergence) or 1406 (T iteration failed).
-    """
+    ``alarm`` is 0, 1412 (no convergence) or 1406 (T iteration failed). CGP, RP and VP are new arrays
+    (:func:`ignition_algorithm_into`, the flight's form, writes CGP into the computer's memory)."""
+    CGP = np.empty((3, 3))
+    CBP = np.empty((3, 3))
+    put_identity(CBP)
+    GUIDTIME, UNFCP, LP, tOLD, T, RP, VP, RG, VG, n_iter, alarm = ignition_algorithm_into(
+        CGP, CBP, tSV, RSV, VSV, TLAND, LP_TLAND, TG, RBRIG_X, RBRIG_Z, VBRIG, K_X, K_Y, K_V, MASS, WMOONP, MU, K)
+    return GUIDTIME, UNFCP, LP, tOLD, T, CGP, arr(RP), arr(VP), RG, VG, n_iter, alarm
+
+
+@kernel
+def ignition_algorithm_into(CGP, CBP, tSV, RSV, VSV, TLAND, LP_TLAND, TG, RBRIG_X, RBRIG_Z, VBRIG,
+                            K_X, K_Y, K_V, MASS, WMOONP, MU, K):
+    """:func:`ignition_algorithm` with the guidance frame CGP (3x3, written) in the caller's memory and
+    CBP (3x3) the identity attitude its guidance passes take. Returns (GUIDTIME, UNFCP, LP, tOLD, T, RP,
+    VP, RG, VG, iterations, alarm), RP and VP as tuples."""
     # (11.1) first estimate of the first guidance pass
     GUIDTIME = TLAND - K.GUIDDURN
     # (11.2) landing site at TLAND; tOLD
@@ -131,13 +159,13 @@ def ignition_algorithm(tSV, RSV, VSV, TLAND, LP_TLAND, TG, RBRIG_X, RBRIG_Z, VBR
     # (11.3)
     T = 0.0
     # (11.4)
-    CGP = np.eye(3)
+    put_identity(CGP)
     # (11.5) no trim-velocity correction on the very first pass
     UNFCP = (0.0, 0.0, 0.0)
     RG = (0.0, 0.0, 0.0)
     VG = (0.0, 0.0, 0.0)
     # (11.6) first extrapolation: precision integration
-    RP, VP = precision_integrate(RSV, VSV, GUIDTIME - tSV, MU, 10.0)
+    RP, VP = precision_integrate_rv(RSV, VSV, GUIDTIME - tSV, MU, 10.0)
     alarm = 0
     n_iter = 0
     converged = False
@@ -146,7 +174,7 @@ def ignition_algorithm(tSV, RSV, VSV, TLAND, LP_TLAND, TG, RBRIG_X, RBRIG_Z, VBR
         n_iter += 1
         if n_iter > 1:
             # (11.6) later extrapolations: Kepler conic from the last extrapolated state
-            RP, VP, _ = kepler(RP, VP, GUIDTIME - tprev, MU)
+            RP, VP, _ = kepler_rv(RP, VP, GUIDTIME - tprev, MU)
         tprev = GUIDTIME
         # (11.7)
         GP = gravity(RP, MU)
@@ -156,11 +184,12 @@ def ignition_algorithm(tSV, RSV, VSV, TLAND, LP_TLAND, TG, RBRIG_X, RBRIG_Z, VBR
             VPc = axpy(K.ZOOMTIME * K.AFTRIM, UNFCP, VP)
             # (11.10) Figure 6 at t = GUIDTIME with the braking targets, K of P63; the site and T
             # updates (6.1, 6.10) act only on the first inner pass since t = tOLD afterwards
-            AFCP, UNF, UNW, LP, tOLD, T, CGP, RG, VG, theta, al = guidance_pass(
-                GUIDTIME, RP, VPc, GP, np.eye(3), MASS, 0.0, 0.0, P63, TG, LP, tOLD, T, CGP, WMOONP, K)
+            AFCP, UNF, UNW, LP, tOLD, T, CGPn, RG, VG, theta, al = guidance_pass(
+                GUIDTIME, RP, VPc, GP, CBP, MASS, 0.0, 0.0, P63, TG, LP, tOLD, T, CGP, WMOONP, K)
+            put_rows(CGP, CGPn)
             if al != 0:
                 alarm = ALARM_1406
-                return GUIDTIME, UNFCP, LP, tOLD, T, CGP, RP, VP, RG, VG, n_iter, alarm
+                return GUIDTIME, UNFCP, LP, tOLD, T, RP, VP, RG, VG, n_iter, alarm
             UNFCP = UNF
         # (11.11) one Newton step on the desired downrange position at GUIDTIME
         num = ((RBRIG_Z - RG[2]) + K_X * (RG[0] - RBRIG_X) + K_Y * RG[1] * RG[1]
@@ -175,8 +204,8 @@ def ignition_algorithm(tSV, RSV, VSV, TLAND, LP_TLAND, TG, RBRIG_X, RBRIG_Z, VBR
         alarm = ALARM_1412
     else:
         # bring the state and guidance memory to the final GUIDTIME (the last step was < 0.08 s)
-        RP, VP, _ = kepler(RP, VP, GUIDTIME - tprev, MU)
-    return GUIDTIME, UNFCP, LP, tOLD, T, CGP, RP, VP, RG, VG, n_iter, alarm
+        RP, VP, _ = kepler_rv(RP, VP, GUIDTIME - tprev, MU)
+    return GUIDTIME, UNFCP, LP, tOLD, T, RP, VP, RG, VG, n_iter, alarm
 
 
 @kernel

@@ -14,8 +14,8 @@ import math
 import numpy as np
 
 from ..jit import kernel
-from ..lr_geometry import antenna_to_body, beams_antenna
-from ..vec import axpy, copy_rows, cross, dot, mtxv, norm, put_row, sub, unit
+from ..lr_geometry import altimeter_beam, antenna_to_body_rows
+from ..vec import axpy, cross, dot, mtxv, norm, put_row, sub, unit
 from .ignition import gravity
 from .interface import (
     DL_DH,
@@ -119,7 +119,16 @@ LR_N = 24
 @kernel
 def lr_init(permit, K):
     """LR memory at P63 (SETPOS1: both STILBAD counters at 2, VSELECT at X)."""
-    LRS = np.zeros(LR_N)
+    LRS = np.empty(LR_N)
+    lr_init_into(LRS, permit, K)
+    return LRS
+
+
+@kernel
+def lr_init_into(LRS, permit, K):
+    """:func:`lr_init` written into the computer's LR memory ``LRS`` (its first LR_N slots)."""
+    for i in range(LR_N):
+        LRS[i] = 0.0
     LRS[LR_PERMIT] = 1.0 if permit else 0.0
     LRS[LR_STIL_H] = K.STILBAD
     LRS[LR_STIL_V] = K.STILBAD
@@ -127,25 +136,31 @@ def lr_init(permit, K):
     LRS[LR_DH] = np.nan
     LRS[LR_DV] = np.nan
     LRS[LR_HMEAS] = np.nan
-    return LRS
 
 
 @kernel
 def lr_beams_nb(position2, K):
     """Onboard beam vectors in NB axes from the pad-loaded antenna angles ([L099 SETPOS]):
     rows HBEAM, VX, VY, VZ (the altimeter beam and the antenna axes)."""
+    B = np.empty((4, 3))
+    lr_beams_nb_into(B, position2, K)
+    return B
+
+
+@kernel
+def lr_beams_nb_into(LRB, position2, K):
+    """:func:`lr_beams_nb` written into the computer's (4, 3) beam memory ``LRB``."""
     if position2:
-        M = antenna_to_body(K.LRALPHA2, K.LRBETA2)
+        M = antenna_to_body_rows(K.LRALPHA2, K.LRBETA2)
     else:
-        M = antenna_to_body(K.LRALPHA, K.LRBETA1)
-    b4 = beams_antenna(0.0, XI)[3]  # the altimeter beam (its row does not depend on LAMBDA)
-    OUT = np.empty((4, 3))
+        M = antenna_to_body_rows(K.LRALPHA, K.LRBETA1)
+    b4 = altimeter_beam(XI)
     for i in range(3):
-        OUT[0, i] = M[i, 0] * b4[0] + M[i, 1] * b4[1] + M[i, 2] * b4[2]
-        OUT[1, i] = M[i, 0]
-        OUT[2, i] = M[i, 1]
-        OUT[3, i] = M[i, 2]
-    return OUT
+        Mi = M[i]
+        LRB[0, i] = Mi[0] * b4[0] + Mi[1] * b4[1] + Mi[2] * b4[2]
+        LRB[1, i] = Mi[0]
+        LRB[2, i] = Mi[1]
+        LRB[3, i] = Mi[2]
 
 
 @kernel
@@ -426,7 +441,7 @@ def r12(S, V, M, LRS, LRB, LRR, LRRV, IN, OUT, DL, EVQ, ALQ, K, ABSC, SLOPE, t):
         OUT[OUT_ANT_POS2] = 1.0  # command the antenna to position 2 (its discrete is still off)
     if LRS[LR_NOREAD] > 0.5:
         if IN[IN_LR_POS2] > 0.5:
-            copy_rows(LRB, lr_beams_nb(True, K))
+            lr_beams_nb_into(LRB, True, K)
             LRS[LR_NOREAD] = 0.0
             LRS[LR_POS2] = 1.0
             post_event(OUT, EVQ, E_ANT_POS2, 0.0, np.nan)

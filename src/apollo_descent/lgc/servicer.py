@@ -26,10 +26,10 @@ import math
 import numpy as np
 
 from ..jit import kernel
-from ..vec import copy_items, copy_rows, cross, dot, norm, put_matrix, put_row, scale, sub, unit
+from ..vec import cross, dot, norm, put_identity, put_matrix, put_row, put_rows, scale, sub, unit
 from .attitude import att, dap_increments
 from .guidance import P63, P64, guidance_pass, guidance_state, landing_site_update, thrust_acceleration_command
-from .ignition import gravity, ignition_algorithm, kepler
+from .ignition import gravity, ignition_algorithm_into, kepler_rv
 from .interface import (
     DL_FIRST_PASS_DTH,
     DL_GTC,
@@ -171,8 +171,8 @@ from .navigation import (
     LR_NUSED_V,
     LR_PERMIT,
     average_g,
-    lr_beams_nb,
-    lr_init,
+    lr_beams_nb_into,
+    lr_init_into,
     lr_read_reset,
     lr_read_setup,
     mass_update,
@@ -204,12 +204,15 @@ def lgc_start(st, io, K, Rn, Vn, TLAND, LP0, TGB, IGN, mest0, h, MU, OMEGA, opts
     V[V_WM, 1] = OMEGA
     V[V_WM, 2] = 0.0
     S[S_MU] = MU
-    (GUIDTIME, UNFCP, LP_ign, tOLD, TT, CGP, RPg, VPg, RGg, VGg, n_ign, ign_alarm) = ignition_algorithm(
-        0.0, Rn, Vn, TLAND, LP0, TGB, IGN[0], IGN[1], IGN[2], IGN[3], IGN[4], IGN[5], mest0, V[V_WM], MU, K)
+    # no CDU reading yet: the ignition algorithm's guidance passes take the identity attitude (its memory
+    # is filled at the SERVICER start, lgc_coast); the guidance frame is found in its own memory M_CGP
+    put_identity(M[M_CBP_PIP])
+    (GUIDTIME, UNFCP, LP_ign, tOLD, TT, RPg, VPg, RGg, VGg, n_ign, ign_alarm) = ignition_algorithm_into(
+        M[M_CGP], M[M_CBP_PIP], 0.0, Rn, Vn, TLAND, LP0, TGB, IGN[0], IGN[1], IGN[2], IGN[3], IGN[4], IGN[5], mest0,
+        V[V_WM], MU, K)
     for i in range(3):
         V[V_LP, i] = LP_ign[i]
         io.DLV[DV_UNFCP_IGN, i] = UNFCP[i]
-    put_matrix(M[M_CGP], CGP)
     S[S_TOLD] = tOLD
     S[S_TT] = TT
     DL[DL_IGN_ITERS] = n_ign
@@ -233,8 +236,8 @@ def lgc_start(st, io, K, Rn, Vn, TLAND, LP0, TGB, IGN, mest0, h, MU, OMEGA, opts
     S[S_DELAY] = opts[3]
     S[S_ROD_DELAY] = opts[4]
     S[S_DAP_ALPHA] = opts[5]
-    copy_items(st.LRS, lr_init(opts[1] > 0.5, K))
-    copy_rows(st.LRB, lr_beams_nb(False, K))
+    lr_init_into(st.LRS, opts[1] > 0.5, K)
+    lr_beams_nb_into(st.LRB, False, K)
     # the schedule in clock ticks
     S[S_T_START] = t_start
     S[S_N_DAP] = int(round(0.1 / h))
@@ -280,7 +283,7 @@ def lgc_coast(st, io, Rn, Vn, t_start, thB):
     """Coast the onboard state from P63 keying to the SERVICER start (conic) and read the CDUs
     there: the DAP reference takes the gimbal angles ``thB``, the attitude memory io.CBP."""
     MU = st.S[S_MU]
-    Rc, Vc, _ = kepler(Rn, Vn, t_start, MU)
+    Rc, Vc, _ = kepler_rv(Rn, Vn, t_start, MU)
     V = st.V
     put_row(V, V_RN, Rc)
     put_row(V, V_VN, Vc)
@@ -455,9 +458,7 @@ def guide_p63_p64(S, V, M, IN, OUT, DL, DLV, EVQ, ALQ, K, TGB, TGA, t):
         t, V[V_RN], V[V_VN], V[V_GPN], M[M_CBP_PIP], DL[DL_MEST], dAZ, dEL, phase, TG, V[V_LP], S[S_TOLD],
         S[S_TT], M[M_CGP], WM, K)
     put_row(V, V_LP, LPn)
-    for i in range(3):
-        for j in range(3):
-            M[M_CGP, i, j] = CGPn[i, j]
+    put_rows(M[M_CGP], CGPn)
     S[S_TOLD] = tOLD
     S[S_TT] = TT
     DL[DL_LPD] = thetaLPD
@@ -577,7 +578,7 @@ def servicer_output(S, V, M, OUT, ALQ, K, t):
         S[S_OUT_THR] = 0.0
     if S[S_OUT_ATT] > 0.5:
         a = S[S_DAP_ALPHA]
-        alpha = np.array([a, a, a])
+        alpha = (a, a, a)
         dG, omega, lagang, thCG, a401, FLAGo, UNFRB_Y, UNFRB_Z = att(
             V[V_OUT_UNFCP], V[V_OUT_UNWCP], int(S[S_OUT_FLAG]), M[M_CBP_PIP], V[V_THRB], S[S_UNFRB_Y],
             S[S_UNFRB_Z], V[V_AFP], alpha, K)
@@ -596,9 +597,8 @@ def rod_step(S, V, PIPA, CBP, DL, K, k, t):
     S[S_K_ROD] = k + S[S_N_ROD]
     # sample-instant velocity: last SERVICER state + PIPA since then + gravity
     dts = t - S[S_T_PIP_LAST]
-    VS = np.empty(3)
-    for i in range(3):
-        VS[i] = V[V_VN, i] + PIPA[PIPA_ACC, i] + V[V_GPN, i] * dts
+    VS = (V[V_VN, 0] + PIPA[PIPA_ACC, 0] + V[V_GPN, 0] * dts, V[V_VN, 1] + PIPA[PIPA_ACC, 1] + V[V_GPN, 1] * dts,
+          V[V_VN, 2] + PIPA[PIPA_ACC, 2] + V[V_GPN, 2] * dts)
     up = unit(V[V_RN])
     dtr = t - S[S_T_ROD_PREV]
     if dtr <= 0.0:

@@ -36,10 +36,10 @@ import numpy as np
 
 from ..crew.pilot import manual_horizontal
 from ..crew.script import triggered
-from ..jit import borrowed, by_reference, held, kernel
+from ..jit import borrowed, by_reference, kernel
 from ..lgc.attitude import gimbal_angles, gimbal_matrix_into
 from ..lgc.guidance import reference_trajectory, target_jerk_snap
-from ..lgc.ignition import kepler
+from ..lgc.ignition import kepler_rv
 from ..lgc.interface import (
     DL_DH,
     DL_FIRST_PASS_DTH,
@@ -136,10 +136,25 @@ from ..lgc.servicer import (
     servicer_sequence,
     switch_attitude_hold,
 )
-from ..lr_geometry import antenna_to_body, beams_antenna
+from ..lr_geometry import antenna_to_body_into, beams_antenna_into
 from ..units import F_RATED
-from ..vec import arr, axpy, cross, dot, mtxv, mxm, mxm_into, norm, put, put_matrix, rotate_about, scale, sub, unit
-from ..world.attitude import attitude_from_thrust, follow_reference, thrust_dir_body
+from ..vec import (
+    add,
+    axpy,
+    cross,
+    dot,
+    mtxv,
+    mxm_into,
+    norm,
+    put,
+    put_matrix,
+    put_rows,
+    rotate_about,
+    scale,
+    sub,
+    unit,
+)
+from ..world.attitude import attitude_from_thrust_rows, follow_reference, thrust_dir_body
 from ..world.dynamics import (
     EVT_LOW_LEVEL,
     EVT_PROP_OUT,
@@ -153,7 +168,7 @@ from ..world.dynamics import (
     W_R_NOW,
     W_ULLAGE_ON,
     gravity_factor,
-    small_rotation,
+    small_rotation_into,
     truth_substep,
 )
 from ..world.imu import pipa_read
@@ -171,9 +186,10 @@ from ..world.radar import (
     antenna_drive,
     antenna_init,
     antenna_usable,
-    sample_altimeter,
-    sample_velocity,
+    sample_altimeter_rng,
+    sample_velocity_rng,
 )
+from ..world.rng import N_RNG, rng_seed
 from .outputs import (
     EV_ABORT,
     EV_ANT_POS2,
@@ -418,6 +434,21 @@ class Truth(NamedTuple):
     FLAGS: np.ndarray
 
 
+class Work(NamedTuple):
+    """A flight's own arrays besides the computer's, filled by the flight itself before its loop
+    (:func:`new_work` makes them on the CPU; on a GPU they are rows of arrays with a run axis,
+    campaign/gpu.py): the world TR (Truth), the scheduler's scalars SIM (N_*), the crew script's
+    flags DONE (4, n) and triggers CT (4, n, 2) (:func:`crew_triggers`), the radar beams in antenna
+    axes B_ANT (4, 3) and the truth's noise generator RNG (world/rng.py, N_RNG)."""
+
+    TR: Truth
+    SIM: np.ndarray
+    DONE: np.ndarray
+    CT: np.ndarray
+    B_ANT: np.ndarray
+    RNG: np.ndarray
+
+
 #: downlink slot -> info slot, copied when the flight ends
 _DL_INFO = (
     (DL_GUIDTIME, I_GUIDTIME), (DL_TIG, I_TIG), (DL_IGN_ITERS, I_IGN_ITERS), (DL_IGN_ALARM, I_IGN_ALARM),
@@ -467,13 +498,22 @@ def drain_alarms(OUT, ALQ, AL, nal, t_rel):
 
 
 @kernel
-def crew_triggers(REDES, RODC, TAKEOVER, LRCMD):
+def crew_columns(REDES, RODC, LRCMD):
+    """The columns n of the crew script's arrays DONE and CT (:func:`crew_triggers`)."""
+    return max(1, REDES.shape[0], RODC.shape[0], LRCMD.shape[0])
+
+
+@kernel
+def crew_triggers(REDES, RODC, TAKEOVER, LRCMD, DONE, CT):
     """The crew script's DONE flags (4, n) and its triggers in one array CT (4, n, 2) of (kind,
-    value), rows (redesignations, ROD clicks, V57/V58, takeover); kind -1: no action."""
-    n = max(1, REDES.shape[0], RODC.shape[0], LRCMD.shape[0])
-    DONE = np.zeros((4, n), dtype=np.bool_)
+    value), rows (redesignations, ROD clicks, V57/V58, takeover), written (n: crew_columns); kind -1:
+    no action."""
+    for r in range(4):
+        for j in range(CT.shape[1]):
+            DONE[r, j] = False
+            CT[r, j, 0] = -1.0
+            CT[r, j, 1] = -1.0
     DONE[3, 0] = TAKEOVER[0] < 0.0
-    CT = np.full((4, n, 2), -1.0)
     for j in range(REDES.shape[0]):
         CT[0, j, 0], CT[0, j, 1] = REDES[j, 0], REDES[j, 1]
     for j in range(RODC.shape[0]):
@@ -481,7 +521,6 @@ def crew_triggers(REDES, RODC, TAKEOVER, LRCMD):
     for j in range(LRCMD.shape[0]):
         CT[2, j, 0], CT[2, j, 1] = LRCMD[j, 0], LRCMD[j, 1]
     CT[3, 0, 0], CT[3, 0, 1] = TAKEOVER[0], TAKEOVER[1]
-    return DONE, CT
 
 
 @kernel(forceinline=True)
@@ -523,7 +562,8 @@ def crew_step(REDES, RODC, TAKEOVER, LRCMD, DONE, LS, LRS, IN, OUT, EVQ, EV, nev
         if not DONE[2, j] and triggered(int(LRCMD[j, 0]), LRCMD[j, 1], t_ign, tp64, tterm, alt):
             DONE[2, j] = True
             key_lr_permit(LRS, LRCMD[j, 2])
-            nev = record_event(EV, nev, EV_V57 if LRCMD[j, 2] > 0.5 else EV_V58, t_ign, obs, mass, F, 0.0, FRATED)
+            code = EV_V57 if LRCMD[j, 2] > 0.5 else EV_V58
+            nev = record_event(EV, nev, code, t_ign, obs, mass, F, 0.0, FRATED, np.nan)
     if not DONE[3, 0] and triggered(int(TAKEOVER[0]), TAKEOVER[1], t_ign, tp64, tterm, alt):
         DONE[3, 0] = True
         switch_attitude_hold(LS)
@@ -532,19 +572,20 @@ def crew_step(REDES, RODC, TAKEOVER, LRCMD, DONE, LS, LRS, IN, OUT, EVQ, EV, nev
 
 @kernel(forceinline=True)
 def radar_altimeter(RDR, R, S, S_TLAND, CBPI, ANT, M_NB_A, FLAGS, B_ANT, IN, tk, NORB, geo, DROP, EV, nev, obs,
-                    mass, F, FRATED):
+                    mass, F, FRATED, RNG):
     """The altimeter read the computer makes before its PIPA read: the counts and discretes into
-    IN, with the data-good event. tk = (t, TIG); geo = (TLAND, OMEGA, R_SITE, XS, HS)."""
+    IN, with the data-good event. tk = (t, TIG); geo = (TLAND, OMEGA, R_SITE, XS, HS); RNG: the
+    truth's noise generator (world/rng.py)."""
     t, TIG = tk
     TLAND, OMEGA, R_SITE, XS, HS = geo
     usable = antenna_usable(ANT, RDR, t, t - TIG, DROP)
     put(S, site_now(S_TLAND, t, TLAND, OMEGA))
-    cnt, low, inwin, a_slant = sample_altimeter(R, CBPI, M_NB_A, B_ANT, S, NORB, XS, HS, R_SITE, usable, RDR)
+    cnt, low, inwin, a_slant = sample_altimeter_rng(R, CBPI, M_NB_A, B_ANT, S, NORB, XS, HS, R_SITE, usable, RDR, RNG)
     t_in, a_valid = acquired(inwin, ANT[ANT_T_ALT_IN], t, RDR.ACQ)
     ANT[ANT_T_ALT_IN] = t_in
     if a_valid and FLAGS[0] < 0.5:
         FLAGS[0] = 1.0
-        nev = record_event(EV, nev, EV_LR_ALT_GOOD, t - TIG, obs, mass, F, a_slant, FRATED)
+        nev = record_event(EV, nev, EV_LR_ALT_GOOD, t - TIG, obs, mass, F, a_slant, FRATED, np.nan)
     IN[IN_LR_ALT_COUNTS] = cnt
     IN[IN_LR_ALT_LOW] = 1.0 if low else 0.0
     IN[IN_LR_ALT_GOOD] = 1.0 if a_valid else 0.0
@@ -553,10 +594,10 @@ def radar_altimeter(RDR, R, S, S_TLAND, CBPI, ANT, M_NB_A, FLAGS, B_ANT, IN, tk,
 
 @kernel(forceinline=True)
 def radar_velocity(RDR, R, V, aI, CBPI, ANT, M_NB_A, FLAGS, B_ANT, LRR, LRRV, PIPA, CBP, rd, tk, alt, DROP, EV, nev,
-                   obs, mass, F, FRATED):
+                   obs, mass, F, FRATED, RNG):
     """A velocity read (rd = (its time after this tick, first read of the pass, mid read)): the truth carried
     to the read's own time (constant acceleration, attitude of the tick), the counts into the computer's read
-    routine, with the data-good event. tk = (t, TIG, OMEGA, MU)."""
+    routine, with the data-good event. tk = (t, TIG, OMEGA, MU); RNG: the truth's noise generator."""
     t, TIG, OMEGA, MU = tk
     dt, vel_first, vel_mid = rd
     usable = antenna_usable(ANT, RDR, t, t - TIG, DROP)
@@ -565,13 +606,13 @@ def radar_velocity(RDR, R, V, aI, CBPI, ANT, M_NB_A, FLAGS, B_ANT, LRR, LRRV, PI
     Vr = (V[0] + dt * (aI[0] + gk * R[0]), V[1] + dt * (aI[1] + gk * R[1]), V[2] + dt * (aI[2] + gk * R[2]))
     Rr = (R[0] + dt * V[0], R[1] + dt * V[1], R[2] + dt * V[2])
     vrel_t = sub(Vr, cross((0.0, OMEGA, 0.0), Rr))
-    cnts, inwin = sample_velocity(vrel_t, CBPI, M_NB_A, B_ANT, alt, usable, RDR)
+    cnts, inwin = sample_velocity_rng(vrel_t, CBPI, M_NB_A, B_ANT, alt, usable, RDR, RNG)
     t_in, good = acquired(inwin, ANT[ANT_T_VEL_IN], t, RDR.ACQ)
     ANT[ANT_T_VEL_IN] = t_in
     lr_read_velocity(LRR, LRRV, PIPA, CBP, cnts, good, vel_first, vel_mid, t)
     if good and FLAGS[1] < 0.5:
         FLAGS[1] = 1.0
-        nev = record_event(EV, nev, EV_LR_VEL_GOOD, t - TIG, obs, mass, F, 0.0, FRATED)
+        nev = record_event(EV, nev, EV_LR_VEL_GOOD, t - TIG, obs, mass, F, 0.0, FRATED, np.nan)
     return nev
 
 
@@ -581,14 +622,14 @@ N_SIM = 8
 
 
 @kernel
-def new_sim():
-    """The scheduler's scalars: navigation errors unknown, no P64, terminal phase, contact yet."""
-    SIM = np.full(N_SIM, np.nan)
+def init_sim(SIM):
+    """The scheduler's scalars at the start: navigation errors unknown, no P64, terminal phase, contact yet."""
+    for i in range(N_SIM):
+        SIM[i] = np.nan
     SIM[N_T_P64] = -1.0
     SIM[N_T_TERM0] = -1.0
     SIM[N_T_CONTACT] = -1.0
     SIM[N_K_OFF] = -1.0
-    return SIM
 
 
 @kernel
@@ -727,14 +768,14 @@ def surface_step(P, TR, REC, SIM, TERR, NORB, k, tk, nev, FRATED):
     obs2 = (alt2, vr2, vh2, rng2)
     if SIM[N_T_CONTACT] < 0.0 and alt2 <= P.PROBE:
         SIM[N_T_CONTACT] = t
-        nev = record_event(REC.EV, nev, EV_CONTACT, t + h - TIG, obs2, W[W_MASS], W[W_F], 0.0, FRATED)
+        nev = record_event(REC.EV, nev, EV_CONTACT, t + h - TIG, obs2, W[W_MASS], W[W_F], 0.0, FRATED, np.nan)
         SIM[N_K_OFF] = k + int(round(P.ENGINE_OFF_DELAY / h))
     if k == SIM[N_K_OFF]:
         W[W_ENGINE_ON] = 0.0
-        nev = record_event(REC.EV, nev, EV_ENGINE_OFF, t + h - TIG, obs2, W[W_MASS], W[W_F], 0.0, FRATED)
+        nev = record_event(REC.EV, nev, EV_ENGINE_OFF, t + h - TIG, obs2, W[W_MASS], W[W_F], 0.0, FRATED, np.nan)
     if alt2 <= 0.0:
         # touchdown (or impact): the state at the surface
-        nev = record_event(REC.EV, nev, EV_TOUCHDOWN, t + h - TIG, obs2, W[W_MASS], W[W_F], 0.0, FRATED)
+        nev = record_event(REC.EV, nev, EV_TOUCHDOWN, t + h - TIG, obs2, W[W_MASS], W[W_F], 0.0, FRATED, np.nan)
         INFO[I_VV] = vr2
         INFO[I_VH] = vh2
         INFO[I_TILT] = math.degrees(math.acos(min(1.0, max(-1.0, dot(TR.CBPI[0], unit(TR.R))))))
@@ -748,33 +789,51 @@ def surface_step(P, TR, REC, SIM, TERR, NORB, k, tk, nev, FRATED):
 def truth_events(evt, EV, nev, t_rel, obs, W, FRATED):
     """The events of a truth substep: propellant depleted, low-level sensor."""
     if evt & EVT_PROP_OUT:
-        nev = record_event(EV, nev, EV_PROP_OUT, t_rel, obs, W[W_MASS], W[W_F], 0.0, FRATED)
+        nev = record_event(EV, nev, EV_PROP_OUT, t_rel, obs, W[W_MASS], W[W_F], 0.0, FRATED, np.nan)
     if evt & EVT_LOW_LEVEL:
-        nev = record_event(EV, nev, EV_LOW_LEVEL, t_rel, obs, W[W_MASS], W[W_F], W[W_PROP], FRATED)
+        nev = record_event(EV, nev, EV_LOW_LEVEL, t_rel, obs, W[W_MASS], W[W_F], W[W_PROP], FRATED, np.nan)
     return nev
 
 
 @kernel
-def start_truth(P, RDR, FL, t_start, UNFCP):
-    """The world at the SERVICER start: the conic coast from P63 keying, the ignition attitude the
-    crew set up (XB along the ignition algorithm's UNFCP), the IMU misalignment, the antenna."""
-    R, V, _ = kepler(FL.R0, FL.V0, t_start, P.MU)
-    CBP = attitude_from_thrust(UNFCP, unit(R), P.WINDOWS_UP)
-    thB = np.empty(3)
-    thB[0], thB[1], thB[2] = gimbal_angles(CBP)
-    Mpl = small_rotation(FL.IMUERR[4:7].copy())
-    aligned = norm(FL.IMUERR[4:7]) == 0.0 and norm(FL.IMUERR[7:10]) == 0.0
-    CBPI = mxm(CBP, Mpl) if not aligned else CBP.copy()
-    W = np.zeros(N_W)
+def start_truth(P, RDR, FL, t_start, UNFCP, TR, CBP):
+    """The world at the SERVICER start, written into TR (a Truth; what it holds on entry does not
+    matter): the conic coast from P63 keying, the ignition attitude the crew set up (XB along the
+    ignition algorithm's UNFCP; its matrix into CBP, the computer's CDU attitude), the IMU
+    misalignment, the antenna. Returns (aligned, u_thr_B): no misalignment or drift, the thrust
+    direction in body axes."""
+    R, V, _ = kepler_rv(FL.R0, FL.V0, t_start, P.MU)
+    put(TR.R, R)
+    put(TR.V, V)
+    put_rows(CBP, attitude_from_thrust_rows(UNFCP, unit(R), P.WINDOWS_UP))
+    TR.thB[0], TR.thB[1], TR.thB[2] = gimbal_angles(CBP)
+    IMU = FL.IMUERR
+    small_rotation_into(TR.Mpl, (IMU[4], IMU[5], IMU[6]))
+    aligned = norm((IMU[4], IMU[5], IMU[6])) == 0.0 and norm((IMU[7], IMU[8], IMU[9])) == 0.0
+    if aligned:
+        put_matrix(TR.CBPI, CBP)
+    else:
+        mxm_into(TR.CBPI, CBP, TR.Mpl)
+    W = TR.W
+    for i in range(W.shape[0]):
+        W[i] = 0.0
     W[W_MASS] = P.MASS0
     W[W_PROP] = P.PROP0
-    ANT = np.zeros(N_ANT)
-    antenna_init(ANT, RDR)
+    for i in range(TR.ANT.shape[0]):
+        TR.ANT[i] = 0.0
+    antenna_init(TR.ANT, RDR)
     u_thr_B = thrust_dir_body(P.TRIM_Y, P.TRIM_Z)
-    TR = Truth(W, R, V, thB, np.zeros(3), CBPI, Mpl, arr(mtxv(CBPI, u_thr_B)), np.zeros(3), FL.S_TLAND.copy(),
-               FL.S_TLAND.copy(), np.zeros(3), ANT, antenna_to_body(RDR.ALPHA1, RDR.BETA1), np.zeros(2))
-    gravity_factor(W, R, P.MU)
-    return TR, CBP, aligned, u_thr_B
+    put(TR.uT, mtxv(TR.CBPI, u_thr_B))
+    put(TR.rateB, (0.0, 0.0, 0.0))
+    put(TR.aI, (0.0, 0.0, 0.0))
+    put(TR.S, FL.S_TLAND)
+    put(TR.S_TLAND, FL.S_TLAND)
+    put(TR.CARRY, (0.0, 0.0, 0.0))
+    antenna_to_body_into(TR.M_NB_A, RDR.ALPHA1, RDR.BETA1)
+    TR.FLAGS[0] = 0.0
+    TR.FLAGS[1] = 0.0
+    gravity_factor(W, TR.R, P.MU)
+    return aligned, u_thr_B
 
 
 @kernel
@@ -807,7 +866,7 @@ def finish(P, TR, REC, io, st, SIM, geo, tk, landed, counts):
     else:
         outcome = OUT_PROP if prop <= 0.0 else OUT_ABORT
         if outcome == OUT_ABORT:
-            nev = record_event(REC.EV, nev, EV_ABORT, t - TIG, obs, W[W_MASS], W[W_F], 0.0, FR)
+            nev = record_event(REC.EV, nev, EV_ABORT, t - TIG, obs, W[W_MASS], W[W_F], 0.0, FR, np.nan)
     INFO[I_OUTCOME] = outcome
     # where the (possibly redesignated) site is relative to the original one, at TLAND
     up0s = unit(S0_TLAND)
@@ -825,18 +884,38 @@ def finish(P, TR, REC, io, st, SIM, geo, tk, landed, counts):
 
 
 @kernel
+def new_work(CREW):
+    """A flight's own arrays (:class:`Work`) for the crew script CREW; the flight fills them itself."""
+    n = crew_columns(CREW.REDES, CREW.RODC, CREW.LRCMD)
+    TR = Truth(np.zeros(N_W), np.zeros(3), np.zeros(3), np.zeros(3), np.zeros(3), np.zeros((3, 3)), np.zeros((3, 3)),
+               np.zeros(3), np.zeros(3), np.zeros(3), np.zeros(3), np.zeros(3), np.zeros(N_ANT), np.zeros((3, 3)),
+               np.zeros(2))
+    return Work(TR, np.zeros(N_SIM), np.zeros((4, n), dtype=np.bool_), np.zeros((4, n, 2)), np.zeros((4, 3)),
+                np.zeros(N_RNG))
+
+
+@kernel
 def fly_kernel(K, P, RDR, PAD, FL, CREW, TERR, REC, io, st):
+    """Fly one descent (:func:`fly_descent` with this flight's own arrays, made here: the CPU's form).
+    Returns (history rows, events, alarms, guidance passes logged)."""
+    return fly_descent(K, P, RDR, PAD, FL, CREW, TERR, REC, io, st, new_work(CREW))
+
+
+@kernel
+def fly_descent(K, P, RDR, PAD, FL, CREW, TERR, REC, io, st, wk):
     """Fly one descent. K: the computer's constants; P: PlantParams; RDR: RadarParams; PAD: the
     computer's pad load; FL: the flight at P63 keying (Start); CREW, TERR: the crew script and the
     terrain; REC: the output arrays (filled); io, st: the flight computer's boundary and memory
-    (lgc.interface.ComputerIO, lgc.memory.LGCState, fresh). Returns (history rows, events,
-    alarms, guidance passes logged).
+    (lgc.interface.ComputerIO, lgc.memory.LGCState, fresh); wk: the flight's own arrays (Work, filled
+    here: what they hold on entry does not matter). Returns (history rows, events, alarms, guidance
+    passes logged). Nothing is allocated (a CUDA thread flies this: campaign/gpu.py).
 
     Inside the loop the structures are taken apart into their arrays (binding a NamedTuple of
     arrays counts references to each of them, every time)."""
-    PAD, FL, CREW, TERR, REC, io, st = borrowed((PAD, FL, CREW, TERR, REC, io, st))  # the caller owns these
+    PAD, FL, CREW, TERR, REC, io, st, wk = borrowed((PAD, FL, CREW, TERR, REC, io, st, wk))  # the caller owns these
     K, P, RDR = by_reference(K), by_reference(P), by_reference(RDR)  # passed on as one pointer each
-    np.random.seed(int(RDR.SEED))
+    TR, SIM, DONE, CT, B_ANT, RNG = wk
+    rng_seed(RNG, int(RDR.SEED))
     HIST, EV, AL, INFO, GL = REC
     FR, nev, nal, nh, ngl = K.FRATED, 0, 0, 0, 0
     for i in range(INFO.shape[0]):
@@ -846,8 +925,8 @@ def fly_kernel(K, P, RDR, PAD, FL, CREW, TERR, REC, io, st):
     NORB = unit(cross(FL.R0, FL.V0))
     ALONG = unit(cross(NORB, unit(FL.S_TLAND)))
     # ---- P63 keyed: the onboard state uplinked (truth plus the navigation errors), the ignition algorithm
-    Rn0, Vn0 = FL.R0 + FL.DR0, FL.V0 + FL.DV0
-    LP0 = FL.S_TLAND.copy()  # RECONSTRUCTED: the onboard site at TLAND is the true site (no map error)
+    Rn0, Vn0 = add(FL.R0, FL.DR0), add(FL.V0, FL.DV0)
+    LP0 = FL.S_TLAND  # RECONSTRUCTED: the onboard site at TLAND is the true site (no map error)
     opts = (RDR.ENABLED, RDR.LR_PERMIT0, RDR.TERRAIN_MODEL, P.DELAY, P.ROD_DELAY, P.DAP_ALPHA)
     alarm, t_start = lgc_start(st, io, K, Rn0, Vn0, TLAND, LP0, PAD.TGB, PAD.IGN, P.MASS0 + P.MASS_EST_ERR, P.DT_SUB,
                                P.MU, P.OMEGA, opts)
@@ -860,20 +939,21 @@ def fly_kernel(K, P, RDR, PAD, FL, CREW, TERR, REC, io, st):
     TIG = io.DL[DL_TIG]
     alt, vr, down, crossr, rng, vh, fwd = truth_obs(FL.R0, FL.V0, site_now(FL.S_TLAND, 0.0, TLAND, P.OMEGA), NORB, P,
                                                     TERR.XS, TERR.HS)
-    nev = record_event(EV, nev, EV_P63_KEYED, -TIG, (alt, vr, vh, rng), P.MASS0, 0.0, 0.0, FR)
+    nev = record_event(EV, nev, EV_P63_KEYED, -TIG, (alt, vr, vh, rng), P.MASS0, 0.0, 0.0, FR, np.nan)
     # ---- the world at the SERVICER start, the computer's coast to it
-    TR_own, CBP0, aligned, u_thr_B = start_truth(P, RDR, FL, t_start, io.DLV[DV_UNFCP_IGN])
-    own = (TR_own, new_sim(), crew_triggers(*CREW), beams_antenna(LAMBDA_BEAM, XI))  # held to the end
-    TR, SIM, (DONE, CT), B_ANT = borrowed(own)
-    put_matrix(io.CBP, CBP0)
+    aligned, u_thr_B = start_truth(P, RDR, FL, t_start, io.DLV[DV_UNFCP_IGN], TR, io.CBP)
+    init_sim(SIM)
+    crew_triggers(CREW.REDES, CREW.RODC, CREW.TAKEOVER, CREW.LRCMD, DONE, CT)
+    beams_antenna_into(B_ANT, LAMBDA_BEAM, XI)
     lgc_coast(st, io, Rn0, Vn0, t_start, TR.thB)
     LS, LV, LM, LRS, LRB, LRR, LRRV = st
     IN, PIPA, CBP, ACA, OUT, DAPREF, DL, DLV, EVQ, ALQ = io
     W, R, V, thB, rateB, CBPI, Mpl, uT, aI, S, S_TLAND, CARRY, ANT, M_NB_A, FLAGS = TR
     REDES, RODC, TAKEOVER, LRCMD = CREW
     XS, HS, TGB, TGA, DROP = TERR.XS, TERR.HS, PAD.TGB, PAD.TGA, FL.DROP
-    phi0, drift, pipa_bias = FL.IMUERR[4:7].copy(), FL.IMUERR[7:10].copy(), FL.IMUERR[0:3].copy()
-    pipa_sf = FL.IMUERR[3]
+    IMU = FL.IMUERR
+    phi0, drift, pipa_bias = (IMU[4], IMU[5], IMU[6]), (IMU[7], IMU[8], IMU[9]), (IMU[0], IMU[1], IMU[2])
+    pipa_sf = IMU[3]
     geo = (TLAND, P.OMEGA, P.R_SITE, XS, HS)
     # the clock: ticks of DT_SUB; DAP every 0.1 s; SERVICER every 2 s; history every DT_HIST
     h = P.DT_SUB
@@ -903,11 +983,11 @@ def fly_kernel(K, P, RDR, PAD, FL, CREW, TERR, REC, io, st):
             near_surface = alt < P.PROBE + 5.0
         if seq == 1:
             W[W_ULLAGE_ON] = 1.0
-            nev = record_event(EV, nev, EV_ULLAGE, t - TIG, (alt, vr, vh, rng), W[W_MASS], W[W_F], 0.0, FR)
+            nev = record_event(EV, nev, EV_ULLAGE, t - TIG, (alt, vr, vh, rng), W[W_MASS], W[W_F], 0.0, FR, np.nan)
         elif seq == 2:
             W[W_ULLAGE_ON] = 0.0
             W[W_ENGINE_ON] = 1.0
-            nev = record_event(EV, nev, EV_IGNITION, t - TIG, (alt, vr, vh, rng), W[W_MASS], W[W_F], 0.0, FR)
+            nev = record_event(EV, nev, EV_IGNITION, t - TIG, (alt, vr, vh, rng), W[W_MASS], W[W_F], 0.0, FR, np.nan)
             INFO[I_SLANT_TIG] = norm(sub(R, S))
         if kd == 0:
             # between full observations, the altitude from the radius and the last terrain height
@@ -926,11 +1006,11 @@ def fly_kernel(K, P, RDR, PAD, FL, CREW, TERR, REC, io, st):
             reads = lr_read_schedule(LS, ks)
             if reads[0]:
                 nev = radar_altimeter(RDR, R, S, S_TLAND, CBPI, ANT, M_NB_A, FLAGS, B_ANT, IN, (t, TIG), NORB, geo,
-                                      DROP, EV, nev, (alt, vr, vh, rng), W[W_MASS], W[W_F], FR)
+                                      DROP, EV, nev, (alt, vr, vh, rng), W[W_MASS], W[W_F], FR, RNG)
             for j in range(reads[1], reads[2]):
                 nev = radar_velocity(RDR, R, V, aI, CBPI, ANT, M_NB_A, FLAGS, B_ANT, LRR, LRRV, PIPA, CBP,
                                      lr_read_at(LS, j), (t, TIG, P.OMEGA, P.MU), alt, DROP, EV, nev,
-                                     (alt, vr, vh, rng), W[W_MASS], W[W_F], FR)
+                                     (alt, vr, vh, rng), W[W_MASS], W[W_F], FR, RNG)
         if ks == 0:
             servicer_pass(K, P, PAD, st, io, CARRY, R, V, SIM, INFO, k)
             nev, nal, ngl = servicer_after(P, RDR, TGB, TGA, OUT, EVQ, ALQ, DL, DLV, W, R, V, uT, S_TLAND, ANT, EV, AL,
@@ -949,7 +1029,7 @@ def fly_kernel(K, P, RDR, PAD, FL, CREW, TERR, REC, io, st):
             follow_reference(thB, rateB, DAPREF, 0.1, P)
             gimbal_matrix_into(CBP, thB[0], thB[1], thB[2])
             if ks == 0 and not aligned and (drift[0] != 0.0 or drift[1] != 0.0 or drift[2] != 0.0):
-                put_matrix(Mpl, small_rotation(axpy(t - t_start, drift, phi0)))  # micro-radians per pass
+                small_rotation_into(Mpl, axpy(t - t_start, drift, phi0))  # micro-radians per pass
             if aligned:
                 put_matrix(CBPI, CBP)
             else:
@@ -973,5 +1053,4 @@ def fly_kernel(K, P, RDR, PAD, FL, CREW, TERR, REC, io, st):
         ks, kd, kh = count_mod(ks, n_serv), count_mod(kd, n_dap), count_mod(kh, n_hist)
     nh, nev = finish(P, TR, REC, io, st, SIM, (NORB, ALONG, FL.S_TLAND, XS, HS), (t, h, TIG), landed,
                      (nh, nev, (alt, vr, vh, rng)))
-    held(own)
     return nh, nev, nal, ngl

@@ -13,8 +13,6 @@ from __future__ import annotations
 
 import math
 
-import numpy as np
-
 from ..jit import kernel
 from ..vec import cross, dot, norm, sub, unit
 
@@ -141,12 +139,11 @@ OUT_IGN_FAIL = 3.0
 # recording (compiled)
 # ---------------------------------------------------------------------------------------------
 @kernel
-def record_event(EV, nev, code, t, obs, mass, F, extra, FRATED, extra2=None):
+def record_event(EV, nev, code, t, obs, mass, F, extra, FRATED, extra2):
     """Event ``code`` at t (s from ignition) with the truth observables ``obs`` = (alt, vr, vh, rng),
-    mass and thrust F (N) at that moment and up to two detail values (no second one: NaN). Returns the
-    new count. (The default is None, not NaN: numba keys a compiled version by its argument types,
-    an omitted argument's type by its default, and a NaN default never equals itself, so that
-    version could never be found in the compile cache again.)"""
+    mass and thrust F (N) at that moment and two detail values (NaN: none). Returns the new count.
+    (No default argument: numba's CUDA target does not fill in a device function's defaults, and a
+    NaN default would make a CPU version that is never found in the compile cache again.)"""
     if nev < EV.shape[0]:
         EV[nev, 0] = code
         EV[nev, 1] = t
@@ -157,7 +154,7 @@ def record_event(EV, nev, code, t, obs, mass, F, extra, FRATED, extra2=None):
         EV[nev, 6] = mass
         EV[nev, 7] = 100.0 * F / FRATED
         EV[nev, 8] = extra
-        EV[nev, 9] = np.nan if extra2 is None else extra2
+        EV[nev, 9] = extra2
         nev += 1
     return nev
 

@@ -49,12 +49,19 @@ def follow_reference(thB, rateB, REF, dt, P):
 @kernel
 def attitude_from_thrust(XB, up, windows_up):
     """Body matrix with XB along the given thrust direction and ZB windows up (toward ``up``) or
-    down (the attitude the crew sets up for ignition)."""
+    down (the attitude the crew sets up for ignition): a new 3x3 array."""
+    X, Y, Z = attitude_from_thrust_rows(XB, up, windows_up)
+    return rows(X, Y, Z)
+
+
+@kernel
+def attitude_from_thrust_rows(XB, up, windows_up):
+    """:func:`attitude_from_thrust` as its rows XB, YB, ZB (tuples)."""
     z = axpy(-dot(up, XB), XB, up)
     z = unit(z)
     if windows_up < 0.5:
         z = scale(-1.0, z)
-    return rows(XB, cross(z, XB), z)
+    return (XB[0], XB[1], XB[2]), cross(z, XB), z
 
 
 @kernel

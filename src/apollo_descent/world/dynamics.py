@@ -20,7 +20,7 @@ import numpy as np
 
 from ..jit import kernel
 from ..units import F_RATED
-from ..vec import norm, scale
+from ..vec import norm, put_identity, scale
 from .engine import deca_step, engine_step
 
 # ---- W: the truth scalars ----
@@ -125,11 +125,20 @@ def truth_substep(W, R, V, aI, uT, CBPI, Mpl, aligned, PIPA, ia, ir, pipa_bias, 
 
 @kernel
 def small_rotation(phi):
-    """Matrix M with v_platform = M v_inertial for a platform rotated by the vector phi (rad)."""
+    """Matrix M with v_platform = M v_inertial for a platform rotated by the vector phi (rad): a new
+    3x3 array (:func:`small_rotation_into` writes it into one)."""
+    M = np.empty((3, 3))
+    small_rotation_into(M, phi)
+    return M
+
+
+@kernel
+def small_rotation_into(M, phi):
+    """:func:`small_rotation` written into the 3x3 array ``M``."""
     a = norm(phi)
-    M = np.eye(3)
+    put_identity(M)
     if a == 0.0:
-        return M
+        return
     k = scale(1.0 / a, phi)
     c, s_ = math.cos(a), math.sin(a)
     # passive rotation by angle a about k: M = c I + (1 - c) k k^T - s [k x]
@@ -142,4 +151,3 @@ def small_rotation(phi):
     M[1, 2] += s_ * k[0]
     M[2, 0] += s_ * k[1]
     M[2, 1] -= s_ * k[0]
-    return M

@@ -9,8 +9,6 @@ from __future__ import annotations
 
 import math
 
-import numpy as np
-
 from ..jit import kernel
 from ..units import MU_MOON, OMEGA_MOON  # noqa: F401  (m^3/s^2, rad/s: their one home; re-exported)
 from ..vec import axpy, cross, dot, norm, rotate_about, sub, unit
@@ -30,7 +28,15 @@ def terrain_height(x, XS, HS):
         return HS[0]
     if x >= XS[n - 1]:
         return HS[n - 1]
-    i = np.searchsorted(XS, x) - 1
+    # the last profile point before x (np.searchsorted(XS, x) - 1, as a bisection: 0 <= i < n - 1)
+    lo, hi = 0, n
+    while lo < hi:
+        mid = (lo + hi) // 2
+        if XS[mid] < x:
+            lo = mid + 1
+        else:
+            hi = mid
+    i = lo - 1
     f = (x - XS[i]) / (XS[i + 1] - XS[i])
     return HS[i] + f * (HS[i + 1] - HS[i])
 
