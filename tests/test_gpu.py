@@ -1,9 +1,10 @@
 """campaign/gpu.py: the CUDA campaign kernel on numba's CUDA simulator, the one-line error where no GPU
-is, and the PTX compile (no GPU needed) of the flight parts made CUDA-compatible.
+is, and the PTX compile (no GPU needed) of the whole campaign kernel, flight included, and of its noise
+and radar parts on their own.
 
 The simulator runs a kernel as Python threads and calls the CPU-compiled flight from them: it tests
 the kernel's thread indexing, the packing of the runs and the rows, not that the flight compiles for
-a GPU; the PTX tests do that for the parts that do (world/rng.py, the radar measurement)."""
+a GPU; the PTX tests do that."""
 
 from __future__ import annotations
 
@@ -183,3 +184,38 @@ def test_noise_and_radar_measurement_compile_to_ptx_without_a_gpu():
     p = _run(PTX_PARTS)
     assert p.returncode == 0, p.stdout[-2000:] + p.stderr[-4000:]
     assert "noise PTX" in p.stdout and "radar PTX" in p.stdout
+
+
+PTX_FLIGHT = """
+    import time
+    from apollo_descent.campaign import batch, gpu
+    from apollo_descent.campaign.dispersions import load_spec
+    from apollo_descent.campaign.runner import CAMPAIGN_HISTORY_INTERVAL
+    from apollo_descent.sim.scenario import read_scenario_file
+
+    raw, src = read_scenario_file("apollo11")
+    spec = load_spec("apollo11")
+    stacks = []
+
+    def keep(stack):  # the batch's stack, flown on the CPU
+        stacks.append(stack)
+        return stack.fly()
+
+    batch.fly_batch(raw, src, spec.raw, 21, [0, 1], CAMPAIGN_HISTORY_INTERVAL, fly_stack=keep)
+    t = time.perf_counter()
+    ptx = gpu.campaign_ptx(stacks[0], cc=(9, 0))
+    took = time.perf_counter() - t
+    assert ".target sm_90" in ptx and ".entry" in ptx, ptx[:400]
+    assert "fly_descent" in ptx and "truth_substep" in ptx and "guidance_pass" in ptx  # the flight is in it
+    # no call into numba's CPU runtime (an allocation or np.random would need it), nothing left to link
+    assert "NRT_" not in ptx and "numba_rnd" not in ptx and ".extern" not in ptx
+    print("flight PTX", len(ptx), f"{took:.1f} s")
+"""
+
+
+@pytest.mark.slow
+@needs_ptx
+def test_the_campaign_kernel_with_the_whole_flight_compiles_to_ptx_without_a_gpu():
+    p = _run(PTX_FLIGHT)
+    assert p.returncode == 0, p.stdout[-2000:] + p.stderr[-4000:]
+    assert "flight PTX" in p.stdout

@@ -1,21 +1,23 @@
-"""Campaign runs on a CUDA GPU: one thread per dispersed run, each flying ``sim.loop.fly_kernel`` itself.
+"""Campaign runs on a CUDA GPU: one thread per dispersed run, each flying the closed loop itself.
 
-No hand copy of the flight software: the kernel below calls the loop's own ``fly_kernel``, which
-numba's CUDA target compiles as a device function from the same Python source (``@kernel``
-functions called from a CUDA kernel are compiled for the device). The runs are drawn, packed and
-tabulated by the CPU batch's own :func:`apollo_descent.campaign.batch.fly_batch` (its ``fly_stack``
-hook hands each :class:`~apollo_descent.campaign.batch.Stack` to :func:`fly_stack` here). What
-differs is only where each run's arrays live: every per-run input, every output and the flight
-computer's fresh memory (``lgc`` ComputerIO and LGCState) are rows of device arrays with a run axis,
-so that a thread allocates nothing.
+No hand copy of the flight software: the kernel below calls the loop's own ``sim.loop.fly_descent``
+(``fly_kernel`` is it with the flight's own arrays allocated first, the CPU's form), which numba's
+CUDA target compiles as a device function from the same Python source (``@kernel`` functions called
+from a CUDA kernel are compiled for the device). The runs are drawn, packed and tabulated by the CPU
+batch's own :func:`apollo_descent.campaign.batch.fly_batch` (its ``fly_stack`` hook hands each
+:class:`~apollo_descent.campaign.batch.Stack` to :func:`fly_stack` here). What differs is only where
+each run's arrays live: every per-run input, every output, the flight computer's fresh memory
+(``lgc`` ComputerIO and LGCState) and the flight's own arrays (``sim.loop.Work``: the world, the
+scheduler's scalars, the crew script's flags, the radar beams, the noise generator's state) are rows
+of device arrays with a run axis, so that a thread allocates nothing.
 
-State of the port (docs/campaigns.md, "A GPU kernel"): the truth's noise (world/rng.py) and the
-landing-radar measurement compile for CUDA; the closed loop does not yet (allocations and default
-arguments left in sim/loop.py, sim/outputs.py, lgc/servicer.py, world/dynamics.py and a few helpers).
-Until it does, :func:`fly_stack` on a real GPU stops with a one-line :class:`GpuError` naming numba's
-first complaint. Under numba's CUDA simulator (``NUMBA_ENABLE_CUDASIM=1``) the kernel runs as Python
-threads and calls the CPU-compiled flight: that tests the kernel's indexing, packing and rows, not
-that the flight compiles for a GPU (:func:`compile_ptx` does that, without a GPU).
+State of the port (docs/campaigns.md, "A GPU kernel"): the whole kernel, flight included, compiles
+to PTX with no call into numba's CPU runtime (:func:`campaign_ptx`, without a GPU). No GPU has been
+available to this work, so it has never been launched on one: no GPU rate has been measured, and
+whether a GPU's rows equal the CPU's bit for bit is unknown (NVVM contracts multiply-adds into FMAs
+and libdevice's sin, cos, atan2... are not glibc's). Under numba's CUDA simulator
+(``NUMBA_ENABLE_CUDASIM=1``) the kernel runs as Python threads and calls the CPU-compiled flight:
+that tests the kernel's indexing, packing and rows.
 
 ``pip install 'apollo-descent[gpu]'`` brings numba-cuda (the maintained CUDA target of numba) and the
 CUDA toolkit's compiler libraries from PyPI.
@@ -39,7 +41,7 @@ N_ST = len(LGCState._fields)
 
 
 class GpuError(InputError):
-    """No CUDA GPU to fly on, or the flight software does not compile for it (a one-line message)."""
+    """No CUDA GPU to fly on, or the kernel failed to compile or to run on it (a one-line message)."""
 
 
 def simulator() -> bool:
@@ -191,7 +193,7 @@ def fly_stack(stack: Stack):
         if simulator():
             raise
         first = next((ln.strip() for ln in str(e).splitlines() if ln.strip()), type(e).__name__)
-        raise GpuError(f"--gpu: the flight software does not compile for CUDA yet ({type(e).__name__}: {first}); "
+        raise GpuError(f"--gpu: the CUDA kernel failed on this GPU ({type(e).__name__}: {first}); "
                        "see docs/campaigns.md 'A GPU kernel'") from None
     out = [dev[23 + i].copy_to_host() for i in range(6)]
     HIST, EV, AL, INFO, _, COUNTS = out
@@ -215,8 +217,17 @@ def run_batch(job):
 # ---------------------------------------------------------------------------------------------
 # compiling for a GPU without one
 # ---------------------------------------------------------------------------------------------
-def compile_ptx(fn, signature: str, cc=(9, 0)) -> str:
-    """PTX of the CUDA kernel ``fn`` for compute capability ``cc``, on a machine without a GPU or
+def campaign_ptx(stack: Stack, cc=(9, 0)) -> str:
+    """PTX of :func:`campaign_kernel`, the whole flight included, for the argument types of ``stack``
+    (:func:`kernel_args`) and compute capability ``cc``, without a GPU (:func:`compile_ptx`)."""
+    from numba import typeof
+
+    return compile_ptx(campaign_kernel, tuple(typeof(a) for a in kernel_args(stack)), cc)
+
+
+def compile_ptx(fn, signature, cc=(9, 0)) -> str:
+    """PTX of the CUDA kernel ``fn`` (``signature``: a string or a tuple of numba argument types) for
+    compute capability ``cc``, on a machine without a GPU or
     driver (numba-cuda with the CUDA toolkit's NVVM and NVRTC libraries, ``pip install
     'apollo-descent[gpu]'``).
 

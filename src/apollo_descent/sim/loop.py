@@ -907,11 +907,9 @@ def fly_descent(K, P, RDR, PAD, FL, CREW, TERR, REC, io, st, wk):
     computer's pad load; FL: the flight at P63 keying (Start); CREW, TERR: the crew script and the
     terrain; REC: the output arrays (filled); io, st: the flight computer's boundary and memory
     (lgc.interface.ComputerIO, lgc.memory.LGCState, fresh); wk: the flight's own arrays (Work, filled
-    here: what they hold on entry does not matter). Returns (history rows, events, alarms, guidance
-    passes logged). Nothing is allocated (a CUDA thread flies this: campaign/gpu.py).
-
-    Inside the loop the structures are taken apart into their arrays (binding a NamedTuple of
-    arrays counts references to each of them, every time)."""
+    here). Returns (history rows, events, alarms, guidance passes logged). Allocates nothing (a CUDA
+    thread flies it, campaign/gpu.py). In the loop the structures are taken apart into their arrays
+    (binding a NamedTuple of arrays counts references to each of them, every time)."""
     PAD, FL, CREW, TERR, REC, io, st, wk = borrowed((PAD, FL, CREW, TERR, REC, io, st, wk))  # the caller owns these
     K, P, RDR = by_reference(K), by_reference(P), by_reference(RDR)  # passed on as one pointer each
     TR, SIM, DONE, CT, B_ANT, RNG = wk
