@@ -162,7 +162,7 @@ def breakdown(runs: int, batch: int, every: int = 1) -> dict:
                                   np.full((0, O.G_NCOL), np.nan))
                 io, st = new_io(), new_state()
                 c, cc = time.perf_counter(), time.process_time()
-                L.fly_kernel(K, P, RDR, PAD, FL, CREW, TERR, rec, io, st)
+                L.fly_kernel(K, P, RDR, PAD, FL, CREW, TERR, rec, io, st, L.new_work(CREW))
                 bare += time.perf_counter() - c
                 bare_cpu += time.process_time() - cc
                 n_bare += 1

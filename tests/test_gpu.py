@@ -206,7 +206,7 @@ PTX_FLIGHT = """
     ptx = gpu.campaign_ptx(stacks[0], cc=(9, 0))
     took = time.perf_counter() - t
     assert ".target sm_90" in ptx and ".entry" in ptx, ptx[:400]
-    assert "fly_descent" in ptx and "truth_substep" in ptx and "guidance_pass" in ptx  # the flight is in it
+    assert "fly_kernel" in ptx and "truth_substep" in ptx and "guidance_pass" in ptx  # the flight is in it
     # no call into numba's CPU runtime (an allocation or np.random would need it), nothing left to link
     assert "NRT_" not in ptx and "numba_rnd" not in ptx and ".extern" not in ptx
     print("flight PTX", len(ptx), f"{took:.1f} s")

@@ -52,3 +52,38 @@ def test_a_dispersed_descent_makes_few_heap_allocations():
     # every one is freed: a kernel compiled without reference counting (jit.kernel refcount=False)
     # that received a new array from a callee would leak it
     assert freed == n, f"{n - freed} of {n} heap allocations of one descent never freed"
+
+
+def test_the_flight_itself_allocates_nothing():
+    """``sim.loop.fly_kernel`` (what a CUDA thread flies too, campaign/gpu.py) makes no heap allocation:
+    its count is that of a compiled function that only receives the same arguments (numba wraps each
+    array argument in a counted meminfo as it enters compiled code)."""
+    import numba
+
+    from apollo_descent.campaign.batch import ALARM_ROWS, EVENT_ROWS
+    from apollo_descent.lgc.interface import new_io
+    from apollo_descent.lgc.memory import new_state
+    from apollo_descent.sim import loop as L  # noqa: N812
+    from apollo_descent.sim import outputs as O  # noqa: N812
+    from apollo_descent.sim.run import flight_inputs
+    from apollo_descent.sim.scenario import load_scenario
+
+    (K, P, RDR, PAD, FL, CREW, TERR), nh_max = flight_inputs(load_scenario("apollo11"))
+
+    def args():
+        rec = L.Recording(np.empty((nh_max, O.H_NCOL)), np.full((EVENT_ROWS, O.EV_NCOL), np.nan),
+                          np.full((ALARM_ROWS, 2), np.nan), np.full(O.I_N, np.nan), np.full((0, O.G_NCOL), np.nan))
+        return K, P, RDR, PAD, FL, CREW, TERR, rec, new_io(), new_state(), L.new_work(CREW)
+
+    @numba.njit
+    def receive(K, P, RDR, PAD, FL, CREW, TERR, REC, io, st, wk):
+        return REC.INFO.shape[0]
+
+    receive(*args())
+    L.fly_kernel(*args())  # compile or load first
+    a, b = args(), args()
+    n_receive, _ = _allocations(lambda: receive(*a))
+    out = {}
+    n_fly, freed = _allocations(lambda: out.setdefault("counts", L.fly_kernel(*b)))
+    assert out["counts"][0] > 100  # history rows: a whole descent was flown
+    assert n_receive > 0 and n_fly == n_receive and freed == n_fly, (n_fly, n_receive, freed)

@@ -29,7 +29,7 @@ from apollo_descent.sim import run
 from apollo_descent.sim.scenario import load_scenario
 plan = jit_lanes.load_plan()
 bad = next(n for n in plan if n["name"].endswith(":crew_triggers"))
-kepler = next(n for n in plan if n["name"].endswith(":kepler"))
+kepler = next(n for n in plan if n["name"].endswith(":kepler_rv"))
 bad["types"] = kepler["types"]  # a stale entry: another kernel's argument types
 report = jit_lanes.compile_loop(lanes=2, plan=plan)
 r = run.fly_scenario(load_scenario("apollo11"))

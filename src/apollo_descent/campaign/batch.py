@@ -68,10 +68,11 @@ N_EV, N_AL = EVENT_ROWS, ALARM_ROWS
 
 _new_io = kernel(new_io)  # the flight computer's fresh boundary and memory, made inside the compiled batch
 _new_state = kernel(new_state)
+_new_work = kernel(L.new_work)  # and the flight's own arrays
 
 
 def _fly_many(K, PARR, RARR, TGB, TGA, IGN, ABSC, SLOPE, START, CREW, TERR, NH, HIST, EV, AL, INFO, GL, COUNTS):
-    """Fly runs 0..n-1 of a stack, each through ``sim.loop.fly_kernel`` with its own fresh computer.
+    """Fly runs 0..n-1 of a stack, each through ``sim.loop.fly_kernel`` with its own fresh computer and arrays.
 
     PARR (n, N_PLANT), RARR (n, N_RADAR): PlantParams and RadarParams as rows; TGB, TGA (n, 5, 3), IGN (n, 6);
     START = (TLAND (n,), S_TLAND, R0, V0, DR0, DV0 (n, 3), IMUERR (n, 10), DROP (m, 2) shared); NH (n,) the
@@ -84,7 +85,7 @@ def _fly_many(K, PARR, RARR, TGB, TGA, IGN, ABSC, SLOPE, START, CREW, TERR, NH, 
         PAD = L.PadLoad(TGB[r], TGA[r], IGN[r], ABSC, SLOPE)
         FL = L.Start(TLAND[r], S[r], R0[r], V0[r], DR0[r], DV0[r], IMU[r], DROP)
         REC = L.Recording(HIST[r, :NH[r]], EV[r], AL[r], INFO[r], GL[r])
-        nh, nev, nal, ngl = L.fly_kernel(K, P, RDR, PAD, FL, CREW, TERR, REC, _new_io(), _new_state())
+        nh, nev, nal, ngl = L.fly_kernel(K, P, RDR, PAD, FL, CREW, TERR, REC, _new_io(), _new_state(), _new_work(CREW))
         COUNTS[r, 0] = nh
         COUNTS[r, 1] = nev
         COUNTS[r, 2] = nal

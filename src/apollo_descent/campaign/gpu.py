@@ -1,9 +1,8 @@
 """Campaign runs on a CUDA GPU: one thread per dispersed run, each flying the closed loop itself.
 
-No hand copy of the flight software: the kernel below calls the loop's own ``sim.loop.fly_descent``
-(``fly_kernel`` is it with the flight's own arrays allocated first, the CPU's form), which numba's
-CUDA target compiles as a device function from the same Python source (``@kernel`` functions called
-from a CUDA kernel are compiled for the device). The runs are drawn, packed and tabulated by the CPU
+No hand copy of the flight software: the kernel below calls the loop's own ``sim.loop.fly_kernel``,
+which numba's CUDA target compiles as a device function from the same Python source (``@kernel``
+functions called from a CUDA kernel are compiled for the device). The runs are drawn, packed and tabulated by the CPU
 batch's own :func:`apollo_descent.campaign.batch.fly_batch` (its ``fly_stack`` hook hands each
 :class:`~apollo_descent.campaign.batch.Stack` to :func:`fly_stack` here). What differs is only where
 each run's arrays live: every per-run input, every output, the flight computer's fresh memory
@@ -106,8 +105,7 @@ else:
 
 def campaign_kernel(K, PARR, RARR, TGB, TGA, IGN, ABSC, SLOPE, TLAND, S, R0, V0, DR0, DV0, IMU, DROP, REDES, RODC,
                     TAKEOVER, LRCMD, XS, HS, NH, HIST, EV, AL, INFO, GL, COUNTS, IO, ST, WK):
-    """Thread r flies run r of the stack (the arguments of :func:`kernel_args`) through the loop's
-    ``fly_descent`` (``fly_kernel`` without its allocation of the flight's own arrays: here rows of WK)."""
+    """Thread r flies run r of the stack (the arguments of :func:`kernel_args`) through ``fly_kernel``."""
     r = cuda.grid(1)
     if r >= PARR.shape[0]:
         return
@@ -127,7 +125,7 @@ def campaign_kernel(K, PARR, RARR, TGB, TGA, IGN, ABSC, SLOPE, TLAND, S, R0, V0,
                  host(WK[6])[r], host(WK[7])[r], host(WK[8])[r], host(WK[9])[r], host(WK[10])[r], host(WK[11])[r],
                  host(WK[12])[r], host(WK[13])[r], host(WK[14])[r])
     wk = L.Work(TR, host(WK[15])[r], host(WK[16])[r], host(WK[17])[r], host(WK[18])[r], host(WK[19])[r])
-    nh, nev, nal, ngl = L.fly_descent(K, P, RDR, PAD, FL, CREW, TERR, REC, io, st, wk)
+    nh, nev, nal, ngl = L.fly_kernel(K, P, RDR, PAD, FL, CREW, TERR, REC, io, st, wk)
     C = host(COUNTS)
     C[r, 0] = nh
     C[r, 1] = nev
@@ -160,7 +158,7 @@ def fresh_work(n: int, crew) -> tuple:
     """The flight's own arrays for n runs of the crew script ``crew`` (sim.loop.Crew): a tuple of arrays
     with a run axis, every row an array of :func:`sim.loop.new_work` (the Truth's fields, then the
     other fields of Work)."""
-    wk = L.new_work(L.Crew(*crew))
+    wk = L.new_work(crew)
     return tuple(np.ascontiguousarray(np.broadcast_to(a, (n, *a.shape))) for a in (*wk.TR, *wk[1:]))
 
 

@@ -436,7 +436,7 @@ class Truth(NamedTuple):
 
 class Work(NamedTuple):
     """A flight's own arrays besides the computer's, filled by the flight itself before its loop
-    (:func:`new_work` makes them on the CPU; on a GPU they are rows of arrays with a run axis,
+    (:func:`new_work` makes them for a CPU flight; on a GPU they are rows of arrays with a run axis,
     campaign/gpu.py): the world TR (Truth), the scheduler's scalars SIM (N_*), the crew script's
     flags DONE (4, n) and triggers CT (4, n, 2) (:func:`crew_triggers`), the radar beams in antenna
     axes B_ANT (4, 3) and the truth's noise generator RNG (world/rng.py, N_RNG)."""
@@ -498,15 +498,9 @@ def drain_alarms(OUT, ALQ, AL, nal, t_rel):
 
 
 @kernel
-def crew_columns(REDES, RODC, LRCMD):
-    """The columns n of the crew script's arrays DONE and CT (:func:`crew_triggers`)."""
-    return max(1, REDES.shape[0], RODC.shape[0], LRCMD.shape[0])
-
-
-@kernel
 def crew_triggers(REDES, RODC, TAKEOVER, LRCMD, DONE, CT):
     """The crew script's DONE flags (4, n) and its triggers in one array CT (4, n, 2) of (kind,
-    value), rows (redesignations, ROD clicks, V57/V58, takeover), written (n: crew_columns); kind -1:
+    value), rows (redesignations, ROD clicks, V57/V58, takeover), written (n: see new_work); kind -1:
     no action."""
     for r in range(4):
         for j in range(CT.shape[1]):
@@ -883,10 +877,10 @@ def finish(P, TR, REC, io, st, SIM, geo, tk, landed, counts):
     return nh, nev
 
 
-@kernel
-def new_work(CREW):
-    """A flight's own arrays (:class:`Work`) for the crew script CREW; the flight fills them itself."""
-    n = crew_columns(CREW.REDES, CREW.RODC, CREW.LRCMD)
+def new_work(CREW) -> Work:
+    """A flight's own arrays (:class:`Work`) for the crew script CREW (NumPy; compiled where a compiled
+    caller makes them, campaign/batch.py); :func:`fly_kernel` fills them itself."""
+    n = max(1, CREW.REDES.shape[0], CREW.RODC.shape[0], CREW.LRCMD.shape[0])  # the longest script part
     TR = Truth(np.zeros(N_W), np.zeros(3), np.zeros(3), np.zeros(3), np.zeros(3), np.zeros((3, 3)), np.zeros((3, 3)),
                np.zeros(3), np.zeros(3), np.zeros(3), np.zeros(3), np.zeros(3), np.zeros(N_ANT), np.zeros((3, 3)),
                np.zeros(2))
@@ -895,21 +889,14 @@ def new_work(CREW):
 
 
 @kernel
-def fly_kernel(K, P, RDR, PAD, FL, CREW, TERR, REC, io, st):
-    """Fly one descent (:func:`fly_descent` with this flight's own arrays, made here: the CPU's form).
-    Returns (history rows, events, alarms, guidance passes logged)."""
-    return fly_descent(K, P, RDR, PAD, FL, CREW, TERR, REC, io, st, new_work(CREW))
-
-
-@kernel
-def fly_descent(K, P, RDR, PAD, FL, CREW, TERR, REC, io, st, wk):
+def fly_kernel(K, P, RDR, PAD, FL, CREW, TERR, REC, io, st, wk):
     """Fly one descent. K: the computer's constants; P: PlantParams; RDR: RadarParams; PAD: the
     computer's pad load; FL: the flight at P63 keying (Start); CREW, TERR: the crew script and the
     terrain; REC: the output arrays (filled); io, st: the flight computer's boundary and memory
-    (lgc.interface.ComputerIO, lgc.memory.LGCState, fresh); wk: the flight's own arrays (Work, filled
-    here). Returns (history rows, events, alarms, guidance passes logged). Allocates nothing (a CUDA
-    thread flies it, campaign/gpu.py). In the loop the structures are taken apart into their arrays
-    (binding a NamedTuple of arrays counts references to each of them, every time)."""
+    (lgc.interface.ComputerIO, lgc.memory.LGCState, fresh); wk: the flight's own arrays (Work, from
+    new_work; filled here). Returns (history rows, events, alarms, guidance passes logged). Allocates
+    nothing (a CUDA thread flies it, campaign/gpu.py). In the loop the structures are taken apart into
+    their arrays (binding a NamedTuple of arrays counts references to each of them, every time)."""
     PAD, FL, CREW, TERR, REC, io, st, wk = borrowed((PAD, FL, CREW, TERR, REC, io, st, wk))  # the caller owns these
     K, P, RDR = by_reference(K), by_reference(P), by_reference(RDR)  # passed on as one pointer each
     TR, SIM, DONE, CT, B_ANT, RNG = wk

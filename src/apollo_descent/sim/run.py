@@ -280,7 +280,7 @@ def fly_scenario(sc, dr0=None, dv0=None, guidance_log: bool = False) -> Result:
     GL = np.full((int(P.T_MAX / 2.0) + 64 if guidance_log else 0, O.G_NCOL), np.nan)
     jit.before_flight()
     nh, nev, nal, ngl = L.fly_kernel(K, P, RDR, PAD, FL, CREW, TERR, L.Recording(HIST, EV, AL, INFO, GL), new_io(),
-                                     new_state())
+                                     new_state(), L.new_work(CREW))
     result = build_result(sc, HIST[:nh], EV[:nev], AL[:nal], INFO)
     if guidance_log:
         result.info["guidance_passes"] = {name: [float(x) for x in GL[:ngl, i]]
