@@ -210,12 +210,29 @@ PTX_FLIGHT = """
     # no call into numba's CPU runtime (an allocation or np.random would need it), nothing left to link
     assert "NRT_" not in ptx and "numba_rnd" not in ptx and ".extern" not in ptx
     print("flight PTX", len(ptx), f"{took:.1f} s")
+    # and ptxas (nvJitLink's) makes sm_90 machine code of it
+    t = time.perf_counter()
+    size, report = gpu.assemble_ptx(ptx, cc=(9, 0))
+    assert size > 100_000 and "registers" in report, (size, report)
+    print("cubin", size, f"{time.perf_counter() - t:.1f} s:", report)
 """
+
+
+def _jitlink() -> bool:
+    try:
+        from cuda.bindings import nvjitlink  # noqa: F401
+        from cuda.pathfinder import load_nvidia_dynamic_lib
+
+        load_nvidia_dynamic_lib("nvJitLink")
+        return True
+    except Exception:  # noqa: BLE001 - any failure to find it: no linker
+        return False
 
 
 @pytest.mark.slow
 @needs_ptx
-def test_the_campaign_kernel_with_the_whole_flight_compiles_to_ptx_without_a_gpu():
+@pytest.mark.skipif(NOJIT or not _jitlink(), reason="nvJitLink not installed (pip install '.[gpu]')")
+def test_the_campaign_kernel_with_the_whole_flight_compiles_to_ptx_and_machine_code_without_a_gpu():
     p = _run(PTX_FLIGHT)
     assert p.returncode == 0, p.stdout[-2000:] + p.stderr[-4000:]
-    assert "flight PTX" in p.stdout
+    assert "flight PTX" in p.stdout and "cubin" in p.stdout

@@ -223,6 +223,32 @@ def campaign_ptx(stack: Stack, cc=(9, 0)) -> str:
     return compile_ptx(campaign_kernel, tuple(typeof(a) for a in kernel_args(stack)), cc)
 
 
+def assemble_ptx(ptx: str, cc=(9, 0)) -> tuple[int, str]:
+    """Assemble PTX into machine code (a cubin) for compute capability ``cc`` with nvJitLink, the CUDA
+    toolkit's linker and its ptxas (the [gpu] extra; no GPU or driver needed). Returns (cubin bytes,
+    ptxas's report of the kernel's resources: registers, stack, constant memory, spills)."""
+    from cuda.bindings import nvjitlink
+    from cuda.pathfinder import load_nvidia_dynamic_lib
+
+    load_nvidia_dynamic_lib("nvJitLink")
+    opts = [f"-arch=sm_{cc[0]}{cc[1]}", "-verbose"]
+    handle = nvjitlink.create(len(opts), opts)
+    try:
+        data = ptx.encode()
+        nvjitlink.add_data(handle, nvjitlink.InputType.PTX, data, len(data), "campaign_kernel")
+        nvjitlink.complete(handle)
+        size = nvjitlink.get_linked_cubin_size(handle)
+        log = bytearray(nvjitlink.get_info_log_size(handle))
+        nvjitlink.get_info_log(handle, log)
+    finally:
+        nvjitlink.destroy(handle)
+    lines = log.decode(errors="replace").replace("\x00", "").splitlines()
+    # the kernel's lines are the last of their kind (a helper function's come first)
+    props = [ln.split(":", 1)[-1].strip() for ln in lines if ln.startswith("info") and "registers" in ln]
+    frame = [ln.replace("ptxas", "").strip(" .") for ln in lines if "bytes stack frame" in ln]
+    return size, "; ".join(props[-1:] + frame[-1:])
+
+
 def compile_ptx(fn, signature, cc=(9, 0)) -> str:
     """PTX of the CUDA kernel ``fn`` (``signature``: a string or a tuple of numba argument types) for
     compute capability ``cc``, on a machine without a GPU or
