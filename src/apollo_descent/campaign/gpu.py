@@ -11,7 +11,8 @@ scheduler's scalars, the crew script's flags, the radar beams, the noise generat
 of device arrays with a run axis, so that a thread allocates nothing.
 
 State of the port (docs/campaigns.md, "A GPU kernel"): the whole kernel, flight included, compiles
-to PTX with no call into numba's CPU runtime (:func:`campaign_ptx`, without a GPU). No GPU has been
+to PTX with no call into numba's CPU runtime (:func:`campaign_ptx`, without a GPU), and ptxas makes
+sm_90 machine code of it (:func:`assemble_ptx`: 255 registers a thread, an 888-byte stack). No GPU has been
 available to this work, so it has never been launched on one: no GPU rate has been measured, and
 whether a GPU's rows equal the CPU's bit for bit is unknown (NVVM contracts multiply-adds into FMAs
 and libdevice's sin, cos, atan2... are not glibc's). Under numba's CUDA simulator
