@@ -15,7 +15,8 @@ R-695 computer's functions are in :mod:`apollo_descent.lgc.servicer`, the truth 
 :func:`apollo_descent.sim.run.fly_scenario` packs the scenario into the structures taken here.
 
 Speed rules (a descent is ~14 000 ticks; see README "Tests, CI and benchmarks"): an array that
-lives across ticks is created before the loop and only updated in place inside it:
+lives across ticks is created before the flight (by the caller: ``Work``, the computer's memory; the
+flight allocates nothing, so that a CUDA thread can fly it) and only updated in place inside it:
 rebinding it, even in a branch taken once, makes numba count references to it on every tick.
 Temporaries are tuples (the :mod:`apollo_descent.vec` helpers return tuples), not small arrays,
 which would each be a heap allocation. Arrays are written element by element (``vec.put``,

@@ -118,10 +118,10 @@ def body_to_antenna_velocity(Vrel_P, CBP, M_NB_A):
 
 # The noise. Each sample draws its normals (and the dust draw) in a fixed order, from the flight's
 # generator state ``RNG`` (world/rng.py: numba's np.random reproduced draw for draw, with its state in
-# an array, as a CUDA thread needs) in the ``*_rng`` forms, or from numba's global np.random (seeded by
-# the caller) in the plain forms, which the callers that hold no state yet use (sim/loop.py,
-# sim/agc_loop.py). The measurement itself is shared: the two forms give the same numbers for the same
-# seed (tests/test_rng.py).
+# an array, as a CUDA thread needs) in the ``*_rng`` forms (sim/loop.py), or from numba's global
+# np.random (seeded by the caller) in the plain forms, which sim/agc_loop.py, holding no state, uses.
+# The measurement itself is shared: the two forms give the same numbers for the same seed
+# (tests/test_rng.py).
 @kernel
 def _beam_doppler(V_A, B, i, ok, RDR, noise):
     """Measured Doppler of velocity beam i (Hz) with its standard normal ``noise``, and ``ok`` cleared
