@@ -1,21 +1,23 @@
-"""Campaign runs on a CUDA GPU: one thread per dispersed run, each flying ``sim.loop.fly_kernel`` itself.
+"""Campaign runs on a CUDA GPU: one thread per dispersed run, each flying the closed loop itself.
 
-No hand copy of the flight software: the kernel below calls the loop's own ``fly_kernel``, which
-numba's CUDA target compiles as a device function from the same Python source (``@kernel``
-functions called from a CUDA kernel are compiled for the device). The runs are drawn, packed and
-tabulated by the CPU batch's own :func:`apollo_descent.campaign.batch.fly_batch` (its ``fly_stack``
-hook hands each :class:`~apollo_descent.campaign.batch.Stack` to :func:`fly_stack` here). What
-differs is only where each run's arrays live: every per-run input, every output and the flight
-computer's fresh memory (``lgc`` ComputerIO and LGCState) are rows of device arrays with a run axis,
-so that a thread allocates nothing.
+No hand copy of the flight software: the kernel below calls the loop's own ``sim.loop.fly_kernel``,
+which numba's CUDA target compiles as a device function from the same Python source (``@kernel``
+functions called from a CUDA kernel are compiled for the device). The runs are drawn, packed and tabulated by the CPU
+batch's own :func:`apollo_descent.campaign.batch.fly_batch` (its ``fly_stack`` hook hands each
+:class:`~apollo_descent.campaign.batch.Stack` to :func:`fly_stack` here). What differs is only where
+each run's arrays live: every per-run input, every output, the flight computer's fresh memory
+(``lgc`` ComputerIO and LGCState) and the flight's own arrays (``sim.loop.Work``: the world, the
+scheduler's scalars, the crew script's flags, the radar beams, the noise generator's state) are rows
+of device arrays with a run axis, so that a thread allocates nothing.
 
-State of the port (docs/campaigns.md, "A GPU kernel"): the truth's noise (world/rng.py) and the
-landing-radar measurement compile for CUDA; the closed loop does not yet (allocations and default
-arguments left in sim/loop.py, sim/outputs.py, lgc/servicer.py, world/dynamics.py and a few helpers).
-Until it does, :func:`fly_stack` on a real GPU stops with a one-line :class:`GpuError` naming numba's
-first complaint. Under numba's CUDA simulator (``NUMBA_ENABLE_CUDASIM=1``) the kernel runs as Python
-threads and calls the CPU-compiled flight: that tests the kernel's indexing, packing and rows, not
-that the flight compiles for a GPU (:func:`compile_ptx` does that, without a GPU).
+State of the port (docs/campaigns.md, "A GPU kernel"): the whole kernel, flight included, compiles
+to PTX with no call into numba's CPU runtime (:func:`campaign_ptx`, without a GPU), and ptxas makes
+sm_90 machine code of it (:func:`assemble_ptx`: 255 registers a thread, an 888-byte stack). No GPU has been
+available to this work, so it has never been launched on one: no GPU rate has been measured, and
+whether a GPU's rows equal the CPU's bit for bit is unknown (NVVM contracts multiply-adds into FMAs
+and libdevice's sin, cos, atan2... are not glibc's). Under numba's CUDA simulator
+(``NUMBA_ENABLE_CUDASIM=1``) the kernel runs as Python threads and calls the CPU-compiled flight:
+that tests the kernel's indexing, packing and rows.
 
 ``pip install 'apollo-descent[gpu]'`` brings numba-cuda (the maintained CUDA target of numba) and the
 CUDA toolkit's compiler libraries from PyPI.
@@ -39,7 +41,7 @@ N_ST = len(LGCState._fields)
 
 
 class GpuError(InputError):
-    """No CUDA GPU to fly on, or the flight software does not compile for it (a one-line message)."""
+    """No CUDA GPU to fly on, or the kernel failed to compile or to run on it (a one-line message)."""
 
 
 def simulator() -> bool:
@@ -103,7 +105,7 @@ else:
 
 
 def campaign_kernel(K, PARR, RARR, TGB, TGA, IGN, ABSC, SLOPE, TLAND, S, R0, V0, DR0, DV0, IMU, DROP, REDES, RODC,
-                    TAKEOVER, LRCMD, XS, HS, NH, HIST, EV, AL, INFO, GL, COUNTS, IO, ST):
+                    TAKEOVER, LRCMD, XS, HS, NH, HIST, EV, AL, INFO, GL, COUNTS, IO, ST, WK):
     """Thread r flies run r of the stack (the arguments of :func:`kernel_args`) through ``fly_kernel``."""
     r = cuda.grid(1)
     if r >= PARR.shape[0]:
@@ -120,7 +122,11 @@ def campaign_kernel(K, PARR, RARR, TGB, TGA, IGN, ABSC, SLOPE, TLAND, S, R0, V0,
                     host(IO[5])[r], host(IO[6])[r], host(IO[7])[r], host(IO[8])[r], host(IO[9])[r])
     st = LGCState(host(ST[0])[r], host(ST[1])[r], host(ST[2])[r], host(ST[3])[r], host(ST[4])[r],
                   host(ST[5])[r], host(ST[6])[r])
-    nh, nev, nal, ngl = L.fly_kernel(K, P, RDR, PAD, FL, CREW, TERR, REC, io, st)
+    TR = L.Truth(host(WK[0])[r], host(WK[1])[r], host(WK[2])[r], host(WK[3])[r], host(WK[4])[r], host(WK[5])[r],
+                 host(WK[6])[r], host(WK[7])[r], host(WK[8])[r], host(WK[9])[r], host(WK[10])[r], host(WK[11])[r],
+                 host(WK[12])[r], host(WK[13])[r], host(WK[14])[r])
+    wk = L.Work(TR, host(WK[15])[r], host(WK[16])[r], host(WK[17])[r], host(WK[18])[r], host(WK[19])[r])
+    nh, nev, nal, ngl = L.fly_kernel(K, P, RDR, PAD, FL, CREW, TERR, REC, io, st, wk)
     C = host(COUNTS)
     C[r, 0] = nh
     C[r, 1] = nev
@@ -128,7 +134,8 @@ def campaign_kernel(K, PARR, RARR, TGB, TGA, IGN, ABSC, SLOPE, TLAND, S, R0, V0,
     C[r, 3] = ngl
 
 
-assert N_IO == 10 and N_ST == 7, "campaign_kernel spells out ComputerIO's and LGCState's fields"
+N_WK = len(L.Truth._fields) + len(L.Work._fields) - 1
+assert N_IO == 10 and N_ST == 7 and N_WK == 20, "campaign_kernel spells out ComputerIO's, LGCState's and Work's fields"
 _KERNEL = {}
 
 
@@ -148,13 +155,22 @@ def fresh_memory(n: int) -> tuple:
     return stacked(new_io()), stacked(new_state())
 
 
+def fresh_work(n: int, crew) -> tuple:
+    """The flight's own arrays for n runs of the crew script ``crew`` (sim.loop.Crew): a tuple of arrays
+    with a run axis, every row an array of :func:`sim.loop.new_work` (the Truth's fields, then the
+    other fields of Work)."""
+    wk = L.new_work(crew)
+    return tuple(np.ascontiguousarray(np.broadcast_to(a, (n, *a.shape))) for a in (*wk.TR, *wk[1:]))
+
+
 def kernel_args(stack: Stack) -> tuple:
     """The kernel's arguments for a stack (host arrays), outputs NaN as :meth:`Stack.fly` makes them."""
     HIST, EV, AL, INFO, GL, COUNTS = stack.outputs()
     TLAND, S, R0, V0, DR0, DV0, IMU, DROP = stack.START
     IO, ST = fresh_memory(stack.n)
+    WK = fresh_work(stack.n, stack.CREW)
     return (stack.K, stack.PARR, stack.RARR, stack.TGB, stack.TGA, stack.IGN, stack.ABSC, stack.SLOPE, TLAND, S, R0,
-            V0, DR0, DV0, IMU, DROP, *stack.CREW, *stack.TERR, stack.NH, HIST, EV, AL, INFO, GL, COUNTS, IO, ST)
+            V0, DR0, DV0, IMU, DROP, *stack.CREW, *stack.TERR, stack.NH, HIST, EV, AL, INFO, GL, COUNTS, IO, ST, WK)
 
 
 def fly_stack(stack: Stack):
@@ -163,10 +179,9 @@ def fly_stack(stack: Stack):
     require_gpu()
     args = kernel_args(stack)
     HIST, EV, AL, INFO, GL, COUNTS = args[23:29]
-    io, st = args[29], args[30]
     dev = [cuda.to_device(a) if isinstance(a, np.ndarray) else a for a in args[:29]]
-    dev.append(tuple(cuda.to_device(a) for a in io))
-    dev.append(tuple(cuda.to_device(a) for a in st))
+    for group in args[29:]:  # IO, ST, WK
+        dev.append(tuple(cuda.to_device(a) for a in group))
     blocks = (stack.n + THREADS_PER_BLOCK - 1) // THREADS_PER_BLOCK
     try:
         _kernel()[blocks, THREADS_PER_BLOCK](*dev)
@@ -177,7 +192,7 @@ def fly_stack(stack: Stack):
         if simulator():
             raise
         first = next((ln.strip() for ln in str(e).splitlines() if ln.strip()), type(e).__name__)
-        raise GpuError(f"--gpu: the flight software does not compile for CUDA yet ({type(e).__name__}: {first}); "
+        raise GpuError(f"--gpu: the CUDA kernel failed on this GPU ({type(e).__name__}: {first}); "
                        "see docs/campaigns.md 'A GPU kernel'") from None
     out = [dev[23 + i].copy_to_host() for i in range(6)]
     HIST, EV, AL, INFO, _, COUNTS = out
@@ -201,8 +216,43 @@ def run_batch(job):
 # ---------------------------------------------------------------------------------------------
 # compiling for a GPU without one
 # ---------------------------------------------------------------------------------------------
-def compile_ptx(fn, signature: str, cc=(9, 0)) -> str:
-    """PTX of the CUDA kernel ``fn`` for compute capability ``cc``, on a machine without a GPU or
+def campaign_ptx(stack: Stack, cc=(9, 0)) -> str:
+    """PTX of :func:`campaign_kernel`, the whole flight included, for the argument types of ``stack``
+    (:func:`kernel_args`) and compute capability ``cc``, without a GPU (:func:`compile_ptx`)."""
+    from numba import typeof
+
+    return compile_ptx(campaign_kernel, tuple(typeof(a) for a in kernel_args(stack)), cc)
+
+
+def assemble_ptx(ptx: str, cc=(9, 0)) -> tuple[int, str]:
+    """Assemble PTX into machine code (a cubin) for compute capability ``cc`` with nvJitLink, the CUDA
+    toolkit's linker and its ptxas (the [gpu] extra; no GPU or driver needed). Returns (cubin bytes,
+    ptxas's report of the kernel's resources: registers, stack, constant memory, spills)."""
+    from cuda.bindings import nvjitlink
+    from cuda.pathfinder import load_nvidia_dynamic_lib
+
+    load_nvidia_dynamic_lib("nvJitLink")
+    opts = [f"-arch=sm_{cc[0]}{cc[1]}", "-verbose"]
+    handle = nvjitlink.create(len(opts), opts)
+    try:
+        data = ptx.encode()
+        nvjitlink.add_data(handle, nvjitlink.InputType.PTX, data, len(data), "campaign_kernel")
+        nvjitlink.complete(handle)
+        size = nvjitlink.get_linked_cubin_size(handle)
+        log = bytearray(nvjitlink.get_info_log_size(handle))
+        nvjitlink.get_info_log(handle, log)
+    finally:
+        nvjitlink.destroy(handle)
+    lines = log.decode(errors="replace").replace("\x00", "").splitlines()
+    # the kernel's lines are the last of their kind (a helper function's come first)
+    props = [ln.split(":", 1)[-1].strip() for ln in lines if ln.startswith("info") and "registers" in ln]
+    frame = [ln.replace("ptxas", "").strip(" .") for ln in lines if "bytes stack frame" in ln]
+    return size, "; ".join(props[-1:] + frame[-1:])
+
+
+def compile_ptx(fn, signature, cc=(9, 0)) -> str:
+    """PTX of the CUDA kernel ``fn`` (``signature``: a string or a tuple of numba argument types) for
+    compute capability ``cc``, on a machine without a GPU or
     driver (numba-cuda with the CUDA toolkit's NVVM and NVRTC libraries, ``pip install
     'apollo-descent[gpu]'``).
 
