@@ -1,14 +1,21 @@
 """Dispersed descents per second on a CUDA GPU (campaign/gpu.py; issue 20's goal: 10^6 descents in at
 most 60 s), against the compiled CPU batch of the same runs in the same run of this script.
 
-    python benchmarks/gpu.py [RUNS] [--cpu-runs N]
+    python benchmarks/gpu.py [RUNS] [--cpu-runs N] [--static]
 
 RUNS (default 100 000) dispersed apollo11 runs are drawn and packed once (campaign/batch.py
 prepare_batch and Stack, timed apart), then flown in one kernel
 launch (the first launch of a session compiles the kernel: a warm-up launch of 64 runs comes first).
 Printed: the packing rate, the kernel's descents/s (wall time of launch + copies), the CPU batch's
-descents/s on one core for the first --cpu-runs runs (default 200), and whether the GPU's campaign
-rows equal the CPU batch's for those runs. Without a GPU it prints why and exits 0: nothing measured.
+descents/s on one core for the first --cpu-runs runs (default 200), and how close the GPU's campaign
+rows come to the CPU batch's for those runs (the same outcomes; the largest relative difference of
+the numbers: NVVM's fused multiply-adds and libdevice's functions round differently from the CPU).
+
+Without a GPU nothing is measured. Where the [gpu] extra's compilers are installed, it then shows
+what can be known without one (also with ``--static`` on a GPU): the campaign kernel, the whole
+flight included, compiled to PTX for sm_90 and assembled to machine code (campaign/gpu.py
+campaign_ptx, assemble_ptx), with the seconds each took, the registers, stack and spills of a
+thread and how many runs an H100's 132 SMs hold at once at those registers.
 """
 
 from __future__ import annotations
@@ -18,12 +25,67 @@ import sys
 import time
 
 
-def _rows_equal(a, b) -> bool:
+def _rows_compared(a, b) -> str:
+    """How close two campaign tables are: bit-equal, or the runs whose outcomes differ and the largest
+    relative difference of the numeric columns (with the column)."""
+    if a.column_names != b.column_names:
+        return f"different columns: {a.column_names} / {b.column_names}"
+    worst, where, equal = 0.0, "", True
     for name in a.column_names:
         for x, y in zip(a.column(name).to_pylist(), b.column(name).to_pylist(), strict=True):
-            if not (x == y or (isinstance(x, float) and isinstance(y, float) and math.isnan(x) and math.isnan(y))):
-                return False
-    return a.column_names == b.column_names
+            both_nan = isinstance(x, float) and isinstance(y, float) and math.isnan(x) and math.isnan(y)
+            if x == y or both_nan:
+                continue
+            equal = False
+            if isinstance(x, (int, float)) and isinstance(y, (int, float)) and math.isfinite(x) and math.isfinite(y):
+                rel = abs(x - y) / max(1.0, abs(x), abs(y))
+                if rel > worst:
+                    worst, where = rel, name
+    if equal:
+        return "bit for bit equal"
+    outcomes = sum(x != y for x, y in zip(a.column("outcome").to_pylist(), b.column("outcome").to_pylist(),
+                                          strict=True))
+    return (f"{outcomes} of {a.num_rows} runs with another outcome; largest relative difference "
+            f"{worst:.2e} ({where})")
+
+
+def static(runs_in_flight_sms: int = 132) -> None:
+    """The campaign kernel compiled and assembled for sm_90 without a GPU, and what that says."""
+    from apollo_descent.campaign import batch, gpu
+    from apollo_descent.campaign.dispersions import load_spec
+    from apollo_descent.campaign.runner import CAMPAIGN_HISTORY_INTERVAL
+    from apollo_descent.sim.scenario import read_scenario_file
+
+    try:
+        import numba_cuda  # noqa: F401
+        from cuda.bindings import nvjitlink  # noqa: F401
+    except ImportError:
+        print("benchmarks/gpu.py: the [gpu] extra is not installed (pip install 'apollo-descent[gpu]'): "
+              "no PTX either")
+        return
+    raw, src = read_scenario_file("apollo11")
+    stacks = []
+
+    def keep(stack):
+        stacks.append(stack)
+        return stack.fly()
+
+    batch.fly_batch(raw, src, load_spec("apollo11").raw, 0, [0, 1], CAMPAIGN_HISTORY_INTERVAL, fly_stack=keep)
+    t = time.perf_counter()
+    ptx = gpu.campaign_ptx(stacks[0], cc=(9, 0))
+    t_ptx = time.perf_counter() - t
+    t = time.perf_counter()
+    size, report = gpu.assemble_ptx(ptx, cc=(9, 0))
+    t_sass = time.perf_counter() - t
+    res = gpu.parse_resources(report)
+    per_sm = gpu.residency(res["registers"])
+    print(f"campaign kernel (the whole flight) to PTX for sm_90: {len(ptx)} characters in {t_ptx:.1f} s; "
+          f"runtime calls in it: {'none' if 'NRT_' not in ptx and '.extern' not in ptx else 'SOME'}")
+    print(f"assembled by ptxas (nvJitLink): a {size}-byte cubin in {t_sass:.1f} s: {report}")
+    print(f"a thread: {res['registers']} registers, {res['stack_bytes']}-byte stack frame, "
+          f"{res['spill_store_bytes']} bytes of spill stores; an SM holds {per_sm} runs at a time "
+          f"({gpu.THREADS_PER_BLOCK}-thread blocks), an H100's {runs_in_flight_sms} SMs {per_sm * runs_in_flight_sms}")
+    print("no rate: that needs a GPU")
 
 
 def main(argv: list[str]) -> int:
@@ -41,7 +103,10 @@ def main(argv: list[str]) -> int:
     reason = gpu.unavailable_reason()
     if reason is not None:
         print(f"benchmarks/gpu.py: nothing measured: {reason}")
+        static()
         return 0
+    if "--static" in argv:
+        static()
     if gpu.simulator():
         print("benchmarks/gpu.py: numba's CUDA simulator is on (NUMBA_ENABLE_CUDASIM): its rate means nothing")
     raw, src = read_scenario_file("apollo11")
@@ -69,7 +134,7 @@ def main(argv: list[str]) -> int:
     t_cpu = time.perf_counter() - t
     dev = gpu.fly_batch(raw, src, spec.raw, 0, ids, hi)
     print(f"CPU batch (one core, drawing and packing included): {len(ids) / t_cpu:.0f} descents/s")
-    print(f"GPU rows equal the CPU batch's for runs 0..{len(ids) - 1}: {_rows_equal(cpu, dev)}")
+    print(f"GPU rows against the CPU batch's for runs 0..{len(ids) - 1}: {_rows_compared(cpu, dev)}")
     return 0
 
 

@@ -236,3 +236,31 @@ def test_the_campaign_kernel_with_the_whole_flight_compiles_to_ptx_and_machine_c
     p = _run(PTX_FLIGHT)
     assert p.returncode == 0, p.stdout[-2000:] + p.stderr[-4000:]
     assert "flight PTX" in p.stdout and "cubin" in p.stdout
+
+
+# ---------------------------------------------------------------------------------------------
+# what ptxas's report says: registers and residency (no toolchain needed)
+# ---------------------------------------------------------------------------------------------
+def test_parse_resources_reads_ptxas_report():
+    from apollo_descent.campaign.gpu import parse_resources
+
+    report = ("used 255 registers, used 5 barriers, 888 stack, 0 bytes smem, 6264 bytes cmem[0], 0 bytes lmem; "
+              "848 bytes stack frame, 1320 bytes spill stores, 2172 bytes spill loads")
+    assert parse_resources(report) == {"registers": 255, "stack_bytes": 848, "spill_store_bytes": 1320,
+                                       "spill_load_bytes": 2172}
+    assert parse_resources("used 40 registers")["stack_bytes"] == 0
+
+
+def test_residency_follows_the_register_file():
+    """The CUDA occupancy rules for compute capability 8.x/9.x: 65 536 registers an SM, given out per
+    warp in units of 256; at most 2048 threads and 32 blocks an SM."""
+    from apollo_descent.campaign.gpu import residency
+
+    assert residency(255, 64) == 256    # 256 registers a thread: 8 warps
+    assert residency(128, 64) == 512    # 16 warps
+    assert residency(40, 64) == 1600    # 1280 registers a warp: 51 warps, 25 whole 2-warp blocks
+    assert residency(32, 256) == 2048   # the thread limit
+    assert residency(16, 32) == 1024    # the 32-block limit
+    assert residency(255, 512) == 0     # a block needs more registers than an SM has
+    with pytest.raises(ValueError, match="registers 0"):
+        residency(0, 64)

@@ -250,6 +250,31 @@ def assemble_ptx(ptx: str, cc=(9, 0)) -> tuple[int, str]:
     return size, "; ".join(props[-1:] + frame[-1:])
 
 
+def parse_resources(report: str) -> dict:
+    """The numbers of :func:`assemble_ptx`'s report: registers (per thread), stack, spill stores and
+    spill loads (bytes per thread); a missing one is 0."""
+    import re
+
+    def num(pattern):
+        m = re.search(pattern, report)
+        return int(m.group(1)) if m else 0
+
+    return {"registers": num(r"(\d+) registers"), "stack_bytes": num(r"(\d+) bytes stack frame"),
+            "spill_store_bytes": num(r"(\d+) bytes spill stores"), "spill_load_bytes": num(r"(\d+) bytes spill loads")}
+
+
+def residency(registers: int, threads_per_block: int = THREADS_PER_BLOCK) -> int:
+    """Threads of a kernel one streaming multiprocessor of compute capability 8.x/9.x holds at once,
+    as its registers allow: 65 536 registers an SM, given out per warp (32 threads) in units of 256,
+    whole blocks, at most 2048 threads and 32 blocks an SM (the CUDA occupancy rules)."""
+    if registers < 1 or threads_per_block < 1:
+        raise ValueError(f"registers {registers}, threads_per_block {threads_per_block}: both must be positive")
+    per_warp = -(-registers * 32 // 256) * 256
+    warps_per_block = -(-threads_per_block // 32)
+    blocks = min(32, (65536 // per_warp) // warps_per_block, 2048 // threads_per_block)
+    return blocks * threads_per_block
+
+
 def compile_ptx(fn, signature, cc=(9, 0)) -> str:
     """PTX of the CUDA kernel ``fn`` (``signature``: a string or a tuple of numba argument types) for
     compute capability ``cc``, on a machine without a GPU or
