@@ -188,8 +188,8 @@ def counted_work(name: str) -> dict:
     and on the integers of indices and counters alike) executed in the flight software's files (sim/,
     world/, lgc/, crew/, vec.py, lr_geometry.py; not the Python set-up and tabulation of sim/run.py),
     and ``libm``, its math-library calls by function. A sin(x) with a cos(x) counts as one ``sincos``
-    (the compiled code makes one call of them). The radar's Gaussian draws (np.random's polar method:
-    one log per pair) are not counted."""
+    (the compiled code makes one call of them). The truth's noise generator (world/rng.py) runs in the
+    same flight, so its draws are counted too (the polar normal's log among the calls)."""
     env = dict(os.environ, PYTHONPATH=str(HERE / "src"), APOLLO_DESCENT_NOJIT="1")
     p = subprocess.run([sys.executable, "-W", "ignore", "-c", _COUNT_WORK, name], capture_output=True, text=True,
                        env=env, cwd=str(HERE), timeout=1200)

@@ -49,8 +49,9 @@ def _rows_compared(a, b) -> str:
             f"{worst:.2e} ({where})")
 
 
-def static(runs_in_flight_sms: int = 132) -> None:
-    """The campaign kernel compiled and assembled for sm_90 without a GPU, and what that says."""
+def static(sms: int = 132) -> None:
+    """The campaign kernel compiled and assembled for sm_90 without a GPU, and what that says for a GPU of
+    ``sms`` streaming multiprocessors (an H100 SXM: 132)."""
     from apollo_descent.campaign import batch, gpu
     from apollo_descent.campaign.dispersions import load_spec
     from apollo_descent.campaign.runner import CAMPAIGN_HISTORY_INTERVAL
@@ -84,7 +85,7 @@ def static(runs_in_flight_sms: int = 132) -> None:
     print(f"assembled by ptxas (nvJitLink): a {size}-byte cubin in {t_sass:.1f} s: {report}")
     print(f"a thread: {res['registers']} registers, {res['stack_bytes']}-byte stack frame, "
           f"{res['spill_store_bytes']} bytes of spill stores; an SM holds {per_sm} runs at a time "
-          f"({gpu.THREADS_PER_BLOCK}-thread blocks), an H100's {runs_in_flight_sms} SMs {per_sm * runs_in_flight_sms}")
+          f"({gpu.THREADS_PER_BLOCK}-thread blocks), an H100's {sms} SMs {per_sm * sms}")
     print("no rate: that needs a GPU")
 
 

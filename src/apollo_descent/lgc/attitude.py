@@ -25,7 +25,7 @@ import math
 import numpy as np
 
 from ..jit import kernel
-from ..vec import axpy, cross, dot, limit, norm, rows, scale, unit, vec3
+from ..vec import axpy, cross, dot, limit, matrix_rows, norm, rows, scale, unit, vec3
 
 #: Δt_DAP/Δt_ATT: fraction of the 2-s gimbal increment the DAP applies every 0.1 s (15.29).
 DAP_FRACTION = 0.05
@@ -82,7 +82,8 @@ def gimbal_angles(C):
     elements are used, so the non-unitised rows of CCBP (15.14-15.15) are fine. Near |Z| = 90 deg
     the outer and inner angles are arbitrary (the LGC returns multiples of 90 deg there).
     """
-    return gimbal_angles_rows((C[0, 0], C[0, 1], C[0, 2]), (C[1, 0], C[1, 1], C[1, 2]), (C[2, 0], C[2, 1], C[2, 2]))
+    XB, YB, ZB = matrix_rows(C)
+    return gimbal_angles_rows(XB, YB, ZB)
 
 
 @kernel

@@ -117,16 +117,9 @@ LR_HMEAS = 21  # last measured altitude along the vertical, m
 LR_N = 24
 
 @kernel
-def lr_init(permit, K):
-    """LR memory at P63 (SETPOS1: both STILBAD counters at 2, VSELECT at X)."""
-    LRS = np.empty(LR_N)
-    lr_init_into(LRS, permit, K)
-    return LRS
-
-
-@kernel
 def lr_init_into(LRS, permit, K):
-    """:func:`lr_init` written into the computer's LR memory ``LRS`` (its first LR_N slots)."""
+    """LR memory at P63 (SETPOS1: both STILBAD counters at 2, VSELECT at X), written into the computer's
+    LR memory ``LRS`` (its first LR_N slots)."""
     for i in range(LR_N):
         LRS[i] = 0.0
     LRS[LR_PERMIT] = 1.0 if permit else 0.0

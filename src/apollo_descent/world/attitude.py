@@ -9,7 +9,7 @@ from __future__ import annotations
 import math
 
 from ..jit import kernel
-from ..vec import axpy, cross, dot, rows, scale, unit
+from ..vec import axpy, cross, dot, scale, unit
 
 
 @kernel
@@ -47,16 +47,9 @@ def follow_reference(thB, rateB, REF, dt, P):
 
 
 @kernel
-def attitude_from_thrust(XB, up, windows_up):
-    """Body matrix with XB along the given thrust direction and ZB windows up (toward ``up``) or
-    down (the attitude the crew sets up for ignition): a new 3x3 array."""
-    X, Y, Z = attitude_from_thrust_rows(XB, up, windows_up)
-    return rows(X, Y, Z)
-
-
-@kernel
 def attitude_from_thrust_rows(XB, up, windows_up):
-    """:func:`attitude_from_thrust` as its rows XB, YB, ZB (tuples)."""
+    """The rows XB, YB, ZB (tuples) of the body matrix with XB along the given thrust direction and ZB
+    windows up (toward ``up``) or down (the attitude the crew sets up for ignition)."""
     z = axpy(-dot(up, XB), XB, up)
     z = unit(z)
     if windows_up < 0.5:
